@@ -1,0 +1,12 @@
+"""Gaits: prescribed shape paths r(t) with their contact schedules."""
+
+from .gait import Gait, Leg
+from .library import BUILTIN, gait_from_dict, gait_names, get_gait, load_gait
+from .path import ContactEvent, ContactSchedule, Segment, ShapePath, ShapeSample
+from .sinusoidal import Sinusoid, SinusoidalLeg
+
+__all__ = [
+    "BUILTIN", "ContactEvent", "ContactSchedule", "Gait", "Leg", "Segment", "ShapePath",
+    "ShapeSample", "Sinusoid", "SinusoidalLeg", "gait_from_dict", "gait_names", "get_gait",
+    "load_gait",
+]

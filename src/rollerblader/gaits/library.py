@@ -1,0 +1,113 @@
+"""The reference gaits of the project's model (docs/conventions.md, "Reference gaits")."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+from .._validation import ParameterError, RollerbladerError, check_keys, finite, read_toml
+from .gait import Gait, Leg
+from .sinusoidal import Sinusoid, SinusoidalLeg
+
+_TWO_PI = 2.0 * math.pi
+_D = Sinusoid(offset=0.345, amplitude=0.075, period=1.0, phase=1.5 * math.pi)
+
+
+def symmetric() -> Gait:
+    """Legs mirror each other (gamma2 = -gamma1, d1 = d2): the robot moves along +x.
+
+    The paper prints gamma2c = -gamma1c = +0.3; with outward legs those signs drive the
+    robot backwards, so the reference flips them (docs/errata.md).
+    """
+    return Gait("symmetric", SinusoidalLeg(Sinusoid(0.0, +0.3), _D),
+                SinusoidalLeg(Sinusoid(0.0, -0.3), _D), 1.0,
+                "Type II, gamma2 = -gamma1, d1 = d2: straight ahead along body x",
+                family="type2")
+
+
+def symmetric_paper_signs() -> Gait:
+    """The symmetric gait with the paper's printed signs (gamma2c = -gamma1c = +0.3)."""
+    return Gait("symmetric-paper", SinusoidalLeg(Sinusoid(0.0, -0.3), _D),
+                SinusoidalLeg(Sinusoid(0.0, +0.3), _D), 1.0,
+                "the paper's printed symmetric gait: moves backwards (-x), see errata",
+                family="type2")
+
+
+def antisymmetric() -> Gait:
+    """Legs move in phase (gamma1 = gamma2, d1 = d2): the robot turns in place."""
+    return Gait("antisymmetric", SinusoidalLeg(Sinusoid(0.0, 0.3), _D),
+                SinusoidalLeg(Sinusoid(0.0, 0.3), _D), 1.0,
+                "Type II, gamma1 = gamma2, d1 = d2: turns in place about O",
+                family="type2")
+
+
+def asymmetric() -> Gait:
+    """No symmetry and no singular configuration; its path depends on the masses."""
+    return Gait("asymmetric",
+                SinusoidalLeg(Sinusoid(0.35, 0.25), Sinusoid(0.345, 0.075, 1.0, 1.5 * math.pi)),
+                SinusoidalLeg(Sinusoid(-0.35, 0.15, 1.0, math.pi / 3),
+                              Sinusoid(0.345, 0.05, 1.0, math.pi)),
+                1.0, "Type II with no symmetry: a curved path that depends on the masses",
+                family="type2")
+
+
+BUILTIN: dict[str, Callable[[], Gait]] = {
+    "symmetric": symmetric,
+    "antisymmetric": antisymmetric,
+    "asymmetric": asymmetric,
+    "symmetric-paper": symmetric_paper_signs,
+}
+
+# Leg readers by the ``type`` key of a gait file's [left]/[right] table.
+LEG_READERS: dict[str, Callable[[dict, str], Leg]] = {
+    "sinusoidal": SinusoidalLeg.from_dict,
+}
+
+
+def gait_names() -> list[str]:
+    """Names of the built-in gaits."""
+    return list(BUILTIN)
+
+
+def get_gait(name: str) -> Gait:
+    """A built-in gait by name."""
+    try:
+        return BUILTIN[name]()
+    except KeyError:
+        raise ParameterError("gait", name, f"one of {gait_names()} or a .toml gait file") from None
+
+
+def gait_from_dict(data: dict, where: str = "gait") -> Gait:
+    """Build a gait from a parsed TOML table (see docs/gait-files.md)."""
+    check_keys(where, data, {"name", "description", "period", "left", "right"},
+               {"left", "right"})
+    legs = []
+    for side in ("left", "right"):
+        table = data[side]
+        w = f"{where}.{side}"
+        if not isinstance(table, dict):
+            raise ParameterError(w, table, "a table")
+        kind = table.get("type", "sinusoidal")
+        if kind not in LEG_READERS:
+            raise ParameterError(w + ".type", kind, f"one of {sorted(LEG_READERS)}")
+        legs.append(LEG_READERS[kind](table, w))
+    name = data.get("name", "custom")
+    if not isinstance(name, str) or not name:
+        raise ParameterError(where + ".name", name, "a non-empty string")
+    desc = data.get("description", "")
+    period = finite(where + ".period", data.get("period", 1.0), low=0.0, low_open=True)
+    return Gait(name, legs[0], legs[1], period, str(desc), family="file")
+
+
+def load_gait(name_or_path: str | Path) -> Gait:
+    """A built-in gait by name, or a gait read from a TOML file."""
+    s = str(name_or_path)
+    if s in BUILTIN:
+        return get_gait(s)
+    if s.endswith(".toml") or Path(s).is_file():
+        try:
+            return gait_from_dict(read_toml(s, "gait"))
+        except TypeError as exc:  # e.g. wrong value types reaching a dataclass
+            raise RollerbladerError(f"gait file {s!r}: {exc}") from None
+    return get_gait(s)

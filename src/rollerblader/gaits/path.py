@@ -1,0 +1,190 @@
+"""Numeric form of a prescribed shape path r(t) and of a contact schedule.
+
+Every gait, whatever its family, compiles to these two objects, which the simulator's
+compiled kernels evaluate without calling back into Python:
+
+* :class:`ShapePath`: each shape variable (gamma1, d1, gamma2, d2) is a periodic piecewise
+  function; each piece is a cubic polynomial plus one sinusoid in the local time
+  ``tau = t - tau0``. This is exact for the paper's sinusoidal gaits (Eq. 18), for the
+  cosine strokes of Type I gaits, and for cubic splines through recorded joint data.
+* :class:`ContactSchedule`: per blade, whether it is down at t = 0+ and the instants in the
+  cycle at which it switches (touchdown or liftoff).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+SHAPE_NAMES = ("gamma1", "d1", "gamma2", "d2")
+BLADES = ("left", "right")  # blade 1 is the left leg, blade 2 the right one
+
+# Columns of one row of the segment table used by the compiled evaluator.
+_START, _END, _TAU0, _C0, _C1, _C2, _C3, _AMP, _OMEGA, _PHASE = range(10)
+SEGMENT_COLUMNS = 10
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of one shape variable, valid for ``start <= t mod period < end``.
+
+    value(t) = c0 + c1 tau + c2 tau^2 + c3 tau^3 + amplitude sin(omega tau + phase),
+    tau = t - tau0 (t taken modulo the variable's period).
+    """
+
+    start: float
+    end: float
+    tau0: float = 0.0
+    poly: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    amplitude: float = 0.0
+    omega: float = 0.0
+    phase: float = 0.0
+
+    def row(self) -> list[float]:
+        return [self.start, self.end, self.tau0, *self.poly, self.amplitude, self.omega,
+                self.phase]
+
+    def shifted(self, dt: float, period: float) -> list[Segment]:
+        """This piece moved later by ``dt`` and wrapped into ``[0, period)``."""
+        start, end, tau0 = self.start + dt, self.end + dt, self.tau0 + dt
+        k = math.floor(start / period)
+        start, end, tau0 = start - k * period, end - k * period, tau0 - k * period
+        kw = dict(poly=self.poly, amplitude=self.amplitude, omega=self.omega,
+                  phase=self.phase)
+        if end <= period + 1e-15 * period:
+            return [Segment(start, min(end, period), tau0, **kw)]
+        return [Segment(start, period, tau0, **kw),
+                Segment(0.0, end - period, tau0 - period, **kw)]
+
+
+class ShapeSample(NamedTuple):
+    """The shape r = (gamma1, d1, gamma2, d2) and its first two time derivatives."""
+
+    r: np.ndarray
+    rdot: np.ndarray
+    rddot: np.ndarray
+
+
+@dataclass(frozen=True)
+class ShapePath:
+    """A prescribed shape trajectory r(t), one periodic piecewise function per variable.
+
+    Parameters
+    ----------
+    periods : tuple of 4 floats
+        Period of each variable [s]; ``math.inf`` for a path that does not repeat.
+    segments : tuple of 4 tuples of Segment
+        The pieces of each variable; together they must cover one period.
+    """
+
+    periods: tuple[float, float, float, float]
+    segments: tuple[tuple[Segment, ...], ...]
+
+    def table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The arrays ``(rows, first_row, periods)`` that the compiled evaluator reads."""
+        rows: list[list[float]] = []
+        first = [0]
+        for segs in self.segments:
+            rows.extend(s.row() for s in sorted(segs, key=lambda s: s.start))
+            first.append(len(rows))
+        return (np.array(rows, dtype=np.float64), np.array(first, dtype=np.int64),
+                np.array(self.periods, dtype=np.float64))
+
+    def __call__(self, t: float | np.ndarray) -> ShapeSample:
+        """Evaluate r, r' and r'' at time(s) ``t`` [s]; arrays have shape (..., 4)."""
+        rows, first, periods = self.table()
+        tt = np.asarray(t, dtype=np.float64)
+        flat = tt.reshape(-1)
+        out = np.empty((3, flat.size, 4))
+        for i, ti in enumerate(flat):
+            out[:, i, :] = eval_shape(rows, first, periods, ti)
+        shape = tt.shape + (4,)
+        return ShapeSample(out[0].reshape(shape), out[1].reshape(shape),
+                           out[2].reshape(shape))
+
+
+def eval_shape(rows: np.ndarray, first: np.ndarray, periods: np.ndarray,
+               t: float) -> np.ndarray:
+    """r, r', r'' at ``t`` as a (3, 4) array. Plain Python; compiled copy in the kernels."""
+    out = np.zeros((3, 4))
+    for k in range(4):
+        p = periods[k]
+        tt = t - p * math.floor(t / p) if math.isfinite(p) else t
+        lo, hi = first[k], first[k + 1]
+        j = hi - 1
+        for i in range(lo, hi):
+            if tt < rows[i, _END]:
+                j = i
+                break
+        row = rows[j]
+        tau = tt - row[_TAU0]
+        c0, c1, c2, c3 = row[_C0], row[_C1], row[_C2], row[_C3]
+        a, w, ph = row[_AMP], row[_OMEGA], row[_PHASE]
+        s, c = math.sin(w * tau + ph), math.cos(w * tau + ph)
+        out[0, k] = c0 + tau * (c1 + tau * (c2 + tau * c3)) + a * s
+        out[1, k] = c1 + tau * (2 * c2 + 3 * c3 * tau) + a * w * c
+        out[2, k] = 2 * c2 + 6 * c3 * tau - a * w * w * s
+    return out
+
+
+class ContactEvent(NamedTuple):
+    """A scheduled contact change: at time ``t`` [s], ``blade`` (0 left, 1 right) goes
+    ``kind`` ("touchdown" or "liftoff")."""
+
+    t: float
+    blade: int
+    kind: str
+
+
+@dataclass(frozen=True)
+class ContactSchedule:
+    """Which blades are on the ground, over a cycle of length ``period`` [s].
+
+    Parameters
+    ----------
+    period : float
+        Cycle period [s].
+    initially_down : (bool, bool)
+        Whether each blade is down at t = 0+ (after any switch at t = 0).
+    switches : (tuple of float, tuple of float)
+        Per blade, the instants in ``(0, period]`` at which it switches; a switch at the
+        cycle's end is one at the next cycle's start. Their number must be even.
+    """
+
+    period: float
+    initially_down: tuple[bool, bool]
+    switches: tuple[tuple[float, ...], tuple[float, ...]]
+
+    def state(self, t: float) -> tuple[bool, bool]:
+        """Which blades are down just after time ``t`` (right-continuous)."""
+        cyc = t - self.period * math.floor(t / self.period)
+        out = []
+        for blade in (0, 1):
+            n = sum(1 for s in self.switches[blade] if s <= cyc and s < self.period)
+            out.append(bool(self.initially_down[blade]) ^ (n % 2 == 1))
+        return out[0], out[1]
+
+    def events(self, t_start: float, t_end: float) -> list[ContactEvent]:
+        """The switches in ``(t_start, t_end]`` in time order; a liftoff comes before a
+        touchdown at the same instant (the model's ordering rule)."""
+        evs: list[ContactEvent] = []
+        k0 = math.floor(t_start / self.period) - 1
+        k1 = math.ceil(t_end / self.period) + 1
+        for blade in (0, 1):
+            for k in range(k0, k1 + 1):
+                for s in self.switches[blade]:
+                    t = k * self.period + s
+                    if t_start < t <= t_end:
+                        down_after = self.state(t)[blade]
+                        evs.append(ContactEvent(t, blade,
+                                                "touchdown" if down_after else "liftoff"))
+        evs.sort(key=lambda e: (e.t, 0 if e.kind == "liftoff" else 1, e.blade))
+        return evs
+
+    @property
+    def always(self) -> bool:
+        """True when no blade ever switches (a Type II or fixed-contact gait)."""
+        return not (self.switches[0] or self.switches[1])

@@ -1,0 +1,143 @@
+"""Type II legs: sinusoidal gamma and d, the paper's Eq. 18 in full.
+
+    d_i = d_io + d_ic sin(2 pi t / T_di + phi_di),
+    gamma_i = gamma_io + gamma_ic sin(2 pi t / T_gammai + phi_gammai).
+
+A leg's blade is down all the time (``down = True``, the paper's Type II) or up all the
+time; an amplitude of zero holds that variable fixed, so a file can freeze the shape and
+choose which blades touch the ground (a robot coasting on one blade, say).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .._validation import ParameterError, check_keys, finite
+from .gait import Leg
+from .path import Segment
+
+# Reach limits of a leg [m] and its angle limits [rad]; a planar model allows more, but no
+# prototype-like leg reaches outside these and the simulator's singular-instant analysis
+# assumes |gamma| < pi/2 (legs never fold onto the body's y axis from the other side).
+D_RANGE = (0.05, 1.0)
+GAMMA_LIMIT = 0.5 * math.pi
+
+
+@dataclass(frozen=True)
+class Sinusoid:
+    """``offset + amplitude * sin(2 pi t / period + phase)``.
+
+    Parameters
+    ----------
+    offset : float
+        Mean value [rad or m].
+    amplitude : float
+        Amplitude [rad or m]; 0 holds the variable at ``offset``.
+    period : float
+        Period [s].
+    phase : float
+        Phase at t = 0 [rad].
+    """
+
+    offset: float
+    amplitude: float = 0.0
+    period: float = 1.0
+    phase: float = 0.0
+
+    def check(self, where: str) -> None:
+        finite(where + ".offset", self.offset)
+        finite(where + ".amplitude", self.amplitude)
+        finite(where + ".period", self.period, low=0.0, low_open=True)
+        finite(where + ".phase", self.phase)
+
+    def segments(self) -> tuple[Segment, ...]:
+        return (Segment(0.0, self.period, 0.0, (self.offset, 0.0, 0.0, 0.0), self.amplitude,
+                        2.0 * math.pi / self.period, self.phase),)
+
+    @property
+    def range(self) -> tuple[float, float]:
+        a = abs(self.amplitude)
+        return self.offset - a, self.offset + a
+
+    def negated(self) -> Sinusoid:
+        return Sinusoid(-self.offset, -self.amplitude, self.period, self.phase)
+
+    def to_dict(self) -> dict:
+        return {"offset": self.offset, "amplitude": self.amplitude, "period": self.period,
+                "phase": self.phase}
+
+    @classmethod
+    def from_dict(cls, table, where: str) -> Sinusoid:
+        if isinstance(table, (int, float)) and not isinstance(table, bool):
+            return cls(offset=finite(where, table))  # a bare number holds the value fixed
+        if not isinstance(table, dict):
+            raise ParameterError(where, table, "a number or a table with offset, amplitude,"
+                                 " period, phase")
+        check_keys(where, table, {"offset", "amplitude", "period", "phase"}, {"offset"})
+        s = cls(**table)
+        s.check(where)
+        return s
+
+
+@dataclass(frozen=True)
+class SinusoidalLeg(Leg):
+    """A leg whose gamma and d are sinusoids and whose blade stays down (or up).
+
+    Parameters
+    ----------
+    gamma : Sinusoid
+        Leg angle relative to the platform [rad]; for leg 1 positive sweeps it backwards.
+    d : Sinusoid
+        Leg extension from the pivot to the blade's contact point [m].
+    down : bool
+        Whether the blade is on the ground for the whole gait.
+    """
+
+    gamma: Sinusoid
+    d: Sinusoid
+    down: bool = True
+
+    def gamma_segments(self, period):
+        return self.gamma.segments()
+
+    def d_segments(self, period):
+        return self.d.segments()
+
+    def variable_periods(self, period):
+        return self.gamma.period, self.d.period
+
+    def switches(self, period):
+        return bool(self.down), ()
+
+    def check(self, where, period):
+        for name, s in (("gamma", self.gamma), ("d", self.d)):
+            if not isinstance(s, Sinusoid):
+                raise ParameterError(f"{where}.{name}", s, "a Sinusoid")
+            s.check(f"{where}.{name}")
+        lo, hi = self.d.range
+        if lo < D_RANGE[0] or hi > D_RANGE[1]:
+            raise ParameterError(f"{where}.d", f"range {lo:.4g}..{hi:.4g} m",
+                                 f"d to stay within {D_RANGE[0]}..{D_RANGE[1]} m")
+        glo, ghi = self.gamma.range
+        if glo <= -GAMMA_LIMIT or ghi >= GAMMA_LIMIT:
+            raise ParameterError(f"{where}.gamma", f"range {glo:.4g}..{ghi:.4g} rad",
+                                 "gamma to stay strictly within -pi/2..pi/2 rad")
+        if not isinstance(self.down, bool):
+            raise ParameterError(f"{where}.down", self.down, "true or false")
+
+    def mirrored(self) -> SinusoidalLeg:
+        return SinusoidalLeg(self.gamma.negated(), self.d, self.down)
+
+    def to_dict(self):
+        return {"type": "sinusoidal", "down": self.down, "gamma": self.gamma.to_dict(),
+                "d": self.d.to_dict()}
+
+    @classmethod
+    def from_dict(cls, table: dict, where: str) -> SinusoidalLeg:
+        check_keys(where, table, {"type", "down", "gamma", "d"}, {"gamma", "d"})
+        down = table.get("down", True)
+        if not isinstance(down, bool):
+            raise ParameterError(f"{where}.down", down, "true or false")
+        return cls(Sinusoid.from_dict(table["gamma"], where + ".gamma"),
+                   Sinusoid.from_dict(table["d"], where + ".d"), down)

@@ -1,0 +1,78 @@
+"""The robot's physical parameters (MODEL.md section 6), validated and immutable."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from .._validation import check_keys, finite, read_toml
+
+
+@dataclass(frozen=True)
+class Robot:
+    """Inertial and geometric parameters of the planar ROLLERBLADER.
+
+    Parameters
+    ----------
+    M : float
+        Platform mass, servos and batteries included [kg].
+    Ic : float
+        Platform rotational inertia about its centre O [kg m^2].
+    Ip : float
+        Rotational inertia of each (massless) leg link about its pivot [kg m^2].
+    m : float
+        Mass of each blade assembly, a point mass at the contact point [kg].
+    b : float
+        Offset of each leg pivot from O along the body y axis [m].
+
+    The defaults are the reference robot of the project's model (``docs/conventions.md``).
+    """
+
+    M: float = 3.0
+    Ic: float = 0.04
+    Ip: float = 0.005
+    m: float = 0.35
+    b: float = 0.12
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            low_open = f.name in ("M", "b")
+            checked = finite(f"robot.{f.name}", value, low=0.0, low_open=low_open)
+            object.__setattr__(self, f.name, checked)
+        if self.Ic + 2 * self.Ip + 2 * self.m * self.b**2 <= 0.0:
+            raise ValueError("robot: the platform has no rotational inertia at all "
+                             "(Ic, Ip and m are all zero); set Ic > 0")
+
+    @property
+    def params(self) -> np.ndarray:
+        """The parameters as the array ``[M, Ic, Ip, m, b]`` the generated code takes."""
+        return np.array([self.M, self.Ic, self.Ip, self.m, self.b], dtype=np.float64)
+
+    def scaled(self, factor: float) -> Robot:
+        """The same robot with every mass and inertia multiplied by ``factor``."""
+        factor = finite("factor", factor, low=0.0, low_open=True)
+        return replace(self, M=self.M * factor, Ic=self.Ic * factor,
+                       Ip=self.Ip * factor, m=self.m * factor)
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, table: dict, where: str = "robot") -> Robot:
+        names = {f.name for f in fields(cls)}
+        check_keys(where, table, names)
+        return cls(**table)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Robot:
+        """Read a robot from a TOML file.
+
+        The parameters may stand at the top level or in a ``[robot]`` table; missing ones
+        take their defaults, unknown ones are an error.
+        """
+        data = read_toml(path, "robot")
+        table = data.get("robot", data)
+        return cls.from_dict(table)

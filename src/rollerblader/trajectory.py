@@ -1,0 +1,137 @@
+"""A trajectory of the robot: what a simulation produces and what plots, hardware and
+comparisons consume.
+
+CSV layout (the first eleven columns are fixed; scripts depend on them)::
+
+    t,x,y,theta,gamma1,d1,gamma2,d2,xdot,ydot,thetadot,gamma1dot,d1dot,gamma2dot,d2dot,
+    contact1,contact2[,more columns]
+
+Units: s, m, rad, m/s, rad/s; contact columns are 1 while the blade is down, 0 while up.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._validation import RollerbladerError
+
+Q_NAMES = ("x", "y", "theta", "gamma1", "d1", "gamma2", "d2")
+QDOT_NAMES = ("xdot", "ydot", "thetadot", "gamma1dot", "d1dot", "gamma2dot", "d2dot")
+CONTACT_NAMES = ("contact1", "contact2")
+CSV_HEADER = ("t",) + Q_NAMES + QDOT_NAMES + CONTACT_NAMES
+
+
+@dataclass
+class Trajectory:
+    """Sampled motion of the robot.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s].
+    q : ndarray, shape (n, 7)
+        Configuration (x, y, theta, gamma1, d1, gamma2, d2) [m, rad].
+    qdot : ndarray, shape (n, 7)
+        Its time derivative [m/s, rad/s].
+    contacts : ndarray of bool, shape (n, 2)
+        Whether blade 1 (left) and blade 2 (right) are down.
+    extra : dict of str to ndarray
+        Further labelled columns (momenta, energy, ...), each of shape (n,).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    contacts: np.ndarray
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def column(self, name: str) -> np.ndarray:
+        """One column by its CSV name."""
+        if name == "t":
+            return self.t
+        if name in Q_NAMES:
+            return self.q[:, Q_NAMES.index(name)]
+        if name in QDOT_NAMES:
+            return self.qdot[:, QDOT_NAMES.index(name)]
+        if name in CONTACT_NAMES:
+            return self.contacts[:, CONTACT_NAMES.index(name)]
+        if name in self.extra:
+            return self.extra[name]
+        raise KeyError(f"trajectory has no column {name!r}; it has {self.columns}")
+
+    @property
+    def columns(self) -> list[str]:
+        return list(CSV_HEADER) + list(self.extra)
+
+    @property
+    def body_velocity(self) -> np.ndarray:
+        """Body velocity xi = (xi_x, xi_y, xi_theta) at O, body frame [m/s, rad/s]."""
+        th = self.q[:, 2]
+        c, s = np.cos(th), np.sin(th)
+        xd, yd = self.qdot[:, 0], self.qdot[:, 1]
+        return np.column_stack([c * xd + s * yd, -s * xd + c * yd, self.qdot[:, 2]])
+
+    def to_csv(self, path: str | Path, *, meta: dict[str, str] | None = None) -> None:
+        """Write the CSV atomically (a failed write leaves no partial file).
+
+        ``meta`` lines are written first as ``# key: value`` comments.
+        """
+        cols = [self.column(c) for c in self.columns]
+        data = np.column_stack([np.asarray(c, dtype=float) for c in cols])
+        path = Path(path)
+        fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".",
+                                   prefix=".tmp-", suffix=".csv")
+        try:
+            with os.fdopen(fd, "w", newline="") as fh:
+                for k, v in (meta or {}).items():
+                    fh.write(f"# {k}: {v}\n")
+                fh.write(",".join(self.columns) + "\n")
+                np.savetxt(fh, data, delimiter=",", fmt="%.12g")
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> Trajectory:
+        """Read a trajectory CSV written by :meth:`to_csv` (or by hand with the same header).
+
+        Only ``t,x,y,theta`` are required; missing shape, velocity or contact columns are
+        filled with NaN (velocities) or zeros (shape) and ``contacts`` with True.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise RollerbladerError(f"trajectory file {str(path)!r}: no such file")
+        with path.open(newline="") as fh:
+            lines = [ln for ln in fh if not ln.startswith("#") and ln.strip()]
+        if not lines:
+            raise RollerbladerError(f"trajectory file {str(path)!r}: empty")
+        header = next(csv.reader([lines[0]]))
+        header = [h.strip() for h in header]
+        for need in ("t", "x", "y", "theta"):
+            if need not in header:
+                raise RollerbladerError(
+                    f"trajectory file {str(path)!r}: no column {need!r} (header: {header})")
+        try:
+            data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
+        except ValueError as exc:
+            raise RollerbladerError(f"trajectory file {str(path)!r}: {exc}") from None
+        if data.shape[1] != len(header):
+            raise RollerbladerError(f"trajectory file {str(path)!r}: rows have "
+                                    f"{data.shape[1]} values, header has {len(header)}")
+        col = {h: data[:, i] for i, h in enumerate(header)}
+        n = data.shape[0]
+        q = np.column_stack([col.get(k, np.zeros(n)) for k in Q_NAMES])
+        qdot = np.column_stack([col.get(k, np.full(n, np.nan)) for k in QDOT_NAMES])
+        contacts = np.column_stack([col.get(k, np.ones(n)) > 0.5 for k in CONTACT_NAMES])
+        extra = {h: col[h] for h in header if h not in CSV_HEADER}
+        return cls(col["t"], q, qdot, contacts, extra)
