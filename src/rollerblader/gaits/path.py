@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -85,6 +86,10 @@ class ShapePath:
 
     def table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The arrays ``(rows, first_row, periods)`` that the compiled evaluator reads."""
+        return self._table
+
+    @cached_property
+    def _table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         rows: list[list[float]] = []
         first = [0]
         for segs in self.segments:
@@ -95,39 +100,16 @@ class ShapePath:
 
     def __call__(self, t: float | np.ndarray) -> ShapeSample:
         """Evaluate r, r' and r'' at time(s) ``t`` [s]; arrays have shape (..., 4)."""
+        from ..model.kernels import shape_eval_many
+
         rows, first, periods = self.table()
         tt = np.asarray(t, dtype=np.float64)
-        flat = tt.reshape(-1)
+        flat = np.ascontiguousarray(tt.reshape(-1))
         out = np.empty((3, flat.size, 4))
-        for i, ti in enumerate(flat):
-            out[:, i, :] = eval_shape(rows, first, periods, ti)
+        shape_eval_many(rows, first, periods, flat, out)
         shape = tt.shape + (4,)
         return ShapeSample(out[0].reshape(shape), out[1].reshape(shape),
                            out[2].reshape(shape))
-
-
-def eval_shape(rows: np.ndarray, first: np.ndarray, periods: np.ndarray,
-               t: float) -> np.ndarray:
-    """r, r', r'' at ``t`` as a (3, 4) array. Plain Python; compiled copy in the kernels."""
-    out = np.zeros((3, 4))
-    for k in range(4):
-        p = periods[k]
-        tt = t - p * math.floor(t / p) if math.isfinite(p) else t
-        lo, hi = first[k], first[k + 1]
-        j = hi - 1
-        for i in range(lo, hi):
-            if tt < rows[i, _END]:
-                j = i
-                break
-        row = rows[j]
-        tau = tt - row[_TAU0]
-        c0, c1, c2, c3 = row[_C0], row[_C1], row[_C2], row[_C3]
-        a, w, ph = row[_AMP], row[_OMEGA], row[_PHASE]
-        s, c = math.sin(w * tau + ph), math.cos(w * tau + ph)
-        out[0, k] = c0 + tau * (c1 + tau * (c2 + tau * c3)) + a * s
-        out[1, k] = c1 + tau * (2 * c2 + 3 * c3 * tau) + a * w * c
-        out[2, k] = 2 * c2 + 6 * c3 * tau - a * w * w * s
-    return out
 
 
 class ContactEvent(NamedTuple):

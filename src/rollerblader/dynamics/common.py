@@ -1,0 +1,150 @@
+"""Pieces both formulations share: contact modes, the fibre bases S_q, and what is
+observed of a state (velocities, generalised momenta, energy, constraint residual)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..model.kernels import body_terms, fibre_both, fibre_left, fibre_right
+
+_jit = njit(cache=True, nogil=True)
+
+# Observation vector layout (one row per output sample).
+OBS_NAMES = ("xdot", "ydot", "thetadot", "p1", "p2", "p3", "energy", "residual")
+N_OBS = len(OBS_NAMES)
+
+
+@_jit
+def mode_blades(mode):
+    """(left down, right down) for a mode index (0 both, 1 left, 2 right, 3 none)."""
+    return mode == 0 or mode == 1, mode == 0 or mode == 2
+
+
+@_jit
+def fibre_dim(mode):
+    """Dimension of S_q: 3 minus the number of blades down."""
+    return 1 if mode == 0 else (2 if mode < 3 else 3)
+
+
+@_jit
+def raw_basis(mode, r, P, Z, dZ):
+    """The model's basis of S_q (see model.symbolic.fibre_basis) into Z (3, 3) and its
+    shape derivative into dZ (3, 3, 4); returns the dimension k (columns used)."""
+    if mode == 0:
+        fibre_both(r, P, Z[:, 0], dZ[:, 0, :])
+        return 1
+    if mode == 1:
+        fibre_left(r, P, Z[:, :2], dZ[:, :2, :])
+        return 2
+    if mode == 2:
+        fibre_right(r, P, Z[:, :2], dZ[:, :2, :])
+        return 2
+    for i in range(3):
+        for j in range(3):
+            Z[i, j] = 1.0 if i == j else 0.0
+            for k in range(4):
+                dZ[i, j, k] = 0.0
+    return 3
+
+
+@_jit
+def normalised_basis(mode, r, rd, P, sgn, Zt, Ztd):
+    """The basis used as the simulator's momentum coordinates, and its time derivative.
+
+    In the two-blade mode the model's basis vanishes where the axle lines coincide; the
+    simulator divides it by its norm (linear parts scaled by 1/b, so the norm is
+    dimensionless) and by a sign ``sgn`` that flips as the path crosses such a
+    configuration, which keeps it continuous along the trajectory. Elsewhere the basis is
+    the model's own. Returns (k, norm) with norm = 1 outside the two-blade mode.
+    """
+    Z = np.empty((3, 3))
+    dZ = np.empty((3, 3, 4))
+    k = raw_basis(mode, r, P, Z, dZ)
+    for j in range(k):
+        for i in range(3):
+            s = 0.0
+            for l in range(4):
+                s += dZ[i, j, l] * rd[l]
+            Ztd[i, j] = s
+            Zt[i, j] = Z[i, j]
+    if mode != 0:
+        return k, 1.0
+    b = P[4]
+    w0 = 1.0 / (b * b)
+    nn = w0 * Z[0, 0] ** 2 + w0 * Z[1, 0] ** 2 + Z[2, 0] ** 2
+    n = math.sqrt(nn)
+    if n == 0.0:
+        return k, 0.0
+    nd = (w0 * Z[0, 0] * Ztd[0, 0] + w0 * Z[1, 0] * Ztd[1, 0] + Z[2, 0] * Ztd[2, 0]) / n
+    for i in range(3):
+        zd = Ztd[i, 0]
+        Zt[i, 0] = sgn * Z[i, 0] / n
+        Ztd[i, 0] = sgn * (zd / n - Z[i, 0] * nd / nn)
+    return k, n
+
+
+@_jit
+def observe(mode, q, rd, xi, P, obs):
+    """Fill ``obs`` (see OBS_NAMES) from the configuration, shape rate and body velocity.
+
+    The momenta are those of the model's basis of S_q (NaN past its dimension), the
+    energy is the kinetic energy [J] and the residual the largest |omega_i qdot| [m/s]
+    over the blades that are down.
+    """
+    r = q[3:7]
+    Mb = np.empty((7, 7))
+    Ab = np.empty((2, 7))
+    body_terms(r, P, Mb, Ab)
+    c, s = math.cos(q[2]), math.sin(q[2])
+    obs[0] = c * xi[0] - s * xi[1]
+    obs[1] = s * xi[0] + c * xi[1]
+    obs[2] = xi[2]
+    v = np.empty(7)
+    v[:3] = xi
+    v[3:] = rd
+    mv = Mb @ v
+    obs[6] = 0.5 * (v @ mv)
+    Z = np.empty((3, 3))
+    dZ = np.empty((3, 3, 4))
+    k = raw_basis(mode, r, P, Z, dZ)
+    for j in range(3):
+        if j < k:
+            obs[3 + j] = Z[0, j] * mv[0] + Z[1, j] * mv[1] + Z[2, j] * mv[2]
+        else:
+            obs[3 + j] = np.nan
+    down1, down2 = mode_blades(mode)
+    res = 0.0
+    for blade in range(2):
+        if (blade == 0 and down1) or (blade == 1 and down2):
+            res = max(res, abs(Ab[blade] @ v))
+    obs[7] = res
+
+
+@_jit
+def body_to_world(theta, xi, out):
+    c, s = math.cos(theta), math.sin(theta)
+    out[0] = c * xi[0] - s * xi[1]
+    out[1] = s * xi[0] + c * xi[1]
+    out[2] = xi[2]
+
+
+def mode_index(contacts: tuple[bool, bool]) -> int:
+    """Mode index for (left down, right down)."""
+    return {(True, True): 0, (True, False): 1, (False, True): 2,
+            (False, False): 3}[(bool(contacts[0]), bool(contacts[1]))]
+
+
+MODE_NAMES = ("both", "left", "right", "none")
+
+
+def kinetic_energy(robot_params: np.ndarray, r: np.ndarray, xi: np.ndarray,
+                   rd: np.ndarray) -> float:
+    """Kinetic energy [J] at shape r with body velocity xi and shape rate rd."""
+    Mb = np.empty((7, 7))
+    Ab = np.empty((2, 7))
+    body_terms(np.asarray(r, float), robot_params, Mb, Ab)
+    v = np.concatenate([xi, rd])
+    return 0.5 * float(v @ Mb @ v)

@@ -1,0 +1,93 @@
+"""Contact transitions (paper Eqs. 16-17, the model's section 5), in both formulations.
+
+* Touchdown (a constraint is added, or a start from given velocities): an impulse acts
+  along the constraints and the shape directions only, so the momentum along every
+  direction of the new S_q is conserved and the prescribed shape rate is taken on.
+* Liftoff (a constraint is removed): velocities are continuous; the new momenta are
+  evaluated from them.
+
+A start from rest is a touchdown from a state at rest. The reduced versions work with the
+fibre bases and momenta; the full versions solve the impulse equations over all seven
+coordinates, M(q) (qdot+ - qdot-) = Omega^T Lambda + (shape impulses), with
+Omega qdot+ = 0, by least squares (so they survive a loss of rank). They share nothing but
+the generated mass matrix and constraint rows.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model.kernels import body_terms, world_terms
+from .common import mode_blades, normalised_basis
+from .reduced import connection
+
+
+def _rot(theta: float) -> np.ndarray:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def body_momentum(r, xi, rd, P) -> np.ndarray:
+    """mu = dl/dxi, the body-frame momentum of the group directions."""
+    Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
+    body_terms(np.asarray(r, float), P, Mb, Ab)
+    return Mb[:3, :3] @ xi + Mb[:3, 3:] @ rd
+
+
+def reduced_momenta(mode: int, r, rd, mu, P, sgn: float) -> np.ndarray:
+    """Momenta (simulator basis) of body momentum ``mu`` in ``mode``: u = Zt^T mu."""
+    Zt, Ztd = np.empty((3, 3)), np.empty((3, 3))
+    k, n = normalised_basis(mode, np.asarray(r, float), np.asarray(rd, float), P, sgn, Zt,
+                            Ztd)
+    return Zt[:, :k].T @ mu
+
+
+def reduced_velocity(mode: int, r, rd, u, P, sgn: float) -> tuple[np.ndarray, float]:
+    """Body velocity from momenta through the connection (Eq. 13); (xi, conditioning)."""
+    Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
+    Zt, Ztd = np.empty((3, 3)), np.empty((3, 3))
+    xi = np.empty(3)
+    uu = np.zeros(3)
+    uu[: len(u)] = u
+    _, cond = connection(mode, np.asarray(r, float), np.asarray(rd, float), uu, P, sgn, Mb,
+                         Ab, Zt, Ztd, xi)
+    return xi, cond
+
+
+def full_impulse(mode: int, q, gd_minus, rd_minus, rd_plus, P) -> np.ndarray:
+    """Group velocity just after a touchdown (or impulsive start) in the full formulation.
+
+    Solves M_gg gd+ - Omega_g^T Lambda = M_gg gd- + M_gr (rd- - rd+),
+    Omega_g gd+ = -Omega_r rd+  (blades down after), in the least-squares sense.
+    """
+    q = np.asarray(q, float)
+    qd = np.zeros(7)
+    M, h = np.empty((7, 7)), np.empty(7)
+    Om, Omd = np.empty((2, 7)), np.empty(2)
+    world_terms(q, qd, P, M, h, Om, Omd)
+    down = [i for i, d in enumerate(mode_blades(mode)) if d]
+    k = len(down)
+    K = np.zeros((3 + k, 3 + k))
+    rhs = np.zeros(3 + k)
+    K[:3, :3] = M[:3, :3]
+    rhs[:3] = M[:3, :3] @ gd_minus + M[:3, 3:] @ (np.asarray(rd_minus) - np.asarray(rd_plus))
+    for row, blade in enumerate(down):
+        K[:3, 3 + row] = -Om[blade, :3]
+        K[3 + row, :3] = Om[blade, :3]
+        rhs[3 + row] = -Om[blade, 3:] @ rd_plus
+    sol = np.linalg.lstsq(K, rhs, rcond=1e-12)[0]
+    return sol[:3]
+
+
+def world_velocity(theta: float, xi) -> np.ndarray:
+    """Group velocity (xdot, ydot, thetadot) from the body velocity."""
+    v = _rot(theta) @ np.asarray(xi[:2])
+    return np.array([v[0], v[1], xi[2]])
+
+
+def body_velocity(theta: float, gd) -> np.ndarray:
+    """Body velocity from the group velocity (xdot, ydot, thetadot)."""
+    v = _rot(-theta) @ np.asarray(gd[:2])
+    return np.array([v[0], v[1], gd[2]])

@@ -1,0 +1,95 @@
+"""Compiled numeric kernels of the model: the generated expressions and the shape path.
+
+The functions of :mod:`rollerblader.model._generated` are compiled here with Numba
+(cached on disk, releasing the GIL), so the dynamics can call them without Python.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import _generated as G
+
+_jit = njit(cache=True, nogil=True, fastmath=False)
+
+body_terms = _jit(G.body_terms)
+fibre_both = _jit(G.fibre_both)
+fibre_left = _jit(G.fibre_left)
+fibre_right = _jit(G.fibre_right)
+world_terms = _jit(G.world_terms)
+blade_points = _jit(G.blade_points)
+
+MODE_INDEX = {"both": 0, "left": 1, "right": 2, "none": 3}
+MODE_DOWN = ((True, True), (True, False), (False, True), (False, False))
+
+
+@_jit
+def shape_eval(rows, first, periods, t, out):
+    """r, r', r'' at ``t`` into ``out`` (3, 4); see gaits.path.Segment."""
+    for k in range(4):
+        p = periods[k]
+        tt = t - p * math.floor(t / p) if math.isfinite(p) else t
+        lo, hi = first[k], first[k + 1]
+        j = hi - 1
+        for i in range(lo, hi):
+            if tt < rows[i, 1]:
+                j = i
+                break
+        tau = tt - rows[j, 2]
+        c0, c1, c2, c3 = rows[j, 3], rows[j, 4], rows[j, 5], rows[j, 6]
+        a, w, ph = rows[j, 7], rows[j, 8], rows[j, 9]
+        s, c = math.sin(w * tau + ph), math.cos(w * tau + ph)
+        out[0, k] = c0 + tau * (c1 + tau * (c2 + tau * c3)) + a * s
+        out[1, k] = c1 + tau * (2.0 * c2 + 3.0 * c3 * tau) + a * w * c
+        out[2, k] = 2.0 * c2 + 6.0 * c3 * tau - a * w * w * s
+
+
+@_jit
+def shape_eval_many(rows, first, periods, t, out):
+    """r, r', r'' at each time of ``t`` (n,) into ``out`` (3, n, 4)."""
+    tmp = np.empty((3, 4))
+    for i in range(t.shape[0]):
+        shape_eval(rows, first, periods, t[i], tmp)
+        out[:, i, :] = tmp
+
+
+@_jit
+def solve_small(A, b, x):
+    """Solve the n x n system A x = b (n <= 6) by Gaussian elimination with partial
+    pivoting, without allocating. A and b are overwritten. Returns the smallest pivot's
+    magnitude relative to the largest entry (0 when singular)."""
+    n = b.shape[0]
+    scale = 0.0
+    for i in range(n):
+        for j in range(n):
+            scale = max(scale, abs(A[i, j]))
+    if scale == 0.0:
+        return 0.0
+    minpiv = np.inf
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[p, k]):
+                p = i
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            b[k], b[p] = b[p], b[k]
+        piv = A[k, k]
+        minpiv = min(minpiv, abs(piv))
+        if piv == 0.0:
+            return 0.0
+        for i in range(k + 1, n):
+            f = A[i, k] / piv
+            for j in range(k, n):
+                A[i, j] -= f * A[k, j]
+            b[i] -= f * b[k]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * x[j]
+        x[i] = s / A[i, i]
+    return minpiv / scale

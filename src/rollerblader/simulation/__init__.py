@@ -1,0 +1,8 @@
+"""The hybrid simulator."""
+
+from .result import ContactChange, SimResult
+from .simulate import FORMULATIONS, SimulationError, SolverOptions, simulate
+from .singular import SingularConfigurationError
+
+__all__ = ["FORMULATIONS", "ContactChange", "SimResult", "SimulationError",
+           "SingularConfigurationError", "SolverOptions", "simulate"]

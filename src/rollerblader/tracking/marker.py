@@ -1,0 +1,523 @@
+"""Find the orange square marker in one frame and measure its centre and edge angle.
+
+Method (one frame)
+------------------
+1. *Candidates*: threshold the frame in HSV (hue, saturation, value ranges of
+   :class:`ColourRange`) and take the connected blobs whose area is between
+   ``min_blob_fraction`` and ``max_blob_fraction`` of the marker's expected area in pixels
+   there (from the calibration's local scale).
+2. *Rectify*: resample a small window around each candidate onto a metric grid of the
+   marker's plane (``oversample`` samples per image pixel), through the calibration and its
+   lens model. Perspective and distortion are undone here, so the marker is an exact
+   square in the patch.
+3. *Membership*: project each patch colour onto the line from the surrounding colour to the
+   marker's colour (both measured in the patch), giving 0 outside and 1 inside, linear in
+   the fraction of a pixel the marker covers. This uses whatever contrast there is, in
+   brightness and in colour, and cancels slow changes of lighting.
+4. *Square fit*: a first angle from the fourth harmonic of the membership gradient
+   directions (a square is symmetric under 90 degrees), then 16 profiles across each edge;
+   the edge position along each profile is the integral of the normalised membership (exact
+   for any symmetric blur), and a least-squares fit of the four edges gives centre, angle
+   and side. Profiles off by more than three robust standard deviations are dropped.
+5. *Checks*: the fitted side against the marker's size, the fraction of the square's
+   interior that is seen (occlusion), the edge residual and the fraction of usable
+   profiles. Two or more candidates that pass make the frame *ambiguous*.
+
+The angle is the edges' direction modulo 90 degrees; :mod:`.tracker` turns it into a
+continuous heading.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._validation import ParameterError, finite
+from ._optional import cv2 as _cv2
+from .calibration import Calibration
+
+QUARTER = 0.5 * math.pi
+
+#: Reasons a frame is left out, as the ``status`` of :class:`FrameDetection`.
+STATUSES = {
+    "ok": "marker found",
+    "not_found": "no orange blob of the marker's size",
+    "ambiguous": "more than one marker-like object",
+    "occluded": "marker partly hidden",
+    "wrong_size": "blob is not the marker's size",
+    "at_border": "marker at the edge of the image",
+    "poor_fit": "blob is not a clean square",
+}
+
+
+def wrap_quarter(a: Any) -> Any:
+    """Angle modulo 90 degrees, into [-pi/4, pi/4) [rad]."""
+    return (np.asarray(a) + 0.25 * math.pi) % QUARTER - 0.25 * math.pi
+
+
+@dataclass(frozen=True)
+class ColourRange:
+    """The marker's colour, as ranges in HSV.
+
+    Parameters
+    ----------
+    hue : (float, float)
+        Hue range [deg, 0-360]. If the first is larger than the second the range wraps
+        through red (0 deg). Orange RGB (255, 120, 0) has hue 28 deg.
+    saturation_min : float
+        Lowest saturation [0-1]. Grey and dark floors have low saturation.
+    value_min : float
+        Lowest value (brightness) [0-1]; keeps dark, noisy pixels out.
+    """
+
+    hue: tuple[float, float] = (10.0, 45.0)
+    saturation_min: float = 0.45
+    value_min: float = 0.2
+
+    def __post_init__(self) -> None:
+        try:
+            lo, hi = self.hue
+        except (TypeError, ValueError):
+            raise ParameterError("colour.hue", self.hue, "a (low, high) pair in degrees") \
+                from None
+        lo = finite("colour.hue[0]", lo, low=0.0, high=360.0)
+        hi = finite("colour.hue[1]", hi, low=0.0, high=360.0)
+        if lo == hi:
+            raise ParameterError("colour.hue", self.hue, "two different hues")
+        object.__setattr__(self, "hue", (lo, hi))
+        object.__setattr__(self, "saturation_min",
+                           finite("colour.saturation_min", self.saturation_min,
+                                  low=0.0, high=1.0))
+        object.__setattr__(self, "value_min",
+                           finite("colour.value_min", self.value_min, low=0.0, high=1.0))
+
+    def cv_bounds(self) -> list[tuple[tuple[int, int, int], tuple[int, int, int]]]:
+        """OpenCV ``inRange`` bounds (hue 0-179, saturation and value 0-255)."""
+        s = int(math.ceil(self.saturation_min * 255))
+        v = int(math.ceil(self.value_min * 255))
+        lo, hi = self.hue[0] / 2.0, self.hue[1] / 2.0
+        if lo < hi:
+            return [((int(math.floor(lo)), s, v), (min(int(math.ceil(hi)), 179), 255, 255))]
+        return [((int(math.floor(lo)), s, v), (179, 255, 255)),
+                ((0, s, v), (int(math.ceil(hi)), 255, 255))]
+
+
+@dataclass(frozen=True)
+class MarkerSpec:
+    """The marker: a square of the given side, centred on the platform centre O, its edges
+    along the body axes.
+
+    Parameters
+    ----------
+    side : float
+        Edge length [m].
+    colour : ColourRange
+        What counts as marker-coloured.
+    """
+
+    side: float = 0.08
+    colour: ColourRange = field(default_factory=ColourRange)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "side", finite("marker.side", self.side, low=0.005,
+                                                high=2.0))
+        if not isinstance(self.colour, ColourRange):
+            raise ParameterError("marker.colour", self.colour, "a ColourRange")
+
+
+@dataclass(frozen=True)
+class DetectorOptions:
+    """Tolerances of the detector.
+
+    Parameters
+    ----------
+    min_visible : float
+        Fraction of the square's interior that must be seen [0-1]; less is *occluded*.
+    side_tolerance : float
+        Allowed relative difference of the fitted side from the marker's side.
+    max_residual : float
+        Largest RMS distance of the edge points from the fitted square [image px].
+    min_profiles : float
+        Fraction of edge profiles that must show the edge [0-1].
+    profiles_per_edge : int
+        Profiles sampled across each edge.
+    oversample : float
+        Samples per image pixel in the rectified patch.
+    min_blob_fraction, max_blob_fraction : float
+        Colour blobs whose area is outside these multiples of the marker's expected area
+        [px] are not candidates.
+    max_candidates : int
+        Blobs fitted per frame (largest first); more marker-sized blobs make the frame
+        ambiguous.
+    """
+
+    min_visible: float = 0.92
+    side_tolerance: float = 0.12
+    max_residual: float = 0.6
+    min_profiles: float = 0.75
+    profiles_per_edge: int = 16
+    oversample: float = 2.0
+    min_blob_fraction: float = 0.2
+    max_blob_fraction: float = 3.0
+    max_candidates: int = 6
+
+    def __post_init__(self) -> None:
+        for name, low, high in (("min_visible", 0.0, 1.0), ("side_tolerance", 0.0, 1.0),
+                                ("max_residual", 0.0, 100.0), ("min_profiles", 0.0, 1.0),
+                                ("oversample", 1.0, 8.0), ("min_blob_fraction", 0.0, 1.0),
+                                ("max_blob_fraction", 1.0, 100.0)):
+            object.__setattr__(self, name, finite(f"detector.{name}", getattr(self, name),
+                                                  low=low, high=high))
+        for name, low in (("profiles_per_edge", 4), ("max_candidates", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise ParameterError(f"detector.{name}", v, f"a whole number >= {low}")
+
+
+@dataclass(frozen=True)
+class MarkerFit:
+    """A measured marker.
+
+    Attributes
+    ----------
+    x, y : float
+        Centre on the floor [m].
+    angle : float
+        Direction of its edges modulo 90 degrees, in [-pi/4, pi/4) [rad].
+    side : float
+        Fitted edge length [m].
+    visible : float
+        Fraction of the interior seen [0-1].
+    residual : float
+        RMS distance of edge points from the square [image px].
+    profiles : float
+        Fraction of edge profiles used [0-1].
+    corners : ndarray, shape (4, 2)
+        The square's corners in the image [px], for drawing.
+    """
+
+    x: float
+    y: float
+    angle: float
+    side: float
+    visible: float
+    residual: float
+    profiles: float
+    corners: np.ndarray = field(repr=False)
+
+
+@dataclass(frozen=True)
+class FrameDetection:
+    """What the detector made of one frame: a fit, or why there is none.
+
+    ``status`` is one of :data:`STATUSES`; ``detail`` says more (numbers) for a person.
+    """
+
+    status: str
+    detail: str = ""
+    fit: MarkerFit | None = None
+    candidates: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def reason(self) -> str:
+        return STATUSES.get(self.status, self.status) + (f" ({self.detail})"
+                                                         if self.detail else "")
+
+
+class MarkerDetector:
+    """Finds the marker in BGR frames (as OpenCV reads them).
+
+    Parameters
+    ----------
+    calibration : Calibration
+        Pixel-to-floor mapping of the camera.
+    marker : MarkerSpec
+        Size and colour of the marker.
+    options : DetectorOptions
+        Tolerances.
+    """
+
+    def __init__(self, calibration: Calibration, marker: MarkerSpec = MarkerSpec(),
+                 options: DetectorOptions = DetectorOptions()):
+        if not isinstance(calibration, Calibration):
+            raise ParameterError("calibration", calibration, "a Calibration")
+        self.calibration = calibration
+        self.marker = marker
+        self.options = options
+        self._bounds = marker.colour.cv_bounds()
+        self._area_range: tuple[float, float] | None = None
+        self._frame_shape: tuple[int, int] | None = None
+
+    # -- public --------------------------------------------------------------------------
+    def detect(self, frame: np.ndarray) -> FrameDetection:
+        """Detect the marker in one BGR frame (uint8, shape (h, w, 3))."""
+        cv2 = _cv2()
+        if frame.ndim != 3 or frame.shape[2] != 3:
+            raise ParameterError("frame", f"array of shape {frame.shape}",
+                                 "a colour image of shape (height, width, 3)")
+        if frame.dtype != np.uint8:
+            frame = np.clip(frame, 0, 255).astype(np.uint8)
+        self._prepare(frame.shape[:2])
+        mask = self.colour_mask(frame)
+        n, _, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        if n <= 1:
+            return FrameDetection("not_found", "no marker-coloured pixels")
+        areas = stats[1:, cv2.CC_STAT_AREA].astype(float)
+        lo, hi = self._area_range  # type: ignore[misc]
+        idx = np.nonzero((areas >= lo) & (areas <= hi))[0]
+        if idx.size == 0:
+            biggest = float(areas.max())
+            return FrameDetection("not_found", f"largest orange blob {biggest:.0f} px, "
+                                  f"expected about {self._expected_area():.0f} px")
+        idx = idx[np.argsort(-areas[idx])]
+        fits: list[MarkerFit] = []
+        failures: list[FrameDetection] = []
+        ppm_ref = None
+        for i in idx[: self.options.max_candidates]:
+            uv = cents[i + 1]
+            floor = self.calibration.image_to_floor(uv)
+            ppm = self.calibration.pixels_per_metre(floor)
+            ppm_ref = ppm
+            expected = (self.marker.side * ppm) ** 2
+            f = self.options
+            if not (f.min_blob_fraction * expected <= areas[i] <= f.max_blob_fraction * expected):
+                failures.append(FrameDetection(
+                    "wrong_size", f"blob of {areas[i]:.0f} px, expected about "
+                                  f"{expected:.0f} px"))
+                continue
+            res = self._fit(frame, floor, ppm)
+            if isinstance(res, MarkerFit):
+                fits.append(res)
+            else:
+                failures.append(res)
+        ncand = len(fits) + len(failures)
+        if len(fits) == 1:
+            return FrameDetection("ok", "", fits[0], candidates=ncand)
+        if len(fits) > 1 or idx.size > self.options.max_candidates:
+            where = ", ".join(f"({ft.x:.3f}, {ft.y:.3f}) m" for ft in fits[:4])
+            return FrameDetection("ambiguous", f"{max(len(fits), idx.size)} candidates"
+                                  + (f" at {where}" if where else ""), candidates=ncand)
+        del ppm_ref
+        # Report the most informative failure: occlusion, then size, border, fit.
+        order = ["occluded", "wrong_size", "at_border", "poor_fit", "not_found"]
+        failures.sort(key=lambda d: order.index(d.status) if d.status in order else 99)
+        best = failures[0]
+        return FrameDetection(best.status, best.detail, None, candidates=ncand)
+
+    def colour_mask(self, frame: np.ndarray) -> np.ndarray:
+        """Binary mask (uint8 0/255) of marker-coloured pixels in a BGR frame."""
+        cv2 = _cv2()
+        hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+        mask = None
+        for lo, hi in self._bounds:
+            m = cv2.inRange(hsv, lo, hi)
+            mask = m if mask is None else cv2.bitwise_or(mask, m)
+        return mask
+
+    # -- internals -----------------------------------------------------------------------
+    def _expected_area(self) -> float:
+        ppm = self.calibration.pixels_per_metre(self._centre_floor)
+        return (self.marker.side * ppm) ** 2
+
+    def _prepare(self, shape: tuple[int, int]) -> None:
+        if self._frame_shape == shape:
+            return
+        h, w = shape
+        size = self.calibration.image_size
+        if size is not None and size != (w, h):
+            raise ParameterError("frame size", f"{w}x{h}",
+                                 f"{size[0]}x{size[1]} (the calibration's image size)")
+        pts = np.array([[0, 0], [w - 1, 0], [w - 1, h - 1], [0, h - 1],
+                        [0.5 * (w - 1), 0.5 * (h - 1)]], dtype=float)
+        floor = self.calibration.image_to_floor(pts)
+        scales = [self.calibration.pixels_per_metre(p) for p in floor]
+        self._centre_floor = floor[-1]
+        side = self.marker.side
+        lo = self.options.min_blob_fraction * (side * min(scales)) ** 2
+        hi = self.options.max_blob_fraction * (side * max(scales)) ** 2
+        if side * max(scales) < 6.0:
+            raise ParameterError(
+                "marker.side", side,
+                f"a marker at least 6 px across in the image (it is "
+                f"{side * max(scales):.1f} px at {max(scales):.0f} px/m); use a bigger "
+                "marker or a closer camera")
+        self._area_range = (max(lo, 4.0), hi)
+        self._frame_shape = shape
+
+    def _fit(self, frame: np.ndarray, c0: np.ndarray, ppm: float) -> MarkerFit | FrameDetection:
+        cv2 = _cv2()
+        opt = self.options
+        side = self.marker.side
+        os_ = opt.oversample
+        delta = 1.0 / (ppm * os_)                   # patch pixel [m]
+        half_w = 0.85 * side + 4.0 / ppm           # patch half-width [m]
+        n = 2 * int(math.ceil(half_w / delta)) + 1
+        mid = 0.5 * (n - 1)
+        o = (np.arange(n) - mid) * delta
+        grid = np.empty((n, n, 2))
+        grid[..., 0] = c0[0] + o[None, :]
+        grid[..., 1] = c0[1] + o[:, None]
+        uv = self.calibration.floor_to_image(grid)
+        h_img, w_img = frame.shape[:2]
+        umin, vmin = np.floor(uv.reshape(-1, 2).min(axis=0)).astype(int)
+        umax, vmax = np.ceil(uv.reshape(-1, 2).max(axis=0)).astype(int)
+        if umin < 0 or vmin < 0 or umax > w_img - 1 or vmax > h_img - 1:
+            return FrameDetection("at_border", f"near pixel ({uv[int(mid), int(mid), 0]:.0f}, "
+                                               f"{uv[int(mid), int(mid), 1]:.0f})")
+        crop = frame[vmin:vmax + 1, umin:umax + 1].astype(np.float32)
+        mapx = (uv[..., 0] - umin).astype(np.float32)
+        mapy = (uv[..., 1] - vmin).astype(np.float32)
+        patch = cv2.remap(crop, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+        # Membership: 0 at the surrounding colour, 1 at the marker's colour.
+        rr = np.hypot(*np.meshgrid(o, o))
+        inner = patch[rr < 0.3 * side]
+        outer = patch[rr > 0.8 * side]
+        c_in = np.median(inner, axis=0)
+        c_out = np.median(outer, axis=0)
+        d = c_in - c_out
+        dd = float(d @ d)
+        if dd < 20.0**2:
+            return FrameDetection("poor_fit", f"marker barely differs from its surroundings "
+                                              f"(colour distance {math.sqrt(dd):.0f})")
+        s = ((patch - c_out) @ (d / dd)).astype(np.float32)
+
+        # Initial estimate: centroid, angle from the 4th harmonic of gradient directions.
+        w = np.clip(s, 0.0, 1.0) * (rr < 0.75 * side + 3.0 / ppm)
+        wsum = float(w.sum())
+        if wsum <= 0:
+            return FrameDetection("poor_fit", "empty membership")
+        idx = np.arange(n, dtype=float)
+        cx = float((w.sum(axis=0) @ idx) / wsum)
+        cy = float((w.sum(axis=1) @ idx) / wsum)
+        gx = s[1:-1, 2:] - s[1:-1, :-2]
+        gy = s[2:, 1:-1] - s[:-2, 1:-1]
+        z = np.sum((gx + 1j * gy) ** 4 / (gx * gx + gy * gy + 1e-12))
+        alpha = float(np.angle(z)) / 4.0
+        h = 0.5 * side / delta                       # half side [patch px]
+
+        m = opt.profiles_per_edge
+        for it in range(4):
+            res = _edge_fit(s, cx, cy, alpha, h, m, os_)
+            if res is None:
+                return FrameDetection("poor_fit", "no edges found")
+            dcx, dcy, dalpha, h_new, rms, used, visible_edges = res
+            cx, cy, alpha, h = cx + dcx, cy + dcy, alpha + dalpha, h_new
+            if it >= 1 and abs(dcx) + abs(dcy) < 0.01 and abs(dalpha) < 1e-4:
+                break
+        if not (0.25 * side / delta < h < 1.0 * side / delta) or not math.isfinite(h):
+            return FrameDetection("poor_fit", "square fit did not converge")
+        side_fit = 2.0 * h * delta
+        # Visible fraction: interior (1.5 px in from the edges) with membership > 0.5.
+        ca, sa = math.cos(alpha), math.sin(alpha)
+        jj, ii = np.meshgrid(idx - cx, idx - cy)
+        a_loc = ca * jj + sa * ii
+        b_loc = -sa * jj + ca * ii
+        inset = h - 1.5 * os_
+        interior = (np.abs(a_loc) < inset) & (np.abs(b_loc) < inset)
+        n_int = int(interior.sum())
+        visible = float(np.count_nonzero(s[interior] > 0.5)) / n_int if n_int else 0.0
+        if visible < opt.min_visible or used < opt.min_profiles:
+            return FrameDetection("occluded", f"{100 * visible:.0f}% of the square seen, "
+                                              f"{100 * used:.0f}% of its edges")
+        if abs(side_fit / side - 1.0) > opt.side_tolerance:
+            return FrameDetection("wrong_size", f"square of side {100 * side_fit:.1f} cm, "
+                                                f"the marker has {100 * side:.1f} cm")
+        rms_px = rms / os_
+        if rms_px > opt.max_residual:
+            return FrameDetection("poor_fit", f"edges {rms_px:.2f} px RMS from a square")
+        x = c0[0] + (cx - mid) * delta
+        y = c0[1] + (cy - mid) * delta
+        angle = float(wrap_quarter(alpha))
+        hs = 0.5 * side_fit
+        R = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+        corners = np.array([x, y]) + (R @ np.array([[hs, hs, -hs, -hs],
+                                                    [hs, -hs, -hs, hs]])).T
+        return MarkerFit(x=float(x), y=float(y), angle=angle, side=side_fit, visible=visible,
+                         residual=rms_px, profiles=used,
+                         corners=self.calibration.floor_to_image(corners))
+
+
+def _bilinear(img: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Bilinear samples of a 2-D array at (column x, row y), clamped at the border."""
+    hh, ww = img.shape
+    x = np.clip(x, 0.0, ww - 1.000001)
+    y = np.clip(y, 0.0, hh - 1.000001)
+    x0 = x.astype(np.intp)
+    y0 = y.astype(np.intp)
+    fx = x - x0
+    fy = y - y0
+    a = img[y0, x0]
+    b = img[y0, x0 + 1]
+    c = img[y0 + 1, x0]
+    d = img[y0 + 1, x0 + 1]
+    return (a * (1 - fx) + b * fx) * (1 - fy) + (c * (1 - fx) + d * fx) * fy
+
+
+def _edge_fit(s: np.ndarray, cx: float, cy: float, alpha: float, h: float, m: int,
+              os_: float) -> tuple | None:
+    """One Gauss-Newton step of the four-edge square fit in the membership patch.
+
+    Returns (dcx, dcy, dalpha, h, rms, fraction of profiles used, per-edge use), with
+    lengths in patch pixels.
+    """
+    win = 3.0 * os_                                   # integration half-window
+    reach = max(win + 2.0 * os_, 0.55 * h)            # profile half-length
+    reach = min(reach, 0.9 * h)
+    step = 0.25 * os_
+    r = np.arange(-reach, reach + 0.5 * step, step)   # radial offsets from the edge guess
+    t = np.linspace(-0.6 * h, 0.6 * h, m)             # tangential positions
+    ang = alpha + QUARTER * np.arange(4)
+    nx, ny = np.cos(ang), np.sin(ang)                 # outward normals
+    # sample positions: (edge, profile, radial)
+    px = cx + (h + r)[None, None, :] * nx[:, None, None] - t[None, :, None] * ny[:, None, None]
+    py = cy + (h + r)[None, None, :] * ny[:, None, None] + t[None, :, None] * nx[:, None, None]
+    prof = _bilinear(s, px, py)                       # (4, m, len(r))
+    in_zone = r < -win
+    out_zone = r > win
+    if not in_zone.any() or not out_zone.any():
+        return None
+    s_in = np.median(prof[:, :, in_zone], axis=(1, 2))    # per edge plateaus
+    s_out = np.median(prof[:, :, out_zone], axis=(1, 2))
+    contrast = prof[:, :, in_zone].mean(axis=2) - prof[:, :, out_zone].mean(axis=2)
+    good = contrast > 0.5
+    span = (s_in - s_out)[:, None, None]
+    span = np.where(np.abs(span) < 1e-6, 1e-6, span)
+    f = (prof - s_out[:, None, None]) / span
+    zone = np.abs(r) <= win
+    fz = f[:, :, zone]
+    rz = r[zone]
+    # edge offset = -win + integral over the window (trapezoid) of f
+    integral = step * (fz.sum(axis=2) - 0.5 * (fz[:, :, 0] + fz[:, :, -1]))
+    r_edge = (rz[0] + integral)                        # offset from h along the normal
+    meas = h + r_edge                                  # distance of the edge from (cx, cy)
+    A = np.stack([np.broadcast_to(nx[:, None], (4, m)), np.broadcast_to(ny[:, None], (4, m)),
+                  -np.broadcast_to(t[None, :], (4, m)), np.ones((4, m))], axis=-1)
+    A = A.reshape(-1, 4)
+    b = meas.reshape(-1)
+    use = good.reshape(-1) & np.isfinite(b)
+    edge_ok = good.sum(axis=1) >= 3
+    if use.sum() < 8 or edge_ok.sum() < 3 or not (edge_ok[0] or edge_ok[2]) \
+            or not (edge_ok[1] or edge_ok[3]):
+        return None
+    sol = None
+    for _ in range(3):
+        sol, *_ = np.linalg.lstsq(A[use], b[use], rcond=None)
+        res = b - A @ sol
+        mad = 1.4826 * np.median(np.abs(res[use] - np.median(res[use])))
+        lim = max(3.0 * mad, 0.25 * os_)
+        new = use & (np.abs(res) <= lim)
+        if new.sum() < 8 or np.array_equal(new, use):
+            break
+        use = new
+    res = b - A @ sol
+    rms = float(np.sqrt(np.mean(res[use] ** 2)))
+    return (float(sol[0]), float(sol[1]), float(sol[2]), float(sol[3]), rms,
+            float(use.mean()), good.mean(axis=1))
