@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import ParameterError, RollerbladerError, read_toml  # noqa: F401
+from .._validation import ParameterError, RollerbladerError
 from ._io import atomic_write
 from .calibration import Calibration
 from .minissc import BITS_PER_BYTE, SYNC, check_baud
@@ -76,7 +76,7 @@ class MiniSSCParser:
             if b == SYNC:
                 if self._state != 0:
                     self.broken += 1
-                    self.bad_bytes += self._state - 1 + 1  # the partial packet's bytes
+                    self.bad_bytes += self._state  # the partial packet's bytes
                 self._state = 1
             elif self._state == 0:
                 self.bad_bytes += 1
@@ -271,10 +271,11 @@ class Emulator:
     def close(self) -> None:
         """Stop serving and close every socket and terminal."""
         self._stop.set()
-        if self._server is not None:
-            self._server.close()
         for th in self._threads:
             th.join(timeout=2.0)
+        if self._server is not None:
+            self._server.close()
+            self._server = None
         for fd in self._fds:
             try:
                 os.close(fd)

@@ -104,7 +104,7 @@ class LegGeometry:
         [rad]; servo 3's zero is given as the shank angle beta3 it produces.
 
     The defaults (see ``docs/hardware.md``) reach d = 0.27 .. 0.42 m with the blade on the
-    ground and lift it 0.03 m for RETURN over that whole range, and are proportioned so
+    ground and lift it 0.05 m for RETURN over that whole range, and are proportioned so
     that the reference gaits stay within the HS-805BB's rated speed: servo 3 turns twice
     as fast as the shank (the 2:1 gear), so the shank is the longer link and works near
     horizontal, leaving most of the reach change to the thigh.
@@ -158,16 +158,17 @@ class LegGeometry:
         return self.bracket_drop + self.wheel_radius
 
     def reach_range(self, height: float = 0.0) -> tuple[float, float]:
-        """Smallest and largest reach d [m] at blade height ``height`` [m], within the
-        link lengths and the knee limits (joint 2's limits not applied)."""
-        z = height + self.ankle_height - self.hip_height
-        out = []
-        for a3 in self.alpha3_limits:  # hip-ankle distance is monotonic in |alpha3|
-            dist = math.sqrt(self.thigh**2 + self.shank**2
-                             + 2 * self.thigh * self.shank * math.cos(a3))
-            out.append(math.sqrt(max(dist**2 - z**2, 0.0)) + self.hip_offset
-                       + self.bracket_length)
-        return min(out), max(out)
+        """Smallest and largest reach d [m] at blade height ``height`` [m] within the
+        links and the limits of joints 2 and 3 (to 0.1 mm; NaN if none)."""
+        d = np.arange(0.0, self.hip_offset + self.bracket_length + self.thigh + self.shank
+                      + 1e-3, 1e-4)
+        j = self.inverse(np.zeros_like(d), d, np.full_like(d, height))
+        with np.errstate(invalid="ignore"):
+            ok = ((j[:, 1] >= self.alpha2_limits[0]) & (j[:, 1] <= self.alpha2_limits[1])
+                  & (j[:, 2] >= self.alpha3_limits[0]) & (j[:, 2] <= self.alpha3_limits[1]))
+        if not ok.any():
+            return math.nan, math.nan
+        return float(d[ok].min()), float(d[ok].max())
 
     # -- kinematics ---------------------------------------------------------------------
     def inverse(self, gamma: Any, d: Any, height: Any) -> np.ndarray:
@@ -214,11 +215,12 @@ class LegGeometry:
 
     def points(self, joints: Any) -> dict[str, np.ndarray]:
         """The leg's joints in its vertical plane as (..., 2) arrays (reach, height) [m]:
-        ``pivot``, ``hip``, ``knee``, ``ankle``, ``axle``, ``contact``."""
+        ``pivot`` (joint 1's axis at hip height), ``hip``, ``knee``, ``ankle``, ``axle``,
+        ``contact``."""
         j = np.asarray(joints, dtype=float)
         a2, b3 = j[..., 1], j[..., 1] + j[..., 2]
         shape = a2.shape
-        pivot = np.zeros(shape + (2,))
+        pivot = np.stack([np.zeros(shape), np.full(shape, self.hip_height)], -1)
         hip = np.stack([np.full(shape, self.hip_offset), np.full(shape, self.hip_height)], -1)
         knee = hip + self.thigh * np.stack([np.cos(a2), np.sin(a2)], -1)
         ankle = knee + self.shank * np.stack([np.cos(b3), np.sin(b3)], -1)

@@ -59,7 +59,7 @@ def frame(channels: Sequence[int], positions: Sequence[int]) -> bytes:
     if len(channels) != len(positions):
         raise ParameterError("positions", list(positions),
                              f"{len(channels)} positions, one per channel")
-    return b"".join(packet(int(c), int(p)) for c, p in zip(channels, positions))
+    return b"".join(packet(c, p) for c, p in zip(channels, positions, strict=True))
 
 
 def check_baud(baud: int) -> int:
@@ -108,7 +108,7 @@ def check_link(baud: int, rate: float, servos: int = 6) -> float:
     ft = frame_time(baud, servos)
     use = ft * rate
     if use > MAX_UTILISATION + 1e-12:
-        limit = math.floor(max_rate(baud, servos) * 10) / 10
+        limit = math.floor(max_rate(baud, servos) * 10 + 1e-9) / 10
         raise ParameterError(
             "rate", rate,
             f"at most {limit:g} Hz at {baud} baud: a frame of {servos} servos is "

@@ -19,20 +19,22 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .._validation import ParameterError, finite
+from .._validation import ParameterError, RollerbladerError, finite
 from ..gaits import Gait
 from ._io import atomic_write
 from .calibration import Calibration
 from .legs import LEGS, SERVO_NAMES, LegGeometry, read_leg_file
 from .lift import LiftProfile, blade_heights
+from .minissc import check_link
 from .poses import SAFE_POSE, Pose, get_pose, poses_from_dict
 from .servos import HS805BB, ServoModel, SpeedError, SpeedReport, speed_report
+from .streamer import Link, Stop, Streamer, StreamResult
 
 DENSE_RATE = 1000.0      # samples per second of gait time for the speed and reach checks
 MAX_DENSE = 200_000      # cap on those samples (long runs: frames are checked as well)
@@ -489,7 +491,7 @@ class Plan:
                      "abort ramp")
             _, servo = r.frames(rig.leg, self.rate)
             return rig.calibration.to_counts(servo, when="abort ramp")
-        except Exception:  # noqa: BLE001 - fall back to the always-valid straight line
+        except RollerbladerError:  # fall back to the always-valid straight line
             return servo_line(self.counts[k], self.counts[-1], rig.calibration,
                               opt.safe_speed, self.rate)
 
@@ -597,3 +599,28 @@ def pose_servo(rig: Rig, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray
     servo = rig.leg.servo_from_joints(joints).reshape(6)
     counts = rig.calibration.to_counts(servo[None], when=f"pose {pose.name!r}")[0]
     return joints, servo, counts
+
+
+def stream_plan(plan: Plan, link: Link, stop: Stop | None = None,
+                clock: Callable[[], float] | None = None,
+                sleep: Callable[[float], object] | None = None,
+                on_frame: Callable[[int, int], None] | None = None) -> StreamResult:
+    """Stream a plan's frames on ``link`` at its rate; on a stop request, ramp from the
+    last pose sent to the safe pose (:meth:`Plan.ramp_to_safe`). The link is closed at
+    the end in every case; a dropped link is in :attr:`StreamResult.error`.
+
+    Raises
+    ------
+    ParameterError
+        If the link has a baud rate (a :class:`SerialLink`) too slow for the plan's rate;
+        the link is closed untouched.
+    """
+    baud = getattr(link, "baud", None)
+    if baud is not None:
+        try:
+            check_link(baud, plan.rate, len(plan.channels))
+        except ParameterError:
+            link.close(flush=False)
+            raise
+    streamer = Streamer(link, plan.channels, plan.rate, stop, clock, sleep, on_frame)
+    return streamer.run(plan.counts, plan.ramp_to_safe)

@@ -246,7 +246,6 @@ class Streamer:
                 send_times.append(now)
                 deadlines.append(deadline)
                 self.link.write(frames_bytes[qi])
-                self.link.poll()
                 src = -1 if aborting else qi
                 sources.append(src)
                 res.sent += 1
@@ -257,6 +256,7 @@ class Streamer:
                     last_plan = qi
                 qi += 1
                 slot += 1
+                self.link.poll()
                 if self.on_frame is not None:
                     self.on_frame(res.sent, src)
         except LinkError as exc:

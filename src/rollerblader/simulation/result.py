@@ -216,10 +216,10 @@ class SimResult:
 
     # -- files -----------------------------------------------------------------------------
     def save_csv(self, path: str | Path) -> None:
-        """Write the samples (header ``t,x,y,theta,gamma1,...``) atomically."""
-        self.trajectory.to_csv(path, meta={"gait": self.gait.name,
-                                           "formulation": self.formulation,
-                                           "robot": json.dumps(self.robot.to_dict())})
+        """Write the samples atomically; the first line is the header
+        ``t,x,y,theta,gamma1,d1,gamma2,d2,xdot,ydot,thetadot,...`` (what was simulated is
+        in the JSON summary)."""
+        self.trajectory.to_csv(path)
 
     def save_json(self, path: str | Path) -> None:
         """Write :meth:`summary` as JSON atomically."""

@@ -390,7 +390,10 @@ class Calibration:
 
     def describe(self) -> str:
         """One line for logs and file headers."""
-        parts = [self.kind]
+        label = {"scale": "straight-down camera (scale and origin)",
+                 "points": "homography fitted to floor points",
+                 "camera": "pinhole camera model", "homography": "homography"}[self.kind]
+        parts = [label]
         parts.append(f"{self.pixels_per_metre(self._centre_floor()):.1f} px/m at the image "
                      f"centre" if self.image_size else
                      f"{self.pixels_per_metre():.1f} px/m at the floor origin")
@@ -552,3 +555,48 @@ def _refine(H: np.ndarray, floor: np.ndarray, image: np.ndarray) -> np.ndarray:
 
     sol = least_squares(resid, H.ravel()[:8], method="lm", xtol=1e-12, ftol=1e-12)
     return np.append(sol.x, 1.0).reshape(3, 3) if sol.success else H
+
+
+def draw_calibration(image: np.ndarray, calibration: Calibration, *, spacing: float = 0.25,
+                     extent: float | None = None) -> np.ndarray:
+    """A copy of a BGR image with the calibration's floor grid drawn on it, to check it.
+
+    Grid lines every ``spacing`` [m], the floor's x axis red and y axis green (from the
+    origin, 1 m long), and the calibration's own points if it has them: circles where they
+    were seen, crosses where the calibration puts them.
+    """
+    from ._optional import cv2 as _cv2
+    cv2 = _cv2()
+    spacing = finite("spacing", spacing, low=0.0, low_open=True)
+    out = image.copy()
+    h, w = out.shape[:2]
+    corners = calibration.image_to_floor(np.array([[0, 0], [w - 1, 0], [w - 1, h - 1],
+                                                   [0, h - 1]], float))
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    if extent is not None:
+        lo, hi = np.maximum(lo, -extent), np.minimum(hi, extent)
+    if not np.all(np.isfinite([*lo, *hi])) or np.any((hi - lo) / spacing > 400):
+        raise RollerbladerError("draw_calibration: the grid would have too many lines; use "
+                                "a larger spacing")
+
+    def line(a: np.ndarray, b: np.ndarray, colour: tuple[int, int, int], width: int) -> None:
+        pts = calibration.floor_to_image(a + np.linspace(0, 1, 40)[:, None] * (b - a))
+        ok = np.all(np.isfinite(pts), axis=1) & (np.abs(pts).max(axis=1) < 1e5)
+        if ok.sum() >= 2:
+            cv2.polylines(out, [np.round(pts[ok] * 16).astype(np.int32).reshape(-1, 1, 2)],
+                          False, colour, width, cv2.LINE_AA, 4)
+
+    for x in np.arange(math.floor(lo[0] / spacing) * spacing, hi[0] + spacing, spacing):
+        line(np.array([x, lo[1]]), np.array([x, hi[1]]), (200, 200, 200), 1)
+    for y in np.arange(math.floor(lo[1] / spacing) * spacing, hi[1] + spacing, spacing):
+        line(np.array([lo[0], y]), np.array([hi[0], y]), (200, 200, 200), 1)
+    line(np.zeros(2), np.array([1.0, 0.0]), (0, 0, 255), 2)
+    line(np.zeros(2), np.array([0.0, 1.0]), (0, 200, 0), 2)
+    if calibration.floor_points is not None and calibration.image_points is not None:
+        pred = calibration.floor_to_image(calibration.floor_points)
+        for (u, v), (pu, pv) in zip(calibration.image_points, pred, strict=True):
+            cv2.circle(out, (int(round(u * 16)), int(round(v * 16))), 6 * 16, (0, 255, 255),
+                       1, cv2.LINE_AA, 4)
+            cv2.drawMarker(out, (int(round(pu)), int(round(pv))), (255, 0, 255),
+                           cv2.MARKER_CROSS, 10, 1, cv2.LINE_AA)
+    return out

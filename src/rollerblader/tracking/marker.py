@@ -254,6 +254,7 @@ class MarkerDetector:
         self._bounds = marker.colour.cv_bounds()
         self._area_range: tuple[float, float] | None = None
         self._frame_shape: tuple[int, int] | None = None
+        self._grids: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     # -- public --------------------------------------------------------------------------
     def detect(self, frame: np.ndarray) -> FrameDetection:
@@ -266,25 +267,26 @@ class MarkerDetector:
             frame = np.clip(frame, 0, 255).astype(np.uint8)
         self._prepare(frame.shape[:2])
         mask = self.colour_mask(frame)
-        n, _, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
-        if n <= 1:
+        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        if not contours:
             return FrameDetection("not_found", "no marker-coloured pixels")
-        areas = stats[1:, cv2.CC_STAT_AREA].astype(float)
+        moments = [cv2.moments(c) for c in contours]
+        areas = np.array([m["m00"] for m in moments])
         lo, hi = self._area_range  # type: ignore[misc]
         idx = np.nonzero((areas >= lo) & (areas <= hi))[0]
         if idx.size == 0:
             biggest = float(areas.max())
             return FrameDetection("not_found", f"largest orange blob {biggest:.0f} px, "
                                   f"expected about {self._expected_area():.0f} px")
+        cents = np.array([[m["m10"] / m["m00"], m["m01"] / m["m00"]] if m["m00"] > 0
+                          else [np.nan, np.nan] for m in moments])
         idx = idx[np.argsort(-areas[idx])]
         fits: list[MarkerFit] = []
         failures: list[FrameDetection] = []
-        ppm_ref = None
         for i in idx[: self.options.max_candidates]:
-            uv = cents[i + 1]
+            uv = cents[i]
             floor = self.calibration.image_to_floor(uv)
             ppm = self.calibration.pixels_per_metre(floor)
-            ppm_ref = ppm
             expected = (self.marker.side * ppm) ** 2
             f = self.options
             if not (f.min_blob_fraction * expected <= areas[i] <= f.max_blob_fraction * expected):
@@ -304,7 +306,6 @@ class MarkerDetector:
             where = ", ".join(f"({ft.x:.3f}, {ft.y:.3f}) m" for ft in fits[:4])
             return FrameDetection("ambiguous", f"{max(len(fits), idx.size)} candidates"
                                   + (f" at {where}" if where else ""), candidates=ncand)
-        del ppm_ref
         # Report the most informative failure: occlusion, then size, border, fit.
         order = ["occluded", "wrong_size", "at_border", "poor_fit", "not_found"]
         failures.sort(key=lambda d: order.index(d.status) if d.status in order else 99)
@@ -351,78 +352,117 @@ class MarkerDetector:
         self._area_range = (max(lo, 4.0), hi)
         self._frame_shape = shape
 
-    def _fit(self, frame: np.ndarray, c0: np.ndarray, ppm: float) -> MarkerFit | FrameDetection:
+    def _grid(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cached (column offset, row offset, radius) from the centre of an n x n patch."""
+        g = self._grids.get(n)
+        if g is None:
+            o = np.arange(n, dtype=np.float32) - 0.5 * (n - 1)
+            jj, ii = np.meshgrid(o, o)
+            g = (jj, ii, np.hypot(jj, ii))
+            self._grids[n] = g
+        return g
+
+    def _rectify(self, frame: np.ndarray, c0: np.ndarray, delta: float, n: int
+                 ) -> np.ndarray | None:
+        """Resample the marker's plane around floor point c0 onto an n x n grid of spacing
+        delta [m] (column j -> x, row i -> y). None if it leaves the image."""
         cv2 = _cv2()
+        cal = self.calibration
+        mid = 0.5 * (n - 1)
+        h_img, w_img = frame.shape[:2]
+        if not cal.has_distortion:
+            # patch (j, i) -> floor -> image is one homography: warp directly
+            T = np.array([[delta, 0.0, c0[0] - mid * delta],
+                          [0.0, delta, c0[1] - mid * delta], [0.0, 0.0, 1.0]])
+            M = cal.homography @ T
+            corners = np.array([[0, 0], [n - 1, 0], [n - 1, n - 1], [0, n - 1]], float)
+            w = corners @ M[2, :2] + M[2, 2]
+            uv = (corners @ M[:2, :2].T + M[:2, 2]) / w[:, None]
+            umin, vmin = np.floor(uv.min(axis=0)).astype(int)
+            umax, vmax = np.ceil(uv.max(axis=0)).astype(int)
+            if umin < 0 or vmin < 0 or umax > w_img - 1 or vmax > h_img - 1:
+                return None
+            crop = frame[vmin:vmax + 1, umin:umax + 1].astype(np.float32)
+            S = np.array([[1.0, 0.0, -umin], [0.0, 1.0, -vmin], [0.0, 0.0, 1.0]])
+            return cv2.warpPerspective(crop, S @ M, (n, n),
+                                       flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                                       borderMode=cv2.BORDER_REPLICATE)
+        jj, ii, _ = self._grid(n)
+        grid = np.empty((n, n, 2))
+        grid[..., 0] = c0[0] + jj * delta
+        grid[..., 1] = c0[1] + ii * delta
+        uv = cal.floor_to_image(grid)
+        flat = uv.reshape(-1, 2)
+        umin, vmin = np.floor(flat.min(axis=0)).astype(int)
+        umax, vmax = np.ceil(flat.max(axis=0)).astype(int)
+        if umin < 0 or vmin < 0 or umax > w_img - 1 or vmax > h_img - 1:
+            return None
+        crop = frame[vmin:vmax + 1, umin:umax + 1].astype(np.float32)
+        mapx = (uv[..., 0] - umin).astype(np.float32)
+        mapy = (uv[..., 1] - vmin).astype(np.float32)
+        return cv2.remap(crop, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+    def _fit(self, frame: np.ndarray, c0: np.ndarray, ppm: float) -> MarkerFit | FrameDetection:
         opt = self.options
         side = self.marker.side
         os_ = opt.oversample
         delta = 1.0 / (ppm * os_)                   # patch pixel [m]
-        half_w = 0.85 * side + 4.0 / ppm           # patch half-width [m]
+        half_w = 0.85 * side + 4.0 / ppm            # patch half-width [m]
         n = 2 * int(math.ceil(half_w / delta)) + 1
         mid = 0.5 * (n - 1)
-        o = (np.arange(n) - mid) * delta
-        grid = np.empty((n, n, 2))
-        grid[..., 0] = c0[0] + o[None, :]
-        grid[..., 1] = c0[1] + o[:, None]
-        uv = self.calibration.floor_to_image(grid)
-        h_img, w_img = frame.shape[:2]
-        umin, vmin = np.floor(uv.reshape(-1, 2).min(axis=0)).astype(int)
-        umax, vmax = np.ceil(uv.reshape(-1, 2).max(axis=0)).astype(int)
-        if umin < 0 or vmin < 0 or umax > w_img - 1 or vmax > h_img - 1:
-            return FrameDetection("at_border", f"near pixel ({uv[int(mid), int(mid), 0]:.0f}, "
-                                               f"{uv[int(mid), int(mid), 1]:.0f})")
-        crop = frame[vmin:vmax + 1, umin:umax + 1].astype(np.float32)
-        mapx = (uv[..., 0] - umin).astype(np.float32)
-        mapy = (uv[..., 1] - vmin).astype(np.float32)
-        patch = cv2.remap(crop, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        patch = self._rectify(frame, c0, delta, n)
+        if patch is None:
+            uv = self.calibration.floor_to_image(c0)
+            return FrameDetection("at_border", f"near pixel ({uv[0]:.0f}, {uv[1]:.0f})")
+        jj, ii, rr = self._grid(n)
+        side_p = side / delta                       # marker side [patch px]
 
         # Membership: 0 at the surrounding colour, 1 at the marker's colour.
-        rr = np.hypot(*np.meshgrid(o, o))
-        inner = patch[rr < 0.3 * side]
-        outer = patch[rr > 0.8 * side]
-        c_in = np.median(inner, axis=0)
-        c_out = np.median(outer, axis=0)
+        c_in = patch[rr < 0.3 * side_p].mean(axis=0)
+        c_out = np.median(patch[rr > 0.8 * side_p][::2], axis=0)
         d = c_in - c_out
         dd = float(d @ d)
         if dd < 20.0**2:
             return FrameDetection("poor_fit", f"marker barely differs from its surroundings "
                                               f"(colour distance {math.sqrt(dd):.0f})")
-        s = ((patch - c_out) @ (d / dd)).astype(np.float32)
+        s = (patch - c_out.astype(np.float32)) @ (d / dd).astype(np.float32)
 
         # Initial estimate: centroid, angle from the 4th harmonic of gradient directions.
-        w = np.clip(s, 0.0, 1.0) * (rr < 0.75 * side + 3.0 / ppm)
+        w = np.clip(s, 0.0, 1.0)
+        w[rr > 0.75 * side_p + 3.0 * os_] = 0.0
         wsum = float(w.sum())
         if wsum <= 0:
             return FrameDetection("poor_fit", "empty membership")
-        idx = np.arange(n, dtype=float)
-        cx = float((w.sum(axis=0) @ idx) / wsum)
-        cy = float((w.sum(axis=1) @ idx) / wsum)
+        cx = mid + float((w * jj).sum()) / wsum
+        cy = mid + float((w * ii).sum()) / wsum
         gx = s[1:-1, 2:] - s[1:-1, :-2]
         gy = s[2:, 1:-1] - s[:-2, 1:-1]
-        z = np.sum((gx + 1j * gy) ** 4 / (gx * gx + gy * gy + 1e-12))
+        g2 = gx * gx + gy * gy
+        z2 = (gx * gx - gy * gy) + 2j * (gx * gy)    # |g|^2 e^{2i phi}
+        z = np.sum(z2 * z2 / (g2 + 1e-12))          # sum of |g|^2 e^{4i phi}
         alpha = float(np.angle(z)) / 4.0
-        h = 0.5 * side / delta                       # half side [patch px]
+        h = 0.5 * side_p                            # half side [patch px]
 
         m = opt.profiles_per_edge
+        res = None
         for it in range(4):
             res = _edge_fit(s, cx, cy, alpha, h, m, os_)
             if res is None:
                 return FrameDetection("poor_fit", "no edges found")
-            dcx, dcy, dalpha, h_new, rms, used, visible_edges = res
+            dcx, dcy, dalpha, h_new, rms, used = res
             cx, cy, alpha, h = cx + dcx, cy + dcy, alpha + dalpha, h_new
-            if it >= 1 and abs(dcx) + abs(dcy) < 0.01 and abs(dalpha) < 1e-4:
+            if it >= 1 and abs(dcx) + abs(dcy) < 0.02 * os_ and abs(dalpha) < 2e-4:
                 break
-        if not (0.25 * side / delta < h < 1.0 * side / delta) or not math.isfinite(h):
+        if not (0.25 * side_p < h < 1.0 * side_p) or not math.isfinite(h):
             return FrameDetection("poor_fit", "square fit did not converge")
         side_fit = 2.0 * h * delta
         # Visible fraction: interior (1.5 px in from the edges) with membership > 0.5.
         ca, sa = math.cos(alpha), math.sin(alpha)
-        jj, ii = np.meshgrid(idx - cx, idx - cy)
-        a_loc = ca * jj + sa * ii
-        b_loc = -sa * jj + ca * ii
+        dj = jj - (cx - mid)
+        di = ii - (cy - mid)
         inset = h - 1.5 * os_
-        interior = (np.abs(a_loc) < inset) & (np.abs(b_loc) < inset)
-        n_int = int(interior.sum())
+        interior = (np.abs(ca * dj + sa * di) < inset) & (np.abs(ca * di - sa * dj) < inset)
+        n_int = int(np.count_nonzero(interior))
         visible = float(np.count_nonzero(s[interior] > 0.5)) / n_int if n_int else 0.0
         if visible < opt.min_visible or used < opt.min_profiles:
             return FrameDetection("occluded", f"{100 * visible:.0f}% of the square seen, "
@@ -465,59 +505,58 @@ def _edge_fit(s: np.ndarray, cx: float, cy: float, alpha: float, h: float, m: in
               os_: float) -> tuple | None:
     """One Gauss-Newton step of the four-edge square fit in the membership patch.
 
-    Returns (dcx, dcy, dalpha, h, rms, fraction of profiles used, per-edge use), with
-    lengths in patch pixels.
+    Returns (dcx, dcy, dalpha, h, rms, fraction of profiles used), lengths in patch pixels,
+    or None when too few edges show.
     """
     win = 3.0 * os_                                   # integration half-window
-    reach = max(win + 2.0 * os_, 0.55 * h)            # profile half-length
-    reach = min(reach, 0.9 * h)
+    reach = min(max(win + 2.0 * os_, 0.55 * h), 0.9 * h)   # profile half-length
     step = 0.25 * os_
     r = np.arange(-reach, reach + 0.5 * step, step)   # radial offsets from the edge guess
     t = np.linspace(-0.6 * h, 0.6 * h, m)             # tangential positions
     ang = alpha + QUARTER * np.arange(4)
     nx, ny = np.cos(ang), np.sin(ang)                 # outward normals
-    # sample positions: (edge, profile, radial)
-    px = cx + (h + r)[None, None, :] * nx[:, None, None] - t[None, :, None] * ny[:, None, None]
-    py = cy + (h + r)[None, None, :] * ny[:, None, None] + t[None, :, None] * nx[:, None, None]
-    prof = _bilinear(s, px, py)                       # (4, m, len(r))
+    rad = (h + r)[None, None, :]
+    tan = t[None, :, None]
+    px = cx + rad * nx[:, None, None] - tan * ny[:, None, None]
+    py = cy + rad * ny[:, None, None] + tan * nx[:, None, None]
+    prof = _bilinear(s, px, py)                       # (edge, profile, radial)
     in_zone = r < -win
     out_zone = r > win
     if not in_zone.any() or not out_zone.any():
         return None
-    s_in = np.median(prof[:, :, in_zone], axis=(1, 2))    # per edge plateaus
-    s_out = np.median(prof[:, :, out_zone], axis=(1, 2))
-    contrast = prof[:, :, in_zone].mean(axis=2) - prof[:, :, out_zone].mean(axis=2)
-    good = contrast > 0.5
-    span = (s_in - s_out)[:, None, None]
+    p_in = prof[:, :, in_zone].mean(axis=2)           # plateaus of each profile
+    p_out = prof[:, :, out_zone].mean(axis=2)
+    good = (p_in - p_out) > 0.5
+    s_in = np.median(p_in, axis=1)                    # per edge (lighting may differ)
+    s_out = np.median(p_out, axis=1)
+    span = s_in - s_out
     span = np.where(np.abs(span) < 1e-6, 1e-6, span)
-    f = (prof - s_out[:, None, None]) / span
     zone = np.abs(r) <= win
-    fz = f[:, :, zone]
-    rz = r[zone]
-    # edge offset = -win + integral over the window (trapezoid) of f
+    fz = (prof[:, :, zone] - s_out[:, None, None]) / span[:, None, None]
+    # edge offset from h = -win + integral over the window (trapezoid) of the membership
     integral = step * (fz.sum(axis=2) - 0.5 * (fz[:, :, 0] + fz[:, :, -1]))
-    r_edge = (rz[0] + integral)                        # offset from h along the normal
-    meas = h + r_edge                                  # distance of the edge from (cx, cy)
-    A = np.stack([np.broadcast_to(nx[:, None], (4, m)), np.broadcast_to(ny[:, None], (4, m)),
-                  -np.broadcast_to(t[None, :], (4, m)), np.ones((4, m))], axis=-1)
+    b = (h + r[zone][0] + integral).reshape(-1)       # edge distance from (cx, cy)
+    A = np.empty((4, m, 4))
+    A[..., 0] = nx[:, None]
+    A[..., 1] = ny[:, None]
+    A[..., 2] = -t[None, :]
+    A[..., 3] = 1.0
     A = A.reshape(-1, 4)
-    b = meas.reshape(-1)
     use = good.reshape(-1) & np.isfinite(b)
     edge_ok = good.sum(axis=1) >= 3
-    if use.sum() < 8 or edge_ok.sum() < 3 or not (edge_ok[0] or edge_ok[2]) \
-            or not (edge_ok[1] or edge_ok[3]):
+    if use.sum() < 8 or not (edge_ok[0] or edge_ok[2]) or not (edge_ok[1] or edge_ok[3]) \
+            or edge_ok.sum() < 3:
         return None
-    sol = None
+    sol = np.zeros(4)
     for _ in range(3):
         sol, *_ = np.linalg.lstsq(A[use], b[use], rcond=None)
         res = b - A @ sol
-        mad = 1.4826 * np.median(np.abs(res[use] - np.median(res[use])))
-        lim = max(3.0 * mad, 0.25 * os_)
-        new = use & (np.abs(res) <= lim)
+        ru = res[use]
+        mad = 1.4826 * np.median(np.abs(ru - np.median(ru)))
+        new = use & (np.abs(res) <= max(3.0 * mad, 0.25 * os_))
         if new.sum() < 8 or np.array_equal(new, use):
             break
         use = new
     res = b - A @ sol
     rms = float(np.sqrt(np.mean(res[use] ** 2)))
-    return (float(sol[0]), float(sol[1]), float(sol[2]), float(sol[3]), rms,
-            float(use.mean()), good.mean(axis=1))
+    return float(sol[0]), float(sol[1]), float(sol[2]), float(sol[3]), rms, float(use.mean())

@@ -1,0 +1,395 @@
+"""``rollerblader servo``: play gaits on the prototype, move it to named poses, check a
+gait against the servos, and emulate the MiniSSC II controller.
+
+Exit codes: 0 done; 1 the link dropped (``play``, ``pose``) or the gait is too fast for
+the servos (``check``); 2 bad input or a refusal (reach, limits, speed, link capacity);
+130 stopped by Ctrl-C or SIGTERM (after ramping to the safe pose).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+
+from .._validation import ParameterError, RollerbladerError, finite
+
+HELP_PLAY = """Play a gait on the robot: hold the safe pose, ramp to the gait's start at the
+safe speed, play the cycles, ramp back to the safe pose. Every frame is checked (reach,
+joint and servo limits, servo speed, link capacity) before the first byte is sent.
+Ctrl-C or SIGTERM ramps to the safe pose and closes the port; a second one stops at once."""
+
+HELP_EMULATE = """Emulate a MiniSSC II: accept the byte stream on TCP (--listen) or on a
+pseudo-terminal (--pty), check its framing, record every position with its arrival time,
+and write it as CSV when stopped (Ctrl-C, --duration, or --once after the first client)."""
+
+
+def _add_rig_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--calibration", metavar="FILE",
+                   help="servo calibration TOML (default: the documented default, "
+                        "data/calibration.toml)")
+    p.add_argument("--leg", metavar="FILE",
+                   help="leg geometry and poses TOML (default: data/leg.toml)")
+    p.add_argument("--clearance", type=float, metavar="M",
+                   help="blade lift while a blade is up [m] (default 0.025)")
+
+
+def _add_link_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--baud", type=int, default=9600, metavar="{9600,2400}",
+                   help="MiniSSC II line speed (default 9600)")
+    p.add_argument("--rate", type=float, metavar="HZ",
+                   help="frames per second (default 40 at 9600 baud, 10 at 2400)")
+
+
+def _add_speed_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--voltage", type=float, default=4.8, metavar="V",
+                   help="servo supply voltage, 4.8..6.0 V (default 4.8, the slowest)")
+    p.add_argument("--speed-fraction", type=float, default=1.0, metavar="F",
+                   help="fraction of the rated no-load speed a gait may use (default 1)")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``servo`` and its subcommands ``play``, ``pose``, ``emulate``, ``check``."""
+    servo = subparsers.add_parser(
+        "servo", help="drive the prototype's servos over a MiniSSC II (or an emulator)",
+        description="Drive the ROLLERBLADER prototype's six HS-805BB servos over a "
+                    "MiniSSC II serial servo controller.")
+    sub = servo.add_subparsers(dest="servo_command", metavar="SUBCOMMAND")
+    sub.required = True
+
+    p = sub.add_parser("play", help="play a gait on the robot", description=HELP_PLAY)
+    p.add_argument("gait", metavar="GAIT", help="a built-in gait name or a gait TOML file")
+    p.add_argument("--port", metavar="URL",
+                   help="pyserial URL: /dev/ttyUSB0, socket://host:port, loop://")
+    p.add_argument("--cycles", type=int, default=1, metavar="N", help="cycles (default 1)")
+    p.add_argument("--dry-run", action="store_true",
+                   help="send nothing; print every frame that would be sent")
+    _add_rig_options(p)
+    _add_link_options(p)
+    _add_speed_options(p)
+    p.add_argument("--safe-pose", default="safe", metavar="NAME",
+                   help="pose to start and end at (default 'safe')")
+    p.add_argument("--safe-speed", type=float, default=60.0, metavar="DEG_S",
+                   help="fastest servo speed during ramps [deg/s] (default 60)")
+    p.add_argument("--settle", type=float, default=1.0, metavar="S",
+                   help="time the safe pose is held before ramping in [s] (default 1)")
+    p.add_argument("--record", metavar="CSV", help="write the commanded frames as CSV")
+    p.set_defaults(func=cmd_play)
+
+    p = sub.add_parser("pose", help="show a named pose, or move the robot to it",
+                       description="Show a named pose (joint and servo angles, positions, "
+                                   "bytes), or send it. The controller cannot tell where "
+                                   "the servos are, so sending needs --from POSE (ramp "
+                                   "from there at the safe speed) or --jump.")
+    p.add_argument("name", metavar="NAME", nargs="?", help="pose name (see --list)")
+    p.add_argument("--list", action="store_true", help="list the poses")
+    p.add_argument("--port", metavar="URL", help="send the pose to this pyserial URL")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--from", dest="from_pose", metavar="POSE",
+                   help="the pose the robot is in now: ramp from it at the safe speed")
+    g.add_argument("--jump", action="store_true",
+                   help="send the pose at once (servos move at full speed)")
+    p.add_argument("--hold", type=float, default=1.0, metavar="S",
+                   help="keep sending the pose this long [s] (default 1)")
+    p.add_argument("--safe-speed", type=float, default=60.0, metavar="DEG_S",
+                   help="fastest servo speed of the ramp [deg/s] (default 60)")
+    p.add_argument("--dry-run", action="store_true", help="print the frames, send nothing")
+    _add_rig_options(p)
+    _add_link_options(p)
+    p.set_defaults(func=cmd_pose)
+
+    p = sub.add_parser("emulate", help="emulate a MiniSSC II controller",
+                       description=HELP_EMULATE)
+    where = p.add_mutually_exclusive_group(required=True)
+    where.add_argument("--listen", metavar="HOST:PORT",
+                       help="TCP address to listen on, e.g. 127.0.0.1:5000 (port 0: any)")
+    where.add_argument("--pty", action="store_true", help="serve a pseudo-terminal")
+    p.add_argument("--csv", metavar="FILE", help="write what was received as CSV")
+    p.add_argument("--plot", metavar="PNG", help="plot the received servo angles")
+    p.add_argument("--calibration", metavar="FILE",
+                   help="calibration to turn positions into angles in the CSV")
+    p.add_argument("--baud", type=int, default=9600, metavar="{9600,2400}",
+                   help="line speed to check the stream against (default 9600)")
+    p.add_argument("--once", action="store_true", help="stop after the first client")
+    p.add_argument("--duration", type=float, metavar="S", help="stop after this long")
+    p.set_defaults(func=cmd_emulate)
+
+    p = sub.add_parser("check", help="reach and speed report of a gait on the prototype",
+                       description="Check a gait on the prototype: every pose within "
+                                   "reach and the joint and servo limits, and each servo's"
+                                   " peak speed against the HS-805BB's rating. Exit 0 if "
+                                   "it can be played, 1 if it is too fast.")
+    p.add_argument("gait", metavar="GAIT", help="a built-in gait name or a gait TOML file")
+    p.add_argument("--cycles", type=int, default=1, metavar="N", help="cycles (default 1)")
+    p.add_argument("--plot", metavar="PNG",
+                   help="write a figure: 3D blade paths, servo angles and speeds")
+    _add_rig_options(p)
+    _add_link_options(p)
+    _add_speed_options(p)
+    p.set_defaults(func=cmd_check)
+
+
+# -- helpers --------------------------------------------------------------------------------
+def _rig(args: argparse.Namespace):
+    from ..hardware.lift import LiftProfile
+    from ..hardware.playback import Rig
+
+    lift = LiftProfile() if args.clearance is None else LiftProfile(clearance=args.clearance)
+    return Rig.load(args.leg, args.calibration, lift)
+
+
+def _rate(args: argparse.Namespace) -> tuple[int, float, float]:
+    from ..hardware.minissc import check_baud, check_link, default_rate
+
+    baud = check_baud(args.baud)
+    rate = default_rate(baud) if args.rate is None else args.rate
+    use = check_link(baud, rate)
+    return baud, rate, use
+
+
+def _positive_int(field: str, v: int, hi: int) -> int:
+    if not 1 <= v <= hi:
+        raise ParameterError(field, v, f"an integer in 1..{hi}")
+    return v
+
+
+def _quiet_stdout() -> None:
+    """After a broken pipe on stdout, point it at /dev/null so the exit does not fail."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
+def _err(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+# -- play -----------------------------------------------------------------------------------
+def cmd_play(args: argparse.Namespace) -> int:
+    from ..gaits import load_gait
+    from ..hardware.minissc import DryRunLink, SerialLink, describe_link
+    from ..hardware.playback import PlaybackOptions, plan_playback, stream_plan
+    from ..hardware.streamer import Stop, VirtualClock, stop_on_signals
+
+    if not args.dry_run and not args.port:
+        raise RollerbladerError("servo play needs --port URL (or --dry-run)")
+    _positive_int("--cycles", args.cycles, 100_000)
+    baud, rate, _ = _rate(args)
+    rig = _rig(args)
+    gait = load_gait(args.gait)
+    options = PlaybackOptions(rate=rate, cycles=args.cycles, voltage=args.voltage,
+                              speed_fraction=args.speed_fraction,
+                              safe_speed=math.radians(finite("--safe-speed", args.safe_speed,
+                                                             low=5.0, high=300.0)),
+                              safe_pose=args.safe_pose, settle=args.settle)
+    plan = plan_playback(gait, rig, options)  # refuses before anything is sent
+    w = plan.check.speeds.worst
+    print(f"gait {gait.name!r}: {plan.summary()}")
+    print(f"link: {describe_link(baud, rate)}; peak servo speed {w.servo} "
+          f"{math.degrees(w.speed):.0f} deg/s = {100 * w.ratio:.0f}% of the "
+          f"{plan.check.speeds.model.name}'s {math.degrees(w.allowed):.0f} deg/s at "
+          f"{args.voltage:g} V")
+    if args.record:
+        plan.write_csv(args.record)
+    if args.dry_run:
+        try:
+            print(f"dry run: nothing is sent; these {len(plan)} frames "
+                  f"({len(plan) * 18} bytes) would go to {args.port or '(no port given)'}")
+            print(f"{'frame':>6} {'t [s]':>9}  {'phase':<9} positions of servos "
+                  f"{' '.join(str(c) for c in plan.channels)}   bytes")
+            clock = VirtualClock()
+            res = stream_plan(plan, DryRunLink(sys.stdout, rate, list(plan.phase)),
+                              clock=clock, sleep=clock.sleep)
+            print(f"dry run: {res.sent} frames, {res.sent * 18} bytes, {plan.duration:.2f} s")
+        except BrokenPipeError:  # the reader (head, less) has gone: that is fine
+            _quiet_stdout()
+        return 0
+    stop = Stop()
+    with stop_on_signals(stop):
+        link = SerialLink(args.port, baud)
+        print(f"streaming to {args.port}; Ctrl-C ramps to pose {args.safe_pose!r} and "
+              f"stops", flush=True)
+        res = stream_plan(plan, link, stop)
+    if res.error is not None:
+        k = int(res.sources[res.sources >= 0][-1]) if (res.sources >= 0).any() else 0
+        _err(f"rollerblader servo play: connection lost after {res.sent} frames, at "
+             f"{plan.frame_label(k)}: {res.error}; stream stopped")
+        return 1
+    if res.stopped is not None:
+        k = int(res.sources[res.sources >= 0][-1]) if (res.sources >= 0).any() else 0
+        how = ("stopped at once by a second signal, servos hold their last position"
+               if res.hard_stopped else
+               f"ramped to pose {args.safe_pose!r} in {res.abort_frames} frames "
+               f"({res.abort_frames / rate:.2f} s)")
+        _err(f"rollerblader servo play: {res.stopped} at {plan.frame_label(k)}; {how}; "
+             f"port closed")
+        return 130
+    print(f"done: {res.summary()}")
+    return 0
+
+
+# -- pose -----------------------------------------------------------------------------------
+def cmd_pose(args: argparse.Namespace) -> int:
+    from ..hardware.legs import LEGS
+    from ..hardware.minissc import DryRunLink, SerialLink, frame
+    from ..hardware.playback import pose_servo, ramp
+    from ..hardware.streamer import Stop, Streamer, VirtualClock, stop_on_signals
+
+    rig = _rig(args)
+    if args.list or not args.name:
+        if not args.list:
+            raise ParameterError("pose", None, f"a pose name, one of {sorted(rig.poses)}")
+        for name, pose in sorted(rig.poses.items()):
+            print(f"{name:<10} {pose.description}")
+        return 0
+    pose = rig.pose(args.name)
+    joints, servo, counts = pose_servo(rig, pose)
+    print(f"pose {pose.name!r}: {pose.description}")
+    for i, side in enumerate(LEGS):
+        g, d, h = pose.task[i]
+        j = np.degrees(joints[i])
+        print(f"  {side:<6} gamma {math.degrees(g):+7.2f} deg  d {d:.4f} m  height {h:.4f} m"
+              f"  -> alpha1 {j[0]:+7.2f}  alpha2 {j[1]:+7.2f}  alpha3 {j[2]:+7.2f} deg")
+    cal = rig.calibration
+    for k, s in enumerate(cal.servos):
+        print(f"  servo {s.name:<7} channel {s.channel}: angle {math.degrees(servo[k]):+7.2f}"
+              f" deg -> position {counts[k]:3d}")
+    print(f"  bytes: {frame(cal.channels, counts).hex(' ')}")
+    if not args.port and not args.dry_run:
+        return 0
+    if not args.from_pose and not args.jump:
+        raise RollerbladerError(
+            "the MiniSSC II cannot tell where the servos are: give --from POSE (the pose "
+            "the robot is in now, to ramp from at the safe speed) or --jump (send it at "
+            "once; the servos move at full speed)")
+    baud, rate, _ = _rate(args)
+    hold = finite("--hold", args.hold, low=0.0, high=600.0)
+    frames = [counts[None]] * max(1, round(hold * rate))
+    if args.from_pose:
+        start = rig.pose(args.from_pose)
+        pose_servo(rig, start)
+        r = ramp(rig.leg, start.task, pose.task,
+                 math.radians(finite("--safe-speed", args.safe_speed, low=5.0, high=300.0)),
+                 rig.lift.clearance, f"ramp from pose {start.name!r} to {pose.name!r}")
+        _, servo_frames = r.frames(rig.leg, rate)
+        first = pose_servo(rig, start)[2][None]
+        frames = [first, cal.to_counts(servo_frames, when="ramp")] + frames
+        print(f"ramp from {start.name!r}: {r.duration:.2f} s, then hold {hold:g} s at {rate:g} Hz")
+    allc = np.concatenate(frames)
+    if args.dry_run:
+        clock = VirtualClock()
+        try:
+            Streamer(DryRunLink(sys.stdout, rate), cal.channels, rate, clock=clock,
+                     sleep=clock.sleep).run(allc)
+            print(f"dry run: {len(allc)} frames would be sent; nothing sent")
+        except BrokenPipeError:
+            _quiet_stdout()
+        return 0
+    stop = Stop()
+    with stop_on_signals(stop):
+        res = Streamer(SerialLink(args.port, baud), cal.channels, rate, stop).run(allc)
+    if res.error is not None:
+        _err(f"rollerblader servo pose: connection lost after {res.sent} frames: {res.error}")
+        return 1
+    if res.stopped is not None:
+        _err(f"rollerblader servo pose: {res.stopped}: stopped after {res.sent} frames; the "
+             f"servos hold their last position; port closed")
+        return 130
+    print(f"sent pose {pose.name!r}: {res.summary()}")
+    return 0
+
+
+# -- emulate --------------------------------------------------------------------------------
+def _host_port(text: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise ParameterError("--listen", text, "HOST:PORT with a port in 0..65535")
+    return host, int(port)
+
+
+def cmd_emulate(args: argparse.Namespace) -> int:
+    from ..hardware.calibration import Calibration
+    from ..hardware.emulator import Emulator
+    from ..hardware.streamer import Stop, stop_on_signals
+
+    cal = Calibration.from_toml(args.calibration)  # names and angles in the CSV and plot
+    duration = None if args.duration is None else finite("--duration", args.duration,
+                                                         low=0.0, low_open=True)
+    emu = Emulator(baud=args.baud)
+    stop = Stop()
+    with emu, stop_on_signals(stop):
+        if args.listen:
+            host, port = emu.listen_tcp(*_host_port(args.listen), once=args.once)
+            print(f"MiniSSC II emulator listening on {host}:{port} (connect with --port "
+                  f"socket://{host}:{port}); Ctrl-C to stop", flush=True)
+        else:
+            path = emu.open_pty()
+            print(f"MiniSSC II emulator on pseudo-terminal {path} (connect with --port "
+                  f"{path}); Ctrl-C to stop", flush=True)
+        start = time.monotonic()
+        while not stop.is_set():
+            if duration is not None and time.monotonic() - start >= duration:
+                break
+            if args.once and emu.disconnected.is_set():
+                break
+            stop.event.wait(0.05)
+    print(emu.summary())
+    if args.csv:
+        emu.write_csv(args.csv, cal)
+        print(f"wrote {args.csv}")
+    if args.plot:
+        _plot_received(emu, cal, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _plot_received(emu, cal, path: str) -> None:
+    from ..hardware.plots import received_figure, save_figure
+
+    recs = emu.snapshot()
+    t0 = recs[0].t if recs else 0.0
+    ts, angles, names = [], [], []
+    for s in cal.servos:
+        t, pos = emu.series(s.channel)
+        ts.append(t - t0)
+        angles.append(s.angle(pos))
+        names.append(f"{s.name} (ch {s.channel})")
+    save_figure(received_figure(ts, angles, tuple(names)), path)
+
+
+# -- check ----------------------------------------------------------------------------------
+def cmd_check(args: argparse.Namespace) -> int:
+    from ..gaits import load_gait
+    from ..hardware.minissc import describe_link
+    from ..hardware.playback import check_gait
+
+    _positive_int("--cycles", args.cycles, 100_000)
+    baud, rate, _ = _rate(args)
+    rig = _rig(args)
+    gait = load_gait(args.gait)
+    check = check_gait(gait, rig, args.cycles, args.voltage, args.speed_fraction)
+    print(f"gait {gait.name!r}: period {gait.period:g} s, duty factors "
+          f"{gait.duty_factors[0]:.2f} / {gait.duty_factors[1]:.2f}, lift "
+          f"{rig.lift.clearance:g} m; leg from {args.leg or 'the default leg file'}, "
+          f"calibration {rig.calibration.source}")
+    print("reach: every pose within the links, joint limits and servo limits")
+    print(check.reach_table())
+    print(check.speeds.table())
+    print(f"link: {describe_link(baud, rate)}")
+    if args.plot:
+        from ..hardware.plots import check_figure, save_figure
+
+        save_figure(check_figure(check), args.plot)
+        print(f"wrote {args.plot}")
+    refusal = check.speeds.refusal()
+    if refusal:
+        print(f"REFUSED: {refusal}")
+        return 1
+    w = check.speeds.worst
+    print(f"OK: playable; the fastest servo ({w.servo}) needs {100 * w.ratio:.0f}% of its "
+          f"allowed speed")
+    return 0

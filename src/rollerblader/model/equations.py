@@ -1,0 +1,142 @@
+"""The reduced equations of each contact mode, as formulas (plain text or LaTeX).
+
+What ``rollerblader equations --mode MODE`` prints, and what ``docs/derivation.md`` shows.
+Every formula is computed here from :mod:`rollerblader.model.symbolic`; nothing is typed.
+The connection is printed as the linear system that defines it (with its determinant,
+which vanishes exactly at the singular configurations) rather than as the expanded
+inverse, whose entries run to pages.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import sympy as sp
+
+from . import symbolic as S
+
+
+@dataclass(frozen=True)
+class ModeEquations:
+    """Symbolic pieces of the reduced dynamics of one mode (body frame, shape r)."""
+
+    mode: str
+    lagrangian: sp.Expr  # l(r, xi, rdot)
+    constraints: sp.Matrix  # world one-forms of the blades down (rows)
+    basis: sp.Matrix  # Z(r), 3 x k
+    momenta: sp.Matrix  # p = Z^T dl/dxi, k x 1
+    system: sp.Matrix  # S(r) in S(r) xi = R(r) rdot + [0; p]
+    system_rhs: sp.Matrix  # R(r)
+    determinant: sp.Expr  # det S(r)
+    body_momentum: sp.Matrix  # mu = dl/dxi
+    momentum_rate: sp.Matrix  # dp_j/dt = mu . (dZ_j/dt + [xi, Z_j])
+
+
+def _light(e):
+    return sp.trigsimp(sp.expand(e))
+
+
+@cache
+def mode_equations(mode: str) -> ModeEquations:
+    """The symbolic reduced equations of ``mode`` (cached; a few seconds)."""
+    if mode not in S.MODES:
+        raise ValueError(f"mode: got {mode!r}, expected one of {list(S.MODES)}")
+    s = S.symbols()
+    xi = sp.Matrix(s.xi)
+    rd = sp.Matrix(s.rd)
+    Mb = S.body_mass_matrix()
+    Ab = S.body_constraints()
+    blades = S.MODE_BLADES[mode]
+    Z = S.fibre_basis(mode)
+    v = sp.Matrix.vstack(xi, rd)
+    lag = _light((v.T * Mb * v)[0] / 2)
+    mu = (Mb[:3, :3] * xi + Mb[:3, 3:] * rd).applyfunc(_light)
+    p = (Z.T * mu).applyfunc(_light)
+    rows = [Ab[i, :3] for i in blades]
+    Smat = sp.Matrix.vstack(*(rows + [(Z.T * Mb[:3, :3]).applyfunc(_light)]))
+    R = sp.Matrix.vstack(*([-Ab[i, 3:] for i in blades]
+                           + [(-Z.T * Mb[:3, 3:]).applyfunc(_light)]))
+    det = sp.factor(_light(Smat.det(method="berkowitz")))
+    Zdot = Z.jacobian(sp.Matrix(s.r)) * rd if Z.cols == 1 else sp.Matrix.hstack(
+        *[Z[:, j].jacobian(sp.Matrix(s.r)) * rd for j in range(Z.cols)])
+    rates = []
+    for j in range(Z.cols):
+        z = Z[:, j]
+        bracket = sp.Matrix([xi[2] * (-z[1]) - z[2] * (-xi[1]),
+                             xi[2] * z[0] - z[2] * xi[0], 0])
+        rates.append(_light((mu.T * (Zdot[:, j] + bracket))[0]))
+    omega = S.constraint_forms()
+    cons = sp.Matrix.vstack(*[omega[i, :] for i in blades]) if blades else sp.zeros(0, 7)
+    return ModeEquations(mode, lag, cons, Z, p, Smat, R, det, mu, sp.Matrix(rates))
+
+
+def render(mode: str, fmt: str = "text") -> str:
+    """All equations of ``mode`` as one document, ``fmt`` = "text" or "latex"."""
+    if fmt not in ("text", "latex"):
+        raise ValueError(f"format: got {fmt!r}, expected 'text' or 'latex'")
+    eq = mode_equations(mode)
+    s = S.symbols()
+    if fmt == "latex":
+        L = sp.latex
+
+        def block(title, body):
+            return f"% {title}\n\\begin{{equation}}\n{body}\n\\end{{equation}}\n"
+
+        qd = sp.Matrix(s.qd)
+        out = [f"% Reduced equations, mode: {mode} (blades down: "
+               f"{', '.join(('left', 'right')[i] for i in S.MODE_BLADES[mode]) or 'none'})\n"]
+        out.append(block("reduced Lagrangian", f"l = {L(eq.lagrangian)}"))
+        for i in range(eq.constraints.rows):
+            out.append(block(f"constraint one-form {i + 1}",
+                             f"\\omega = {L((eq.constraints[i, :] * qd)[0])} = 0"))
+        out.append(block("basis of S_q (body twists, columns)", f"Z = {L(eq.basis)}"))
+        for j in range(eq.momenta.rows):
+            out.append(block(f"generalised momentum p_{j + 1} (Eq. 10)",
+                             f"p_{{{j + 1}}} = {L(eq.momenta[j])}"))
+        out.append(block("connection (Eq. 13): S(r) xi = R(r) rdot + [0; p]",
+                         f"S = {L(eq.system)},\\quad R = {L(eq.system_rhs)}"))
+        out.append(block("determinant of S (zero only at singular configurations)",
+                         f"\\det S = {L(eq.determinant)}"))
+        out.append(block("body momentum", f"\\mu = {L(eq.body_momentum)}"))
+        for j in range(eq.momentum_rate.rows):
+            out.append(block(f"momentum equation (Eq. 11), with xi from the connection",
+                             f"\\dot p_{{{j + 1}}} = {L(eq.momentum_rate[j])}"))
+        return "\n".join(out)
+
+    def fmt_expr(e):
+        return sp.sstr(e)
+
+    lines = [f"Reduced equations, mode {mode!r} (blades down: "
+             f"{', '.join(('left', 'right')[i] for i in S.MODE_BLADES[mode]) or 'none'})",
+             "body velocity xi = (xi_x, xi_y, xi_theta); shape r = (gamma1, d1, gamma2, d2)",
+             "", "reduced Lagrangian:", f"  l = {fmt_expr(eq.lagrangian)}", ""]
+    qd = sp.Matrix(s.qd)
+    if eq.constraints.rows:
+        lines.append("constraint one-forms (world frame):")
+        for i in range(eq.constraints.rows):
+            lines.append(f"  {fmt_expr((eq.constraints[i, :] * qd)[0])} = 0")
+        lines.append("")
+    lines.append(f"basis of S_q (k = {eq.basis.cols}), body twists (v_x, v_y, omega):")
+    for j in range(eq.basis.cols):
+        lines.append(f"  Z{j + 1} = {fmt_expr(list(eq.basis[:, j]))}")
+    lines += ["", "generalised momenta (Eq. 10):"]
+    for j in range(eq.momenta.rows):
+        lines.append(f"  p{j + 1} = {fmt_expr(eq.momenta[j])}")
+    lines += ["", "connection (Eq. 13): S(r) xi = R(r) rdot + [0; p], so "
+              "xi = -A(r) rdot + I~^-1 p with -A = S^-1 R:"]
+    for i in range(eq.system.rows):
+        lines.append(f"  S[{i}] = {fmt_expr(list(eq.system[i, :]))}")
+    for i in range(eq.system_rhs.rows):
+        lines.append(f"  R[{i}] = {fmt_expr(list(eq.system_rhs[i, :]))}")
+    lines.append(f"  det S = {fmt_expr(eq.determinant)}")
+    lines += ["", "body momentum mu = dl/dxi:"]
+    for i in range(3):
+        lines.append(f"  mu_{'xy'[i] if i < 2 else 'theta'} = {fmt_expr(eq.body_momentum[i])}")
+    lines += ["", "momentum equation (Eq. 11/14), dp_j/dt = mu . (dZ_j/dt + [xi, Z_j]),",
+              "with xi given by the connection:"]
+    for j in range(eq.momentum_rate.rows):
+        lines.append(f"  dp{j + 1}/dt = {fmt_expr(eq.momentum_rate[j])}")
+    lines += ["", "reconstruction: xdot = cos(theta) xi_x - sin(theta) xi_y, "
+              "ydot = sin(theta) xi_x + cos(theta) xi_y, thetadot = xi_theta"]
+    return "\n".join(lines)

@@ -1,0 +1,579 @@
+"""Compare a real run with the simulation: align them in time and space, then measure the gap.
+
+Alignment
+---------
+- *Time offset* ``time_offset`` (tau): experiment time t is simulation time t + tau. It is
+  found by matching the two runs' *body velocities* (forward, sideways and turning rate,
+  which do not depend on where the floor frame is), smoothed alike, by normalised
+  cross-correlation; the simulation is taken to be at rest before it starts, so a video
+  that starts before the robot moves is placed correctly. Sub-sample precision comes from
+  a parabola through the correlation peak.
+- *90-degree branch*: a square marker fixes the heading only modulo 90 degrees, and the
+  tracker picks the branch nearest its ``initial_heading``; the branch that makes the body
+  velocities match is chosen here and reported as ``branch_offset``.
+- *Pose* (an SE(2) transform, reported with the experiment's initial pose): with
+  ``align="start"`` (default) the experiment is moved so that it starts where the
+  simulation starts, using the samples from up to 1 s before the start to
+  ``align_window`` after it (a least-squares fit of positions and headings, headings
+  weighted by ``length_scale``); the gap then grows as the runs drift apart, as in the
+  paper's figures. ``align="best"`` fits the transform over the whole overlap instead (the
+  shape difference, without the drift), ``align="none"`` leaves the experiment as it is.
+
+Measures (over the time both runs cover, at the experiment's samples)
+---------------------------------------------------------------------
+final-pose gap (position and heading at the last common sample), RMS path gap (time-matched
+distance), path-shape gap (distance from each experiment point to the simulated path,
+ignoring timing), heading drift rate (slope of the heading difference), and for each run the
+displacement and turn per gait cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._validation import ParameterError, RollerbladerError, finite
+from .experiment import Experiment, read_experiment
+
+ALIGN_MODES = ("start", "best", "none")
+PERIOD_KEYS = ("period", "gait_period", "cycle_period", "T")
+
+
+@dataclass(frozen=True)
+class CompareOptions:
+    """How to align and compare.
+
+    Parameters
+    ----------
+    time_offset : float, optional
+        Fix tau [s] (experiment time + tau = simulation time) instead of estimating it.
+    max_offset : float, optional
+        Search tau only within +-max_offset [s].
+    align : {"start", "best", "none"}
+        How the pose is aligned (see the module docstring).
+    align_window : float
+        Length of the start used by ``align="start"`` [s].
+    period : float, optional
+        Gait cycle period T [s] for the per-cycle measures; by default the simulation
+        file's ``# period:`` metadata, else 1 s.
+    length_scale : float
+        Weight of headings against positions in the pose fit and the velocity match [m].
+    max_gap : float
+        The experiment is not interpolated across gaps longer than this [s].
+    min_overlap : float
+        Smallest part of the shorter run that must overlap the other [0-1].
+    branch : bool
+        Let the comparison choose the experiment's 90-degree heading branch.
+    """
+
+    time_offset: float | None = None
+    max_offset: float | None = None
+    align: str = "start"
+    align_window: float = 0.5
+    period: float | None = None
+    length_scale: float = 0.12
+    max_gap: float = 0.5
+    min_overlap: float = 0.5
+    branch: bool = True
+
+    def __post_init__(self) -> None:
+        if self.time_offset is not None:
+            object.__setattr__(self, "time_offset",
+                               finite("compare.time_offset", self.time_offset))
+        if self.max_offset is not None:
+            object.__setattr__(self, "max_offset",
+                               finite("compare.max_offset", self.max_offset, low=0.0))
+        if self.align not in ALIGN_MODES:
+            raise ParameterError("compare.align", self.align, f"one of {list(ALIGN_MODES)}")
+        object.__setattr__(self, "align_window",
+                           finite("compare.align_window", self.align_window, low=0.0))
+        if self.period is not None:
+            object.__setattr__(self, "period", finite("compare.period", self.period, low=0.0,
+                                                      low_open=True))
+        object.__setattr__(self, "length_scale",
+                           finite("compare.length_scale", self.length_scale, low=0.0,
+                                  low_open=True))
+        object.__setattr__(self, "max_gap", finite("compare.max_gap", self.max_gap, low=0.0,
+                                                   low_open=True))
+        object.__setattr__(self, "min_overlap", finite("compare.min_overlap",
+                                                       self.min_overlap, low=0.01, high=1.0))
+
+
+@dataclass(frozen=True)
+class CycleStats:
+    """Per-cycle motion of one run over whole cycles of the common time.
+
+    Attributes
+    ----------
+    cycles : int
+        Whole cycles measured.
+    distance : float
+        Mean length of the net displacement per cycle [m].
+    dx, dy : float
+        Mean displacement per cycle in the simulation's frame [m].
+    forward : float
+        Mean displacement per cycle along the heading at each cycle's start [m].
+    dtheta : float
+        Mean heading change per cycle [rad].
+    """
+
+    cycles: int
+    distance: float
+    dx: float
+    dy: float
+    forward: float
+    dtheta: float
+
+
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    """The result of :func:`compare`. Lengths in m, angles in rad, times in s.
+
+    ``aligned`` is the experiment moved into the simulation's time and frame; ``sim`` the
+    simulation as read. Both are kept for plots.
+    """
+
+    time_offset: float
+    time_offset_estimated: bool
+    correlation: float
+    branch_offset: float
+    transform: tuple[float, float, float]
+    start_pose: tuple[float, float, float]
+    align: str
+    overlap: tuple[float, float]
+    samples: int
+    final_gap: float
+    final_gap_xy: tuple[float, float]
+    final_gap_heading: float
+    rms_path_gap: float
+    rms_shape_gap: float
+    max_shape_gap: float
+    heading_drift_rate: float
+    period: float
+    period_source: str
+    sim_cycle: CycleStats | None
+    exp_cycle: CycleStats | None
+    notes: tuple[str, ...] = ()
+    sim: Experiment | None = field(default=None, repr=False)
+    aligned: Experiment | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready numbers (units in the key names)."""
+        def cyc(c: CycleStats | None) -> dict[str, Any] | None:
+            if c is None:
+                return None
+            return {"cycles": c.cycles, "distance_m": c.distance, "dx_m": c.dx, "dy_m": c.dy,
+                    "forward_m": c.forward, "dtheta_rad": c.dtheta}
+        ratio = (self.exp_cycle.distance / self.sim_cycle.distance
+                 if self.exp_cycle and self.sim_cycle and self.sim_cycle.distance > 0
+                 else None)
+        return {
+            "time_offset_s": self.time_offset,
+            "time_offset_estimated": self.time_offset_estimated,
+            "velocity_correlation": self.correlation,
+            "branch_offset_rad": self.branch_offset,
+            "transform_floor_to_sim": {"x_m": self.transform[0], "y_m": self.transform[1],
+                                       "phi_rad": self.transform[2]},
+            "experiment_start_pose": {"x_m": self.start_pose[0], "y_m": self.start_pose[1],
+                                      "theta_rad": self.start_pose[2]},
+            "align": self.align,
+            "overlap_s": list(self.overlap),
+            "samples": self.samples,
+            "final_gap_m": self.final_gap,
+            "final_gap_xy_m": list(self.final_gap_xy),
+            "final_gap_heading_rad": self.final_gap_heading,
+            "rms_path_gap_m": self.rms_path_gap,
+            "rms_shape_gap_m": self.rms_shape_gap,
+            "max_shape_gap_m": self.max_shape_gap,
+            "heading_drift_rate_rad_per_s": self.heading_drift_rate,
+            "heading_drift_per_cycle_rad": self.heading_drift_rate * self.period,
+            "period_s": self.period,
+            "period_source": self.period_source,
+            "sim_per_cycle": cyc(self.sim_cycle),
+            "exp_per_cycle": cyc(self.exp_cycle),
+            "exp_to_sim_distance_ratio": ratio,
+            "notes": list(self.notes),
+        }
+
+    def summary(self) -> str:
+        """A table for a person."""
+        deg = math.degrees
+        x0, y0, th0 = self.start_pose
+        lines = [
+            f"time offset      {self.time_offset:+.3f} s "
+            f"({'estimated, velocity correlation ' + format(self.correlation, '.2f') if self.time_offset_estimated else 'given'})"
+            "  [experiment time + offset = simulation time]",
+            f"experiment start ({x0:+.3f}, {y0:+.3f}) m, heading {deg(th0):+.1f} deg on the "
+            f"floor (align: {self.align})",
+        ]
+        if self.branch_offset:
+            lines.append(f"heading branch   experiment heading shifted by "
+                         f"{deg(self.branch_offset):+.0f} deg (square marker symmetry)")
+        lines += [
+            f"compared         {self.overlap[0]:.2f} .. {self.overlap[1]:.2f} s of the "
+            f"simulation, {self.samples} samples",
+            f"final-pose gap   {100 * self.final_gap:.1f} cm (dx {100 * self.final_gap_xy[0]:+.1f}, "
+            f"dy {100 * self.final_gap_xy[1]:+.1f} cm), heading {deg(self.final_gap_heading):+.1f} deg",
+            f"RMS path gap     {100 * self.rms_path_gap:.1f} cm (same time); to the simulated "
+            f"path {100 * self.rms_shape_gap:.1f} cm RMS, {100 * self.max_shape_gap:.1f} cm max",
+            f"heading drift    {deg(self.heading_drift_rate):+.2f} deg/s "
+            f"({deg(self.heading_drift_rate * self.period):+.2f} deg per cycle)",
+        ]
+        if self.sim_cycle and self.exp_cycle:
+            s, e = self.sim_cycle, self.exp_cycle
+            ratio = e.distance / s.distance if s.distance > 0 else math.nan
+            lines += [
+                f"per cycle (T = {self.period:g} s from {self.period_source}, "
+                f"{s.cycles} cycles)",
+                f"  simulation     {100 * s.distance:.1f} cm ({100 * s.forward:+.1f} cm "
+                f"forward), turn {deg(s.dtheta):+.1f} deg",
+                f"  experiment     {100 * e.distance:.1f} cm ({100 * e.forward:+.1f} cm "
+                f"forward), turn {deg(e.dtheta):+.1f} deg  ({100 * ratio:.0f}% of the "
+                "simulation's distance)",
+            ]
+        else:
+            lines.append(f"per cycle        no whole cycle (T = {self.period:g} s) in the "
+                         "common time")
+        for n in self.notes:
+            lines.append(f"note: {n}")
+        return "\n".join(lines)
+
+
+def _rot(phi: float) -> np.ndarray:
+    c, s = math.cos(phi), math.sin(phi)
+    return np.array([[c, -s], [s, c]])
+
+
+def _sim_at(sim: Experiment, t: np.ndarray) -> np.ndarray:
+    """Simulation poses at times t, at rest before its start, NaN after its end."""
+    tq = np.asarray(t, dtype=float)
+    out = np.column_stack([np.interp(tq, sim.t, c) for c in (sim.x, sim.y, sim.theta)])
+    out[tq > sim.t[-1] + 1e-9] = np.nan
+    return out
+
+
+def _smooth_derivative(y: np.ndarray, h: float, window: int) -> np.ndarray:
+    """Savitzky-Golay derivative over runs of finite values. NaN where a run is shorter than
+    the window and in the half window at each end of a run (where the filter would
+    extrapolate, which biases the time offset)."""
+    from scipy.signal import savgol_filter
+    out = np.full_like(y, np.nan)
+    ok = np.all(np.isfinite(y), axis=1)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(int), [0]])))
+    half = window // 2
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        if b - a >= window + 2 * half:
+            d = savgol_filter(y[a:b], window, 2, deriv=1, delta=h, axis=0)
+            out[a + half:b - half] = d[half:len(d) - half]
+    return out
+
+
+def _body_velocity(poses: np.ndarray, h: float, window: int) -> np.ndarray:
+    d = _smooth_derivative(poses, h, window)
+    th = poses[:, 2]
+    c, s = np.cos(th), np.sin(th)
+    return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]])
+
+
+def _pearson(a: np.ndarray, b: np.ndarray) -> float:
+    """Correlation coefficient of two (n, 3) vector signals (means removed per component)."""
+    if len(a) < 3:
+        return -math.inf
+    a = a - a.mean(axis=0)
+    b = b - b.mean(axis=0)
+    den = math.sqrt(float(np.sum(a * a)) * float(np.sum(b * b)))
+    return float(np.sum(a * b)) / den if den > 0 else -math.inf
+
+
+def estimate_time_offset(sim: Experiment, exp: Experiment,
+                         options: CompareOptions = CompareOptions()
+                         ) -> tuple[float, float, int]:
+    """Estimate tau (experiment time + tau = simulation time) and the 90-degree branch.
+
+    Returns
+    -------
+    (tau [s], peak normalised correlation, k): the experiment's heading must be turned by
+    -k * 90 degrees to match the simulation's body axes
+    """
+    h = min(max(exp.sample_interval, 1e-3), 0.05)
+    window = max(5, int(round(0.3 / h)) | 1)
+    e_grid = np.arange(exp.t[0], exp.t[-1] + 0.5 * h, h)
+    e_pose = exp.at(e_grid, max_gap=options.max_gap)
+    e_vel = _body_velocity(e_pose, h, window)
+    dur_s, dur_e = sim.duration, exp.duration
+    ov = options.min_overlap * min(dur_s, dur_e)
+    lo = sim.t[0] - exp.t[-1] + ov
+    hi = sim.t[-1] - exp.t[0] - ov
+    if options.max_offset is not None:
+        lo, hi = max(lo, -options.max_offset), min(hi, options.max_offset)
+    if hi < lo:
+        raise RollerbladerError(
+            f"compare: the runs cannot overlap by {100 * options.min_overlap:.0f}% "
+            f"(simulation {dur_s:.2f} s, experiment {dur_e:.2f} s"
+            + (f", offset within +-{options.max_offset:g} s" if options.max_offset is not None
+               else "") + ")")
+    L0, L1 = int(math.floor(lo / h)), int(math.ceil(hi / h))
+    s_grid = exp.t[0] + np.arange(L0, L1 + len(e_grid) + 1) * h
+    s_pose = _sim_at(sim, s_grid)
+    s_vel = _body_velocity(s_pose, h, window)
+    ls = options.length_scale
+    s_sig = np.column_stack([s_vel[:, 0], s_vel[:, 1], ls * s_vel[:, 2]])
+    vs = np.all(np.isfinite(s_sig), axis=1)
+    s_sig = np.where(vs[:, None], s_sig, 0.0)
+    ve = np.all(np.isfinite(e_vel), axis=1)
+    if ve.sum() < 3:
+        raise RollerbladerError("compare: the experiment has too few evenly spaced samples "
+                                "to estimate a time offset; give --time-offset")
+    e_base = np.where(ve[:, None], e_vel, 0.0)
+    if np.sum(e_base[:, :2] ** 2) + np.sum((ls * e_base[:, 2]) ** 2) < 1e-12 \
+            or np.sum(s_sig**2) < 1e-12:
+        raise RollerbladerError("compare: one of the runs does not move, so the time offset "
+                                "cannot be found from the motion; give --time-offset")
+    ks = range(4) if options.branch else range(1)
+    n = len(e_grid)
+    best = (-math.inf, 0, 0)
+    curves = {}
+    for k in ks:
+        R = _rot(k * 0.5 * math.pi)
+        e_sig = np.column_stack([e_base[:, :2] @ R.T, ls * e_base[:, 2]])
+        cc = np.full(L1 - L0 + 1, -math.inf)
+        for j, L in enumerate(range(L0, L1 + 1)):
+            seg = s_sig[j:j + n]
+            m = ve & vs[j:j + n]
+            if m.sum() < max(3, 0.25 * n):
+                continue
+            cc[j] = _pearson(e_sig[m], seg[m])
+        curves[k] = cc
+        j = int(np.argmax(cc))
+        if cc[j] > best[0]:
+            best = (cc[j], j, k)
+    peak, j, k = best
+    if not math.isfinite(peak):
+        raise RollerbladerError("compare: no time offset gives enough overlap; give "
+                                "--time-offset")
+    # refine: the simulation is dense, so the correlation is a smooth function of a
+    # continuous tau; maximise it between the neighbouring grid lags
+    from scipy.optimize import minimize_scalar
+    R = _rot(k * 0.5 * math.pi)
+    e_sig = np.column_stack([e_base[:, :2] @ R.T, ls * e_base[:, 2]])
+
+    def neg_ncc(tau: float) -> float:
+        sv = _body_velocity(_sim_at(sim, e_grid + tau), h, window)
+        sg = np.column_stack([sv[:, 0], sv[:, 1], ls * sv[:, 2]])
+        m = ve & np.all(np.isfinite(sg), axis=1)
+        return -_pearson(e_sig[m], sg[m])
+
+    tau0 = (L0 + j) * h
+    res = minimize_scalar(neg_ncc, bounds=(tau0 - h, tau0 + h), method="bounded",
+                          options={"xatol": 1e-4})
+    return float(res.x), -float(res.fun), int(k)
+
+
+def fit_se2(p_from: np.ndarray, th_from: np.ndarray, p_to: np.ndarray, th_to: np.ndarray,
+            length_scale: float) -> tuple[float, float, float]:
+    """The rigid motion (x0, y0, phi) taking poses ``from`` onto poses ``to`` in the least-
+    squares sense: minimises sum |R(phi) p_from + (x0, y0) - p_to|^2 +
+    length_scale^2 sum (th_from + phi - th_to)^2."""
+    from scipy.optimize import minimize_scalar
+    a = p_from - p_from.mean(axis=0)
+    b = p_to - p_to.mean(axis=0)
+    C = float(np.sum(a * b))
+    S = float(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]))
+    dth = th_to - th_from
+    phi_h = float(np.mean(dth))
+    n = len(dth)
+    w = length_scale**2
+
+    def cost(phi: float) -> float:
+        return -2.0 * (C * math.cos(phi) + S * math.sin(phi)) + w * float(np.sum((dth - phi) ** 2))
+
+    res = minimize_scalar(cost, bounds=(phi_h - math.pi, phi_h + math.pi), method="bounded",
+                          options={"xatol": 1e-10})
+    phi = float(res.x)
+    # the bounded search may miss a better basin of the position term; try its optimum too
+    if n and (C or S):
+        phi_p = math.atan2(S, C)
+        phi_p += 2 * math.pi * round((phi_h - phi_p) / (2 * math.pi))
+        if cost(phi_p) < cost(phi):
+            res2 = minimize_scalar(cost, bounds=(phi_p - 0.5, phi_p + 0.5), method="bounded")
+            phi = float(res2.x)
+    d = p_to.mean(axis=0) - _rot(phi) @ p_from.mean(axis=0)
+    return float(d[0]), float(d[1]), phi
+
+
+def _cycles(poses_at: Any, t0: float, t1: float, period: float) -> CycleStats | None:
+    n = int(math.floor((t1 - t0) / period + 1e-9))
+    if n < 1:
+        return None
+    times = t0 + period * np.arange(n + 1)
+    P = poses_at(times)
+    d = np.diff(P[:, :2], axis=0)
+    dth = np.diff(P[:, 2])
+    ok = np.all(np.isfinite(d), axis=1) & np.isfinite(dth)
+    if not np.any(ok):
+        return None
+    th0 = P[:-1, 2]
+    fwd = d[:, 0] * np.cos(th0) + d[:, 1] * np.sin(th0)
+    return CycleStats(int(ok.sum()), float(np.mean(np.hypot(d[ok, 0], d[ok, 1]))),
+                      float(np.mean(d[ok, 0])), float(np.mean(d[ok, 1])),
+                      float(np.mean(fwd[ok])), float(np.mean(dth[ok])))
+
+
+def _period(sim: Experiment, options: CompareOptions) -> tuple[float, str]:
+    if options.period is not None:
+        return options.period, "the options"
+    for key in PERIOD_KEYS:
+        if key in sim.meta:
+            try:
+                v = float(sim.meta[key].split()[0])
+            except (ValueError, IndexError):
+                continue
+            if v > 0 and math.isfinite(v):
+                return v, f"the simulation's '{key}' metadata"
+    if "gait" in sim.meta:
+        try:
+            from ..gaits import get_gait
+            return float(get_gait(sim.meta["gait"].split()[0]).period), \
+                f"gait {sim.meta['gait'].split()[0]!r}"
+        except Exception:  # not a built-in gait name; fall through
+            pass
+    return 1.0, "the default (no period in the simulation file)"
+
+
+def compare(sim: Experiment, exp: Experiment,
+            options: CompareOptions = CompareOptions()) -> Comparison:
+    """Align an experiment with a simulation and measure how far apart they are.
+
+    Parameters
+    ----------
+    sim : Experiment
+        The simulated run (e.g. ``read_experiment("sim.csv")``, or
+        ``Experiment.from_trajectory(traj)``).
+    exp : Experiment
+        The tracked run.
+    options : CompareOptions
+        Alignment and per-cycle settings.
+
+    Returns
+    -------
+    Comparison
+    """
+    notes: list[str] = []
+    if options.time_offset is None:
+        tau, corr, k = estimate_time_offset(sim, exp, options)
+        estimated = True
+        if corr < 0.5:
+            notes.append(f"the velocities correlate weakly ({corr:.2f}); the time offset "
+                         "may be wrong; give it with --time-offset if you know it")
+    else:
+        tau, corr, estimated = options.time_offset, math.nan, False
+        k = 0
+        if options.branch:
+            try:
+                _, corr_k, k = estimate_time_offset(
+                    sim, exp, CompareOptions(max_offset=abs(tau) + 1e-9, branch=True,
+                                             min_overlap=options.min_overlap))
+            except RollerbladerError:
+                k = 0
+    branch = -k * 0.5 * math.pi
+    branch -= 2 * math.pi * round(branch / (2 * math.pi))
+    e = exp.shifted(tau)
+    if branch:
+        e = Experiment(e.t, e.x, e.y, e.theta + branch, e.meta, e.extra, e.dropped, e.source)
+    t_lo = max(sim.t[0], e.t[0])
+    t_hi = min(sim.t[-1], e.t[-1])
+    if t_hi <= t_lo:
+        raise RollerbladerError(f"compare: with a time offset of {tau:+.3f} s the runs do "
+                                "not overlap")
+    # pose alignment
+    if options.align == "none":
+        g = (0.0, 0.0, 0.0)
+    else:
+        if options.align == "start":
+            sel = (e.t >= sim.t[0] - 1.0) & (e.t <= sim.t[0] + options.align_window)
+            if not np.any(sel):
+                sel = (e.t >= t_lo) & (e.t <= t_lo + max(options.align_window, 1e-9))
+                notes.append(f"the experiment starts {t_lo - sim.t[0]:.2f} s into the "
+                             "simulation; aligned there")
+            if not np.any(sel):
+                sel = np.zeros(len(e.t), dtype=bool)
+                sel[np.argmin(np.abs(e.t - t_lo))] = True
+        else:
+            sel = (e.t >= t_lo) & (e.t <= t_hi)
+        s_p = _sim_at(sim, np.clip(e.t[sel], None, sim.t[-1]))
+        g = fit_se2(np.column_stack([e.x[sel], e.y[sel]]), e.theta[sel], s_p[:, :2],
+                    s_p[:, 2], options.length_scale)
+    aligned = e.transformed(*g)
+    # the experiment's pose at the simulation's start, in the floor frame
+    Rinv = _rot(-g[2])
+    s0 = _sim_at(sim, np.array([sim.t[0]]))[0]
+    p0 = Rinv @ (s0[:2] - np.array(g[:2]))
+    start_pose = (float(p0[0]), float(p0[1]), float(s0[2] - g[2]))
+    # measures at the experiment's samples in the common time
+    common = (aligned.t >= t_lo - 1e-9) & (aligned.t <= t_hi + 1e-9)
+    if common.sum() < 2:
+        raise RollerbladerError("compare: fewer than 2 experiment samples in the common time")
+    te = aligned.t[common]
+    pe = np.column_stack([aligned.x[common], aligned.y[common]])
+    the = aligned.theta[common]
+    ps = _sim_at(sim, te)
+    gap = pe - ps[:, :2]
+    dist = np.hypot(gap[:, 0], gap[:, 1])
+    dth = the - ps[:, 2]
+    A = np.column_stack([te - te.mean(), np.ones_like(te)])
+    drift = float(np.linalg.lstsq(A, dth, rcond=None)[0][0])
+    shape = _distance_to_path(pe, sim)
+    period, period_src = _period(sim, options)
+    sim_c = _cycles(lambda t: _sim_at(sim, t), t_lo, t_hi, period)
+    exp_c = _cycles(lambda t: aligned.at(t, max_gap=options.max_gap), t_lo, t_hi, period)
+    if sim_c is None or exp_c is None:
+        notes.append(f"the common time {t_hi - t_lo:.2f} s holds no whole cycle of "
+                     f"{period:g} s")
+        sim_c = exp_c = None
+    if exp.dropped:
+        notes.append(f"{exp.dropped} row(s) of the experiment file were left out on reading")
+    gaps = exp.gaps()
+    if gaps:
+        longest = max(b - a for a, b in gaps)
+        notes.append(f"the experiment has {len(gaps)} gap(s) in its samples, the longest "
+                     f"{longest:.2f} s")
+    return Comparison(
+        time_offset=float(tau), time_offset_estimated=estimated, correlation=float(corr),
+        branch_offset=float(branch), transform=tuple(float(v) for v in g),
+        start_pose=start_pose, align=options.align, overlap=(float(t_lo), float(t_hi)),
+        samples=int(common.sum()), final_gap=float(dist[-1]),
+        final_gap_xy=(float(gap[-1, 0]), float(gap[-1, 1])),
+        final_gap_heading=float(dth[-1]), rms_path_gap=float(np.sqrt(np.mean(dist**2))),
+        rms_shape_gap=float(np.sqrt(np.mean(shape**2))), max_shape_gap=float(shape.max()),
+        heading_drift_rate=drift, period=float(period), period_source=period_src,
+        sim_cycle=sim_c, exp_cycle=exp_c, notes=tuple(notes), sim=sim, aligned=aligned)
+
+
+def _distance_to_path(p: np.ndarray, sim: Experiment) -> np.ndarray:
+    """Distance [m] of points from the simulated path (a polyline, densified)."""
+    from scipy.spatial import cKDTree
+    xy = np.column_stack([sim.x, sim.y])
+    seg = np.hypot(*np.diff(xy, axis=0).T)
+    total = float(seg.sum())
+    if total <= 0:
+        return np.hypot(p[:, 0] - xy[0, 0], p[:, 1] - xy[0, 1])
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    keep = np.concatenate([[True], np.diff(s) > 0])
+    s, xy = s[keep], xy[keep]
+    step = min(0.002, total / 10)
+    sq = np.arange(0.0, total + step, step)
+    dense = np.column_stack([np.interp(sq, s, xy[:, 0]), np.interp(sq, s, xy[:, 1])])
+    d, _ = cKDTree(dense).query(p)
+    return np.asarray(d, dtype=float)
+
+
+def compare_files(sim_path: str | Path, exp_path: str | Path,
+                  options: CompareOptions = CompareOptions()) -> Comparison:
+    """:func:`compare` on two files (a simulation CSV and an experiment CSV)."""
+    return compare(read_experiment(sim_path), read_experiment(exp_path), options)
+
+

@@ -1,0 +1,613 @@
+"""Video (or camera) in, trajectory (t, x, y, theta) out.
+
+Every frame goes through :class:`~.marker.MarkerDetector`; frames where the marker is not
+found, partly hidden, or ambiguous are reported (frame, time, reason) and left out. The
+detections are then checked as a whole:
+
+1. *Jumps*: consecutive detections farther apart than ``max_speed`` allows split the
+   track into pieces; the longest piece is trusted first and other pieces are kept only
+   if they join it at a plausible speed. Rejected detections (something else orange while
+   the marker was hidden) are reported as ``jump``.
+2. *Heading*: a square gives its edges' direction only modulo 90 degrees. Within a run of
+   consecutive frames, each angle takes the branch nearest to the prediction from the two
+   frames before (constant turning rate), so the heading is continuous and unwrapped (no
+   jump at +-pi). Across a gap (lost frames), the runs on both sides are extrapolated to
+   the middle of the gap; the branch is taken only if no other branch could also be
+   reached with angular accelerations up to ``max_angular_acceleration``; otherwise the
+   run after the gap is reported as ``heading_ambiguous`` and left out. The first run takes
+   the branch nearest to ``initial_heading``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from typing import Any
+
+import numpy as np
+
+from .._validation import ParameterError, RollerbladerError, finite
+from ._optional import cv2 as _cv2
+from .calibration import Calibration
+from .experiment import Experiment, write_experiment
+from .marker import (
+    QUARTER,
+    STATUSES,
+    DetectorOptions,
+    FrameDetection,
+    MarkerDetector,
+    MarkerFit,
+    MarkerSpec,
+    wrap_quarter,
+)
+from .video import VideoSource, VideoWriter
+
+#: Reasons beyond the detector's (see :data:`.marker.STATUSES`).
+TRACK_STATUSES = dict(STATUSES, jump="detection far from the track",
+                      heading_ambiguous="heading branch (90 deg) not determined after a gap")
+
+
+@dataclass(frozen=True)
+class TrackerOptions:
+    """How to track.
+
+    Parameters
+    ----------
+    marker : MarkerSpec
+        Size [m] and colour of the marker.
+    detector : DetectorOptions
+        Tolerances of the per-frame detector.
+    initial_heading : float
+        Rough heading of the robot in the first tracked frame [rad]; the first run takes
+        the 90-degree branch nearest to it. With 0, the robot's x axis should be within 45
+        degrees of the floor's x axis at the start.
+    max_speed : float
+        Fastest plausible speed of the marker [m/s].
+    jump_tolerance : float
+        Allowance on top of ``max_speed`` times the time between detections [m].
+    max_angular_acceleration : float
+        Largest angular acceleration assumed when bridging a gap [rad/s^2].
+    branch_margin : float
+        Safety margin of the 90-degree branch decision [rad].
+    heading_gaps : {"strict", "nearest"}
+        After a gap whose 90-degree branch cannot be settled: ``"strict"`` leaves the run
+        after it out (``heading_ambiguous``); ``"nearest"`` takes the branch nearest to the
+        extrapolation anyway (a guess, counted in the metadata as ``heading_guesses``).
+    """
+
+    marker: MarkerSpec = field(default_factory=MarkerSpec)
+    detector: DetectorOptions = field(default_factory=DetectorOptions)
+    initial_heading: float = 0.0
+    max_speed: float = 2.0
+    jump_tolerance: float = 0.03
+    max_angular_acceleration: float = 5.0
+    branch_margin: float = math.radians(10.0)
+    heading_gaps: str = "strict"
+
+    def __post_init__(self) -> None:
+        if self.heading_gaps not in ("strict", "nearest"):
+            raise ParameterError("tracker.heading_gaps", self.heading_gaps,
+                                 "'strict' or 'nearest'")
+        if not isinstance(self.marker, MarkerSpec):
+            raise ParameterError("tracker.marker", self.marker, "a MarkerSpec")
+        if not isinstance(self.detector, DetectorOptions):
+            raise ParameterError("tracker.detector", self.detector, "a DetectorOptions")
+        object.__setattr__(self, "initial_heading",
+                           finite("tracker.initial_heading", self.initial_heading))
+        for name, low, high in (("max_speed", 0.0, 100.0), ("jump_tolerance", 0.0, 10.0),
+                                ("max_angular_acceleration", 0.0, 1e4),
+                                ("branch_margin", 0.0, math.radians(40.0))):
+            object.__setattr__(self, name, finite(f"tracker.{name}", getattr(self, name),
+                                                  low=low, high=high, low_open=(name == "max_speed")))
+
+
+@dataclass(frozen=True)
+class FrameRecord:
+    """One frame's outcome: ``status`` ``"ok"`` (with ``theta``) or why it is left out."""
+
+    frame: int
+    t: float
+    status: str
+    detail: str = ""
+    fit: MarkerFit | None = None
+    theta: float = math.nan
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def reason(self) -> str:
+        return TRACK_STATUSES.get(self.status, self.status) + (f" ({self.detail})"
+                                                               if self.detail else "")
+
+
+@dataclass(frozen=True, eq=False)
+class TrackResult:
+    """The tracked path and the account of every frame.
+
+    Attributes
+    ----------
+    records : tuple of FrameRecord
+        Every frame read, in order.
+    calibration : Calibration
+        The pixel-to-floor mapping used.
+    options : TrackerOptions
+        The options used.
+    fps : float
+        Frame rate of the source [1/s] (NaN for a camera without one).
+    source : str
+        The video file or camera.
+    seconds : float
+        Processing time [s].
+    meta : dict
+        Extra metadata to write (e.g. the calibration file's name).
+    """
+
+    records: tuple[FrameRecord, ...]
+    calibration: Calibration
+    options: TrackerOptions
+    fps: float
+    source: str = ""
+    seconds: float = 0.0
+    meta: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def tracked(self) -> tuple[FrameRecord, ...]:
+        return tuple(r for r in self.records if r.ok)
+
+    @property
+    def lost(self) -> tuple[FrameRecord, ...]:
+        return tuple(r for r in self.records if not r.ok)
+
+    def _col(self, name: str) -> np.ndarray:
+        rs = self.tracked
+        if name in ("x", "y", "side", "residual", "visible"):
+            return np.array([getattr(r.fit, name) for r in rs], dtype=float)
+        return np.array([getattr(r, name) for r in rs], dtype=float)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self._col("t")
+
+    @property
+    def x(self) -> np.ndarray:
+        return self._col("x")
+
+    @property
+    def y(self) -> np.ndarray:
+        return self._col("y")
+
+    @property
+    def theta(self) -> np.ndarray:
+        return self._col("theta")
+
+    @property
+    def frames(self) -> np.ndarray:
+        return np.array([r.frame for r in self.tracked], dtype=int)
+
+    def status_counts(self) -> dict[str, int]:
+        """How many frames ended with each status."""
+        return dict(Counter(r.status for r in self.records))
+
+    @property
+    def frames_per_second(self) -> float:
+        """Processing rate [frames/s]."""
+        return len(self.records) / self.seconds if self.seconds > 0 else math.nan
+
+    def summary(self) -> str:
+        """A few lines for a person."""
+        n = len(self.records)
+        ok = len(self.tracked)
+        lines = [f"{n} frames read, {ok} tracked, {n - ok} left out"
+                 + (f" ({self.frames_per_second:.0f} frames/s)" if self.seconds else "")]
+        for status, count in sorted(self.status_counts().items(), key=lambda kv: -kv[1]):
+            if status != "ok":
+                lines.append(f"  {count:6d}  {TRACK_STATUSES.get(status, status)}")
+        return "\n".join(lines)
+
+    def to_experiment(self) -> Experiment:
+        """The tracked frames as an :class:`~.experiment.Experiment`, with metadata."""
+        if len(self.tracked) < 2:
+            raise RollerbladerError(
+                f"tracking {self.source!r}: the marker was found in {len(self.tracked)} of "
+                f"{len(self.records)} frames; nothing to write. " + _hint(self))
+        from .. import __version__
+        counts = self.status_counts()
+        lost = {k: v for k, v in counts.items() if k != "ok"}
+        m = self.options.marker
+        meta = {
+            "source": self.source,
+            "frame_rate": f"{self.fps:.6g}",
+            "frames_total": str(len(self.records)),
+            "frames_tracked": str(len(self.tracked)),
+            "frames_lost": str(sum(lost.values())) + (
+                " (" + ", ".join(f"{k}: {v}" for k, v in sorted(lost.items())) + ")"
+                if lost else ""),
+            "calibration": self.calibration.describe(),
+            "calibration_homography": str(np.round(self.calibration.homography, 9).tolist()),
+            "marker_side": f"{m.side:g}",
+            "marker_colour": f"hue {m.colour.hue[0]:g}-{m.colour.hue[1]:g} deg, saturation >= "
+                             f"{m.colour.saturation_min:g}, value >= {m.colour.value_min:g}",
+            "initial_heading": f"{self.options.initial_heading:g}",
+            "heading_gaps": self.options.heading_gaps,
+            "heading_guesses": str(len({r.detail for r in self.tracked if r.detail})),
+            "theta": "unwrapped; the 90 deg branch of the first run is the one nearest "
+                     "initial_heading",
+            "created": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+            "software": f"rollerblader {__version__}",
+        }
+        meta.update(self.meta)
+        rs = self.tracked
+        return Experiment(self.t, self.x, self.y, self.theta, meta,
+                          {"frame": self.frames.astype(float),
+                           "visible": np.array([r.fit.visible for r in rs]),
+                           "residual_px": np.array([r.fit.residual for r in rs])})
+
+    def write(self, path: str | os.PathLike) -> None:
+        """Write the experiment CSV (atomic)."""
+        write_experiment(path, self.to_experiment())
+
+    def write_lost(self, path: str | os.PathLike) -> None:
+        """Write the left-out frames as CSV: frame, t, status, reason (atomic)."""
+        import csv
+        import io
+
+        from .calibration import write_text_atomic
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(["frame", "t", "status", "reason"])
+        for r in self.lost:
+            w.writerow([r.frame, f"{r.t:.6f}", r.status, r.reason])
+        write_text_atomic(path, buf.getvalue())
+
+
+def _hint(res: TrackResult) -> str:
+    counts = res.status_counts()
+    if not counts:
+        return "The video has no frames."
+    top = max((k for k in counts if k != "ok"), key=lambda k: counts[k], default="")
+    hints = {
+        "not_found": "Check the marker's colour range (--hue, --saturation-min, "
+                     "--value-min) and size (--marker-side) and the calibration's scale.",
+        "wrong_size": "Check --marker-side and the calibration's scale (px per metre).",
+        "occluded": "The marker is mostly hidden or cut; check the colour range.",
+        "ambiguous": "Several orange squares are in view; remove or cover the others.",
+        "at_border": "The marker is at the image edge; check the calibration.",
+        "poor_fit": "The orange blob is not a clean square; check colour range and focus.",
+    }
+    return hints.get(top, "")
+
+
+class Tracker:
+    """Streaming use: feed frames one at a time, then take :meth:`result`.
+
+    Parameters
+    ----------
+    calibration : Calibration
+        Pixel-to-floor mapping.
+    options : TrackerOptions
+        Marker, tolerances, heading options.
+    """
+
+    def __init__(self, calibration: Calibration, options: TrackerOptions = TrackerOptions()):
+        self.calibration = calibration
+        self.options = options
+        self.detector = MarkerDetector(calibration, options.marker, options.detector)
+        self._records: list[FrameRecord] = []
+        self._last_theta: float | None = None
+
+    def update(self, image: np.ndarray, t: float, frame: int | None = None) -> FrameRecord:
+        """Detect the marker in one frame taken at time ``t`` [s].
+
+        The returned record's ``theta`` is a provisional (online) heading, the nearest
+        branch to the previous frame's; :meth:`result` settles it using the whole run.
+        """
+        det: FrameDetection = self.detector.detect(image)
+        k = len(self._records) if frame is None else int(frame)
+        theta = math.nan
+        if det.ok:
+            a = det.fit.angle
+            ref = self.options.initial_heading if self._last_theta is None else self._last_theta
+            theta = ref + float(wrap_quarter(a - ref))
+            self._last_theta = theta
+        rec = FrameRecord(k, float(t), det.status, det.detail, det.fit, theta)
+        self._records.append(rec)
+        return rec
+
+    def result(self, *, source: str = "", fps: float = math.nan, seconds: float = 0.0,
+               meta: dict[str, str] | None = None) -> TrackResult:
+        """Settle jumps and headings over all frames fed so far."""
+        recs = resolve(self._records, self.options)
+        return TrackResult(tuple(recs), self.calibration, self.options, fps, source, seconds,
+                           dict(meta or {}))
+
+
+def resolve(records: list[FrameRecord], options: TrackerOptions) -> list[FrameRecord]:
+    """Reject jumps and settle the 90-degree heading branches (see the module docstring)."""
+    recs = list(records)
+    ok = [i for i, r in enumerate(recs) if r.status == "ok" and r.fit is not None]
+    if not ok:
+        return recs
+    # 1. jumps: split into pieces of plausible motion, trust the longest first.
+    t = np.array([recs[i].t for i in ok])
+    p = np.array([[recs[i].fit.x, recs[i].fit.y] for i in ok])
+
+    def plausible(a: int, b: int) -> bool:
+        dist = float(np.hypot(*(p[b] - p[a])))
+        return dist <= options.max_speed * abs(t[b] - t[a]) + options.jump_tolerance
+
+    pieces: list[list[int]] = [[0]]
+    for j in range(1, len(ok)):
+        if plausible(j - 1, j):
+            pieces[-1].append(j)
+        else:
+            pieces.append([j])
+    accepted = np.zeros(len(pieces), dtype=bool)
+    for k in sorted(range(len(pieces)), key=lambda k: -len(pieces[k])):
+        before = [q for q in range(k) if accepted[q]]
+        after = [q for q in range(k + 1, len(pieces)) if accepted[q]]
+        fine = True
+        if before and not plausible(pieces[before[-1]][-1], pieces[k][0]):
+            fine = False
+        if after and not plausible(pieces[k][-1], pieces[after[0]][0]):
+            fine = False
+        accepted[k] = fine
+    keep: list[int] = []
+    for k, piece in enumerate(pieces):
+        if accepted[k]:
+            keep.extend(piece)
+            continue
+        for j in piece:
+            i = ok[j]
+            recs[i] = FrameRecord(recs[i].frame, recs[i].t, "jump",
+                                  f"at ({p[j][0]:.3f}, {p[j][1]:.3f}) m, off the track",
+                                  recs[i].fit)
+    idx = [ok[j] for j in keep]
+    if not idx:
+        return recs
+    # 2. runs of consecutive frames with a continuous heading
+    tt = np.array([recs[i].t for i in idx])
+    fr = np.array([recs[i].frame for i in idx])
+    alpha = np.array([recs[i].fit.angle for i in idx])
+    dts = np.diff(tt)
+    step = float(np.median(dts[np.diff(fr) == 1])) if np.any(np.diff(fr) == 1) else math.inf
+    margin = options.branch_margin
+    runs: list[list[int]] = []
+    theta = np.empty(len(idx))
+    for j in range(len(idx)):
+        new = (j == 0 or fr[j] - fr[j - 1] != 1 or dts[j - 1] > 1.5 * step)
+        if not new:
+            run = runs[-1]
+            pred = theta[run[-1]]
+            if len(run) >= 2:
+                a, b = run[-2], run[-1]
+                pred += (theta[b] - theta[a]) / (tt[b] - tt[a]) * (tt[j] - tt[b])
+            e = float(wrap_quarter(alpha[j] - pred))
+            if abs(e) > 0.25 * math.pi - margin:
+                new = True
+            else:
+                theta[j] = pred + e
+                run.append(j)
+        if new:
+            theta[j] = alpha[j]
+            runs.append([j])
+    # 3. link runs across gaps
+    status = ["ok"] * len(idx)
+    detail = [""] * len(idx)
+
+    def rate(run: list[int], at_end: bool) -> float | None:
+        sel = run[-5:] if at_end else run[:5]
+        if len(sel) < 2:
+            return None
+        ts, th = tt[sel], theta[sel]
+        return float(np.polyfit(ts - ts.mean(), th, 1)[0])
+
+    first = runs[0]
+    shift = QUARTER * round((options.initial_heading - theta[first[0]]) / QUARTER)
+    theta[first] += shift
+    last = first
+    for run in runs[1:]:
+        wa, wb = rate(last, True), rate(run, False)
+        wa = wb if wa is None else wa
+        wb = wa if wb is None else wb
+        wa = 0.0 if wa is None else wa
+        wb = 0.0 if wb is None else wb
+        ta, tb = tt[last[-1]], tt[run[0]]
+        tm = 0.5 * (ta + tb)
+        ea = theta[last[-1]] + wa * (tm - ta)
+        eb = theta[run[0]] - wb * (tb - tm)
+        k = round((ea - eb) / QUARTER)
+        e = abs((ea - eb) - k * QUARTER)
+        bound = options.max_angular_acceleration * (tb - ta) ** 2 / 4.0
+        unsure = e > 0.25 * math.pi - margin or 0.5 * math.pi - e <= bound + margin
+        if unsure and options.heading_gaps == "strict":
+            for j in run:
+                status[j] = "heading_ambiguous"
+                detail[j] = (f"{tb - ta:.2f} s since the last settled frame "
+                             f"{recs[idx[last[-1]]].frame}")
+            continue
+        if unsure:
+            for j in run:
+                detail[j] = (f"heading branch guessed across the {tb - ta:.2f} s gap before "
+                             f"frame {recs[idx[run[0]]].frame}")
+        theta[run] += k * QUARTER
+        last = run
+    for j, i in enumerate(idx):
+        r = recs[i]
+        recs[i] = FrameRecord(r.frame, r.t, status[j], detail[j], r.fit,
+                              float(theta[j]) if status[j] == "ok" else math.nan)
+    return recs
+
+
+def track_video(source: str | int | os.PathLike, calibration: Calibration,
+                options: TrackerOptions = TrackerOptions(), *, fps: float | None = None,
+                timestamps: str = "frames", max_frames: int | None = None,
+                duration: float | None = None, progress: bool = False,
+                preview: str | os.PathLike | None = None,
+                meta: dict[str, str] | None = None) -> TrackResult:
+    """Track the marker through a video file or a camera.
+
+    Parameters
+    ----------
+    source : str, path or int
+        Video file (anything OpenCV reads: MP4, AVI/MJPG, ...) or a camera index.
+    calibration : Calibration
+        Pixel-to-floor mapping.
+    options : TrackerOptions
+        Marker, tolerances, heading options.
+    fps : float, optional
+        Frame rate [1/s], overriding the file's.
+    timestamps : {"frames", "container"}
+        Frame times from the frame rate or from the file (see :class:`~.video.VideoSource`).
+    max_frames : int, optional
+        Stop after this many frames.
+    duration : float, optional
+        For a camera: stop after this many seconds (Ctrl-C also stops it cleanly).
+    progress : bool
+        Show a progress bar on stderr.
+    preview : str or path, optional
+        Write a video with the detected marker and heading drawn on each frame. For a file
+        it is drawn in a second pass with the settled headings; for a camera, live.
+    meta : dict, optional
+        Extra metadata for the experiment file.
+
+    Returns
+    -------
+    TrackResult
+    """
+    tracker = Tracker(calibration, options)
+    src = VideoSource(source, fps=fps, timestamps=timestamps, max_frames=max_frames,
+                      duration=duration)
+    live_writer = None
+    label = f"camera {src.source}" if src.is_camera else str(src.source)
+    t_start = time.perf_counter()
+    busy = 0.0
+    try:
+        if calibration.image_size is not None and tuple(src.size) != calibration.image_size \
+                and src.size != (0, 0):
+            raise ParameterError("video frame size", f"{src.size[0]}x{src.size[1]}",
+                                 f"{calibration.image_size[0]}x{calibration.image_size[1]} "
+                                 "(the calibration's image size)")
+        if preview is not None and src.is_camera:
+            live_writer = VideoWriter(preview, src.fps if math.isfinite(src.fps) else 10.0,
+                                      src.size)
+        frames: Any = src
+        bar = None
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=src.frame_count, unit="frame", desc="track", leave=False,
+                       dynamic_ncols=True, file=sys.stderr, disable=None)
+        try:
+            for fr in frames:
+                t0 = time.perf_counter()
+                rec = tracker.update(fr.image, fr.t, fr.index)
+                busy += time.perf_counter() - t0
+                if live_writer is not None:
+                    live_writer.write(draw_overlay(fr.image, rec, calibration, options))
+                if bar is not None:
+                    bar.update(1)
+        except KeyboardInterrupt:
+            if not src.is_camera:
+                raise
+        finally:
+            if bar is not None:
+                bar.close()
+    except BaseException:
+        if live_writer is not None:
+            live_writer.abort()
+        src.close()
+        raise
+    src.close()
+    if live_writer is not None:
+        live_writer.close()
+    seconds = time.perf_counter() - t_start
+    result = tracker.result(source=label, fps=src.fps, seconds=seconds,
+                            meta=dict(meta or {}, detect_seconds=f"{busy:.3f}"))
+    if preview is not None and not src.is_camera:
+        write_preview(source, result, preview, fps=fps, progress=progress)
+    return result
+
+
+def draw_overlay(image: np.ndarray, rec: FrameRecord, calibration: Calibration,
+                 options: TrackerOptions, trail: np.ndarray | None = None) -> np.ndarray:
+    """A copy of the frame with the detection (or the reason for none) drawn on it."""
+    cv2 = _cv2()
+    out = image.copy()
+    h, w = out.shape[:2]
+    font = cv2.FONT_HERSHEY_SIMPLEX
+    scale = max(0.42, w / 1500)
+    if trail is not None and len(trail) > 1:
+        pts = np.round(calibration.floor_to_image(trail) * 16).astype(np.int32)
+        cv2.polylines(out, [pts.reshape(-1, 1, 2)], False, (255, 200, 0), 1, cv2.LINE_AA, 4)
+    if rec.fit is not None:
+        colour = (0, 220, 0) if rec.ok else (0, 0, 255)
+        quad = np.round(rec.fit.corners * 16).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(out, [quad], True, colour, 1, cv2.LINE_AA, 4)
+        c = np.array([rec.fit.x, rec.fit.y])
+        cu = calibration.floor_to_image(c)
+        cv2.circle(out, tuple(int(v) for v in np.round(cu * 16)), 2 * 16, colour, -1,
+                   cv2.LINE_AA, 4)
+        if rec.ok and math.isfinite(rec.theta):
+            tip = c + 1.6 * options.marker.side * np.array([math.cos(rec.theta),
+                                                            math.sin(rec.theta)])
+            tu = calibration.floor_to_image(tip)
+            cv2.arrowedLine(out, tuple(int(v) for v in np.round(cu)),
+                            tuple(int(v) for v in np.round(tu)), (0, 255, 255), 1,
+                            cv2.LINE_AA, 0, 0.3)
+    if rec.ok:
+        text = (f"t={rec.t:7.2f} s  x={rec.fit.x:+.3f} y={rec.fit.y:+.3f} m  "
+                f"theta={math.degrees(rec.theta):+7.1f} deg")
+        colour = (255, 255, 255)
+    else:
+        text = f"t={rec.t:7.2f} s  LOST: {rec.reason}"
+        colour = (90, 90, 255)
+    (tw, th), base = cv2.getTextSize(text, font, scale, 1)
+    band = out[0:th + base + 8, 0:min(w, tw + 12)]
+    band[:] = (band * 0.35).astype(np.uint8)
+    cv2.putText(out, text, (6, th + 4), font, scale, colour, 1, cv2.LINE_AA)
+    return out
+
+
+def write_preview(source: str | int | os.PathLike, result: TrackResult,
+                  out: str | os.PathLike, *, fps: float | None = None,
+                  progress: bool = False, trail_seconds: float = 3.0) -> None:
+    """Re-read the video and write it with the settled detections drawn on each frame."""
+    src = VideoSource(source, fps=fps, max_frames=len(result.records))
+    by_frame = {r.frame: r for r in result.records}
+    writer = None
+    bar = None
+    try:
+        writer = VideoWriter(out, src.fps, src.size)
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=len(result.records), unit="frame", desc="preview", leave=False,
+                       file=sys.stderr, disable=None)
+        tracked = result.tracked
+        tt = np.array([r.t for r in tracked])
+        pts = np.array([[r.fit.x, r.fit.y] for r in tracked]) if tracked else np.zeros((0, 2))
+        for fr in src:
+            rec = by_frame.get(fr.index)
+            if rec is None:
+                break
+            lo = np.searchsorted(tt, fr.t - trail_seconds)
+            hi = np.searchsorted(tt, fr.t, side="right")
+            writer.write(draw_overlay(fr.image, rec, result.calibration, result.options,
+                                      pts[lo:hi]))
+            if bar is not None:
+                bar.update(1)
+    except BaseException:
+        if writer is not None:
+            writer.abort()
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+        src.close()
+    writer.close()
+

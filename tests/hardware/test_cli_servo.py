@@ -1,0 +1,202 @@
+"""The ``rollerblader servo`` commands: check, play (dry run, real socket, refusals,
+dropped link, Ctrl-C in a real process), pose, emulate."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rollerblader.cli.main import main
+from rollerblader.gaits import get_gait
+from rollerblader.hardware import PlaybackOptions, plan_playback
+from rollerblader.hardware.emulator import Emulator, read_records, received_counts
+from rollerblader.hardware.playback import pose_servo
+
+TIMEOUT = 20.0
+QUICK = ["--settle", "0.1", "--safe-speed", "200"]
+
+
+def run(argv, capsys):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture
+def emulator():
+    with Emulator() as em:
+        em.listen_tcp("127.0.0.1", 0)
+        yield em
+
+
+def port(em) -> str:
+    host, p = em.address
+    return f"socket://{host}:{p}"
+
+
+def test_check_reports_reach_and_speeds_and_writes_a_plot(capsys, tmp_path):
+    png = tmp_path / "sym.png"
+    code, out, _ = run(["servo", "check", "symmetric", "--plot", str(png)], capsys)
+    assert code == 0
+    assert "joint ranges of gait 'symmetric'" in out
+    assert "left3" in out and "rated 316 deg/s" in out
+    assert "OK: playable" in out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 50_000
+    assert [p.name for p in tmp_path.iterdir()] == ["sym.png"]  # no temporary left over
+
+
+def test_check_of_a_gait_too_fast_for_the_servos_exits_1_saying_why(capsys):
+    code, out, _ = run(["servo", "check", "symmetric", "--speed-fraction", "0.3"], capsys)
+    assert code == 1
+    assert "TOO FAST" in out
+    assert "REFUSED: gait 'symmetric' needs servo left3 to turn at 115 deg/s" in out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--voltage", "7.2"], "voltage: got 7.2, expected a finite number >= 4.8 and <= 6"),
+    (["--baud", "4800"], "baud: got 4800, expected 9600 or 2400"),
+    (["--rate", "60"], "rate: got 60.0, expected at most 48 Hz at 9600 baud"),
+    (["--baud", "2400", "--rate", "20"], "expected at most 12 Hz at 2400 baud"),
+    (["--cycles", "0"], "--cycles: got 0"),
+    (["--speed-fraction", "0.3"], "needs servo left3 to turn at 115 deg/s"),
+    (["--clearance", "0.3"], "lift.clearance: got 0.3"),
+    (["--calibration", "/nonexistent.toml"], "calibration file '/nonexistent.toml': no such"),
+])
+def test_play_refusals_are_one_line_exit_2_and_send_nothing(capsys, emulator, argv, message):
+    code, out, err = run(["servo", "play", "symmetric", "--port", port(emulator)] + argv,
+                         capsys)
+    assert code == 2
+    assert err.count("\n") == 1 and message in err
+    assert emulator.connections == 0 and emulator.parser.bytes == 0
+
+
+def test_play_of_an_unknown_gait_or_a_missing_leg_file_is_refused(capsys, emulator):
+    code, _, err = run(["servo", "play", "symmetric", "--port", port(emulator),
+                        "--leg", "/nonexistent.toml"], capsys)
+    assert code == 2 and "leg file '/nonexistent.toml': no such file" in err
+    code, _, err = run(["servo", "play", "moonwalk", "--port", port(emulator)], capsys)
+    assert code == 2 and "gait: got 'moonwalk'" in err
+    code, _, err = run(["servo", "play", "symmetric"], capsys)
+    assert code == 2 and "needs --port URL (or --dry-run)" in err
+    assert emulator.connections == 0
+
+
+def test_dry_run_prints_every_frame_and_opens_no_port(capsys, rig):
+    # port 1 on localhost has no listener: opening it would fail
+    code, out, _ = run(["servo", "play", "symmetric", "--port", "socket://127.0.0.1:1",
+                        "--dry-run"], capsys)
+    assert code == 0
+    plan = plan_playback(get_gait("symmetric"), rig, PlaybackOptions())
+    frames = [ln for ln in out.splitlines() if ln[:6].strip().isdigit()]
+    assert len(frames) == len(plan)
+    first = frames[0].split()
+    assert first[2] == "settle"
+    assert [int(v) for v in first[3:9]] == list(plan.counts[0])
+    assert " ".join(first[9:]) == "ff 00 7f ff 01 7c ff 02 7c ff 03 7f ff 04 82 ff 05 82"
+    assert "nothing is sent" in out and "would go to socket://127.0.0.1:1" in out
+
+
+def test_play_streams_to_the_emulator_and_records_the_commanded_frames(capsys, emulator,
+                                                                      tmp_path):
+    rec = tmp_path / "cmd.csv"
+    code, out, err = run(["servo", "play", "asymmetric", "--port", port(emulator),
+                          "--record", str(rec)] + QUICK, capsys)
+    assert code == 0, err
+    assert "done:" in out
+    rows = rec.read_text().splitlines()[1:]
+    sent = np.array([[int(v) for v in r.split(",")[3:9]] for r in rows])
+    assert emulator.wait_for(6 * len(sent), TIMEOUT)
+    got = received_counts(emulator.snapshot(), (0, 1, 2, 3, 4, 5))
+    assert (got == sent).all()
+
+
+def test_play_reports_a_dropped_connection_in_one_line_and_exits_1(capsys):
+    with Emulator(close_after_bytes=18 * 25) as em:
+        em.listen_tcp("127.0.0.1", 0)
+        code, out, err = run(["servo", "play", "symmetric", "--port", port(em)] + QUICK,
+                             capsys)
+    assert code == 1
+    assert err.count("\n") == 1
+    assert err.startswith("rollerblader servo play: connection lost after 2")
+    assert "stream stopped" in err
+
+
+def test_ctrl_c_in_a_real_process_ramps_to_the_safe_pose_and_exits_130(emulator, rig):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rollerblader.cli.main", "servo", "play", "symmetric",
+         "--cycles", "3", "--port", port(emulator)] + QUICK,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # wait until it is well into the gait (settle 4 + ramp 20 frames), then Ctrl-C
+    assert emulator.wait_for(6 * 60, TIMEOUT)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=TIMEOUT)
+    assert proc.returncode == 130, err
+    assert err.count("\n") == 1
+    assert "SIGINT at t=" in err and "(gait, gait time" in err
+    assert "ramped to pose 'safe'" in err and "port closed" in err
+    assert emulator.wait_disconnect(TIMEOUT)
+    _, _, safe = pose_servo(rig, rig.pose("safe"))
+    got = received_counts(emulator.snapshot(), (0, 1, 2, 3, 4, 5))
+    assert (got[-1] == safe).all()
+    assert len(got) < 40 * 3  # it did not play the three cycles
+
+
+def test_pose_prints_joint_and_servo_angles_and_bytes(capsys):
+    code, out, _ = run(["servo", "pose", "safe"], capsys)
+    assert code == 0
+    assert "alpha2  +58.22" in out and "position 124" in out
+    assert "bytes: ff 00 7f ff 01 7c ff 02 7c ff 03 7f ff 04 82 ff 05 82" in out
+    code, out, _ = run(["servo", "pose", "--list"], capsys)
+    assert code == 0 and "lifted" in out and "neutral" in out
+
+
+def test_pose_refuses_to_send_without_knowing_where_the_robot_is(capsys, emulator):
+    code, _, err = run(["servo", "pose", "lifted", "--port", port(emulator)], capsys)
+    assert code == 2 and "--from POSE" in err and emulator.connections == 0
+    code, _, err = run(["servo", "pose", "flying"], capsys)
+    assert code == 2 and "pose: got 'flying', expected one of" in err
+
+
+def test_pose_from_another_pose_ramps_there_on_the_emulator(capsys, emulator, rig):
+    code, out, err = run(["servo", "pose", "lifted", "--from", "safe", "--hold", "0.2",
+                          "--port", port(emulator), "--safe-speed", "200"], capsys)
+    assert code == 0, err
+    _, _, lifted = pose_servo(rig, rig.pose("lifted"))
+    _, _, safe = pose_servo(rig, rig.pose("safe"))
+    assert emulator.wait_disconnect(TIMEOUT)
+    got = received_counts(emulator.snapshot(), (0, 1, 2, 3, 4, 5))
+    assert (got[0] == safe).all() and (got[-1] == lifted).all()
+
+
+def test_emulate_command_records_a_play_as_csv(tmp_path, rig):
+    csv = tmp_path / "rx.csv"
+    png = tmp_path / "rx.png"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rollerblader.cli.main", "servo", "emulate", "--listen",
+         "127.0.0.1:0", "--once", "--csv", str(csv), "--plot", str(png)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()
+        assert "listening on 127.0.0.1:" in line
+        url = line.split("--port ")[1].split(")")[0]
+        assert main(["servo", "pose", "safe", "--jump", "--hold", "0.25", "--port", url]) == 0
+        out, err = proc.communicate(timeout=TIMEOUT)
+    finally:
+        proc.kill() if proc.poll() is None else None
+    assert proc.returncode == 0, err
+    assert "60 packets" in out and "0 bad bytes" in out
+    recs = read_records(csv)
+    _, _, safe = pose_servo(rig, rig.pose("safe"))
+    got = received_counts(recs, (0, 1, 2, 3, 4, 5))
+    assert len(got) == 10 and (got == safe).all()
+    assert csv.read_text().splitlines()[1].split(",")[3] == "left1"
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_emulate_refuses_a_bad_address(capsys):
+    code, _, err = run(["servo", "emulate", "--listen", "localhost"], capsys)
+    assert code == 2 and "--listen: got 'localhost', expected HOST:PORT" in err
