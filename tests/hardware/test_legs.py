@@ -42,6 +42,15 @@ def test_forward_then_inverse_returns_the_joints_on_the_knee_up_branch():
     np.testing.assert_allclose(back, joints, atol=1e-10)
 
 
+def test_servo_angles_and_blade_pose_are_inverse_maps():
+    task = workspace(300, seed=5)
+    servo = LEG.servo_angles(task[:, 0], task[:, 1], task[:, 2])
+    np.testing.assert_allclose(LEG.blade_pose(servo), task, atol=1e-12)
+    # the safe pose's numbers as printed by `servo pose safe`
+    np.testing.assert_allclose(np.degrees(LEG.servo_angles(0.0, 0.345, 0.0)),
+                               [0.0, -1.78, -2.13], atol=0.005)
+
+
 def test_contact_point_of_the_linkage_is_at_d_and_height():
     task = workspace(50)
     joints = LEG.inverse(task[:, 0], task[:, 1], task[:, 2])

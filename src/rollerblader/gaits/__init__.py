@@ -4,9 +4,10 @@ from .gait import Gait, Leg
 from .library import BUILTIN, gait_from_dict, gait_names, get_gait, load_gait
 from .path import ContactEvent, ContactSchedule, Segment, ShapePath, ShapeSample
 from .sinusoidal import Sinusoid, SinusoidalLeg
+from .stroke import Phase, StrokeLeg
 
 __all__ = [
     "BUILTIN", "ContactEvent", "ContactSchedule", "Gait", "Leg", "Segment", "ShapePath",
-    "ShapeSample", "Sinusoid", "SinusoidalLeg", "gait_from_dict", "gait_names", "get_gait",
+    "Phase", "ShapeSample", "Sinusoid", "SinusoidalLeg", "StrokeLeg", "gait_from_dict", "gait_names", "get_gait",
     "load_gait",
 ]

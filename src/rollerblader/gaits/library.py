@@ -9,6 +9,7 @@ from pathlib import Path
 from .._validation import ParameterError, RollerbladerError, check_keys, finite, read_toml
 from .gait import Gait, Leg
 from .sinusoidal import Sinusoid, SinusoidalLeg
+from .stroke import Phase, StrokeLeg
 
 _TWO_PI = 2.0 * math.pi
 _D = Sinusoid(offset=0.345, amplitude=0.075, period=1.0, phase=1.5 * math.pi)
@@ -52,7 +53,40 @@ def asymmetric() -> Gait:
                 family="type2")
 
 
+def _type1(name: str, phases: tuple[Phase, ...], description: str) -> Gait:
+    """Legs swept back (gamma1 = +0.4, gamma2 = -0.4), leg 2 half a cycle behind leg 1."""
+    return Gait(name, StrokeLeg(+0.4, phases, 0.27, 0.42, offset=0.0),
+                StrokeLeg(-0.4, phases, 0.27, 0.42, offset=0.5), 1.0, description,
+                family="type1")
+
+
+def gait1() -> Gait:
+    """The paper's GAIT 1: PUSH 0.25 T, COAST 0.5 T, RETURN 0.25 T (duty factor 0.75)."""
+    return _type1("gait1", (Phase("PUSH", 0.25), Phase("COAST", 0.5), Phase("RETURN", 0.25)),
+                  "Type I: PUSH 1/4, COAST 1/2, RETURN 1/4, legs half a cycle apart")
+
+
+def gait2() -> Gait:
+    """The paper's GAIT 2: PUSH 0.5 T, RETURN 0.5 T, no COAST (duty factor 0.5)."""
+    return _type1("gait2", (Phase("PUSH", 0.5), Phase("RETURN", 0.5)),
+                  "Type I: PUSH 1/2, RETURN 1/2, blades down alternately")
+
+
+def skate_and_stride() -> Gait:
+    """A mixed gait: the left leg skates sinusoidally with its blade always down while the
+    right leg pushes, lifts and returns (see docs/gaits.md)."""
+    left = SinusoidalLeg(Sinusoid(0.35, 0.25), Sinusoid(0.345, 0.075, 1.0, 1.5 * math.pi))
+    right = StrokeLeg(-0.4, (Phase("PUSH", 0.5), Phase("RETURN", 0.5)), 0.27, 0.42,
+                      offset=0.0)
+    return Gait("skate-and-stride", left, right, 1.0,
+                "mixed: left leg skates (Type II), right leg pushes and returns (Type I)",
+                family="mixed")
+
+
 BUILTIN: dict[str, Callable[[], Gait]] = {
+    "gait1": gait1,
+    "gait2": gait2,
+    "skate-and-stride": skate_and_stride,
     "symmetric": symmetric,
     "antisymmetric": antisymmetric,
     "asymmetric": asymmetric,
@@ -62,6 +96,7 @@ BUILTIN: dict[str, Callable[[], Gait]] = {
 # Leg readers by the ``type`` key of a gait file's [left]/[right] table.
 LEG_READERS: dict[str, Callable[[dict, str], Leg]] = {
     "sinusoidal": SinusoidalLeg.from_dict,
+    "stroke": StrokeLeg.from_dict,
 }
 
 

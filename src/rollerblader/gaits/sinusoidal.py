@@ -15,13 +15,8 @@ from dataclasses import dataclass
 
 from .._validation import ParameterError, check_keys, finite
 from .gait import Leg
+from .limits import GAMMA_LIMIT, LEG_REACH
 from .path import Segment
-
-# Reach limits of a leg [m] and its angle limits [rad]; a planar model allows more, but no
-# prototype-like leg reaches outside these and the simulator's singular-instant analysis
-# assumes |gamma| < pi/2 (legs never fold onto the body's y axis from the other side).
-D_RANGE = (0.05, 1.0)
-GAMMA_LIMIT = 0.5 * math.pi
 
 
 @dataclass(frozen=True)
@@ -92,11 +87,14 @@ class SinusoidalLeg(Leg):
         Leg extension from the pivot to the blade's contact point [m].
     down : bool
         Whether the blade is on the ground for the whole gait.
+    clearance : float
+        Height of a lifted blade above the ground [m] (hardware and 3D plots only).
     """
 
     gamma: Sinusoid
     d: Sinusoid
     down: bool = True
+    clearance: float = 0.03
 
     def gamma_segments(self, period):
         return self.gamma.segments()
@@ -116,28 +114,34 @@ class SinusoidalLeg(Leg):
                 raise ParameterError(f"{where}.{name}", s, "a Sinusoid")
             s.check(f"{where}.{name}")
         lo, hi = self.d.range
-        if lo < D_RANGE[0] or hi > D_RANGE[1]:
+        if lo < LEG_REACH[0] or hi > LEG_REACH[1]:
             raise ParameterError(f"{where}.d", f"range {lo:.4g}..{hi:.4g} m",
-                                 f"d to stay within {D_RANGE[0]}..{D_RANGE[1]} m")
+                                 f"d to stay within {LEG_REACH[0]}..{LEG_REACH[1]} m")
         glo, ghi = self.gamma.range
         if glo <= -GAMMA_LIMIT or ghi >= GAMMA_LIMIT:
             raise ParameterError(f"{where}.gamma", f"range {glo:.4g}..{ghi:.4g} rad",
                                  "gamma to stay strictly within -pi/2..pi/2 rad")
         if not isinstance(self.down, bool):
             raise ParameterError(f"{where}.down", self.down, "true or false")
+        finite(f"{where}.clearance", self.clearance, low=0.0, high=0.2)
+
+    def blade_height(self, t, period):
+        return 0.0 if self.down else self.clearance
 
     def mirrored(self) -> SinusoidalLeg:
-        return SinusoidalLeg(self.gamma.negated(), self.d, self.down)
+        return SinusoidalLeg(self.gamma.negated(), self.d, self.down, self.clearance)
 
     def to_dict(self):
-        return {"type": "sinusoidal", "down": self.down, "gamma": self.gamma.to_dict(),
-                "d": self.d.to_dict()}
+        return {"type": "sinusoidal", "down": self.down, "clearance": self.clearance,
+                "gamma": self.gamma.to_dict(), "d": self.d.to_dict()}
 
     @classmethod
     def from_dict(cls, table: dict, where: str) -> SinusoidalLeg:
-        check_keys(where, table, {"type", "down", "gamma", "d"}, {"gamma", "d"})
+        check_keys(where, table, {"type", "down", "clearance", "gamma", "d"}, {"gamma", "d"})
         down = table.get("down", True)
         if not isinstance(down, bool):
             raise ParameterError(f"{where}.down", down, "true or false")
+        clearance = finite(f"{where}.clearance", table.get("clearance", 0.03), low=0.0,
+                           high=0.2)
         return cls(Sinusoid.from_dict(table["gamma"], where + ".gamma"),
-                   Sinusoid.from_dict(table["d"], where + ".d"), down)
+                   Sinusoid.from_dict(table["d"], where + ".d"), down, clearance)

@@ -287,6 +287,15 @@ class LegGeometry:
         u = np.asarray(servo_rates, dtype=float)
         return np.stack([u[..., 0], u[..., 1], u[..., 2] / GEAR - u[..., 1]], axis=-1)
 
+    def servo_angles(self, gamma: Any, d: Any, height: Any) -> np.ndarray:
+        """Servo angles (s1, s2, s3) [rad], shape (..., 3), of a blade at (gamma, d,
+        height): :meth:`inverse` then :meth:`servo_from_joints` (limits not checked)."""
+        return self.servo_from_joints(self.inverse(gamma, d, height))
+
+    def blade_pose(self, servo: Any) -> np.ndarray:
+        """(gamma, d, height), shape (..., 3), of servo angles (..., 3) [rad]."""
+        return self.forward(self.joints_from_servo(servo))
+
     # -- checks ---------------------------------------------------------------------------
     def solve(self, leg: str, task: Any, t: Any = None, when: str = "") -> np.ndarray:
         """Joint angles (N, 3) of task poses (N, 3) = (gamma, d, height), checked.

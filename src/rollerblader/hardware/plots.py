@@ -168,9 +168,11 @@ def draw_servo_speeds(ax: Axes, series: ServoSeries, report: SpeedReport, side: 
     i = int(np.argmin(np.abs(series.t - w.t)))
     y = math.degrees(series.servo_rates[i, k])
     ax.plot([w.t], [y], "o", mfc="none", mec="red" if not w.ok else "k", ms=9)
+    right_half = w.t > 0.5 * (series.t[0] + series.t[-1])
     ax.annotate(f"peak {w.servo}: {math.degrees(w.speed):.0f} deg/s "
                 f"({100 * w.ratio:.0f}% of allowed)", (w.t, y), textcoords="offset points",
-                xytext=(8, -14 if y > 0 else 8), fontsize=8)
+                xytext=(-8 if right_half else 8, -14 if y > 0 else 8),
+                ha="right" if right_half else "left", fontsize=8)
     if top is None:
         top = _speed_top(series, report)
     ax.set_ylim(-top, top)

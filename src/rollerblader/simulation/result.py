@@ -153,6 +153,60 @@ class SimResult:
         tr = self.trajectory
         return pd.DataFrame({c: tr.column(c) for c in tr.columns}).set_index("t")
 
+    # -- periodic pattern ------------------------------------------------------------------
+    def cycle_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pose and body velocity at each cycle boundary t = k T, k = 0..floor(cycles):
+        (times (K,), poses (K, 3), body velocities (K, 3)); a state at a boundary is the
+        one just after any contact change there."""
+        T = self.gait.period
+        K = int(math.floor(self.cycles + 1e-9))
+        times = np.arange(K + 1) * T
+        idx = np.searchsorted(self.t, times - 1e-9)
+        ok = (idx < len(self.t)) & (np.abs(self.t[np.minimum(idx, len(self.t) - 1)] - times)
+                                    < 1e-9)
+        xi = self.body_velocity
+        if ok.all():
+            return times, self.q[idx, :3], xi[idx]
+        poses = np.column_stack([np.interp(times, self.t, self.q[:, i]) for i in range(3)])
+        vel = np.column_stack([np.interp(times, self.t, xi[:, i]) for i in range(3)])
+        return times, poses, vel
+
+    def periodicity(self, rtol: float = 1e-6) -> dict[str, Any]:
+        """Whether and when the motion settled into a periodic pattern.
+
+        Cycle k is settled when the body velocity at its start and its displacement (in
+        the body frame of its start) agree with those of every later cycle to ``rtol``
+        (relative to their size, plus 1e-9 absolute). Returns ``settled``,
+        ``after_cycles`` (the first settled cycle) and the settled
+        ``displacement_per_cycle`` (body frame of the cycle start: x forward, y left).
+        """
+        times, poses, vel = self.cycle_states()
+        K = len(times) - 1
+        if K < 2:
+            return {"settled": False, "after_cycles": None, "displacement_per_cycle": None,
+                    "reason": "fewer than two whole cycles"}
+        rel = []
+        for k in range(K):
+            dx, dy = poses[k + 1, :2] - poses[k, :2]
+            c, s_ = math.cos(poses[k, 2]), math.sin(poses[k, 2])
+            rel.append([c * dx + s_ * dy, -s_ * dx + c * dy, poses[k + 1, 2] - poses[k, 2]])
+        rel = np.array(rel)
+        sig = np.hstack([vel[:K], rel])  # what must repeat, one row per cycle
+        scale = np.abs(sig).max(axis=0) + 1e-12
+        settled_from = None
+        for k in range(K - 1):
+            if np.all(np.abs(sig[k:] - sig[-1]) <= rtol * scale + 1e-9):
+                settled_from = k
+                break
+        if settled_from is None:
+            return {"settled": False, "after_cycles": None, "displacement_per_cycle": None,
+                    "reason": f"cycles still differ after {K} cycles"}
+        d = rel[-1]
+        return {"settled": True, "after_cycles": settled_from,
+                "displacement_per_cycle": {"x": float(d[0]), "y": float(d[1]),
+                                           "theta": float(d[2]),
+                                           "distance": float(math.hypot(d[0], d[1]))}}
+
     # -- summary ---------------------------------------------------------------------------
     def summary(self) -> dict[str, Any]:
         """The JSON summary (see ``docs/results.md`` for every key)."""
@@ -184,6 +238,7 @@ class SimResult:
                 "touchdown_loss_total": lost,
                 "touchdown_loss_per_cycle": lost / n,
             },
+            "periodic": self.periodicity(),
             "events": [e.to_dict() for e in self.events],
             "status": self.status,
             "message": self.message,
@@ -212,6 +267,14 @@ class SimResult:
         ]
         if e["touchdown_loss_total"]:
             lines.append(f"touchdown loss  {e['touchdown_loss_per_cycle']:.4g} J per cycle")
+        per = s["periodic"]
+        if per["settled"]:
+            d = per["displacement_per_cycle"]
+            lines.append(f"periodic        from cycle {per['after_cycles']}: per cycle "
+                         f"{d['x']:+.6f} m forward, {d['y']:+.6f} m left, "
+                         f"{d['theta']:+.6f} rad (body frame)")
+        else:
+            lines.append(f"periodic        not settled ({per['reason']})")
         return "\n".join(lines)
 
     # -- files -----------------------------------------------------------------------------

@@ -301,33 +301,41 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
                    bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
     ev_index = 0
     prev = (0.0, cuts[1])
+
+    def apply_events(ta: float, tb: float):
+        """Apply the scheduled contact changes at ta (liftoffs first); the next piece is
+        [ta, tb]. Returns the observation after the last one (or None)."""
+        nonlocal ev_index, y, mode, contacts, sing, prev
+        obs_a = None
+        while ev_index < len(events) and events[ev_index].t <= ta + 1e-12:
+            ev = events[ev_index]
+            ev_index += 1
+            new_contacts = list(contacts)
+            new_contacts[ev.blade] = ev.kind == "touchdown"
+            new_mode = mode_index(tuple(new_contacts))
+            qd_b, obs_b = run.velocities(mode, ta, y, sing, prev[0], prev[1])
+            rd_minus = gait.shape(ta - 1e-9 * max(1.0, ta)).rdot
+            if ev.kind == "touchdown":
+                qd_b[3:] = rd_minus
+            run.sign = 1.0
+            sing = run.singular(new_mode, ta, tb)
+            sstart = bool(len(sing.times) and sing.times[0] == ta)
+            y = run.state_after(new_mode, ta, y[:3].copy(), qd_b[:3], rd_minus,
+                                ev.kind == "touchdown", sstart)
+            qd_a, obs_a = run.velocities(new_mode, ta, y, sing, ta, tb)
+            prev = (ta, tb)
+            changes.append(ContactChange(
+                ta, ev.kind, ev.blade, MODE_NAMES[mode], MODE_NAMES[new_mode],
+                float(obs_b[6]), float(obs_a[6]), tuple(qd_b), tuple(qd_a),
+                _momenta(obs_b, mode), _momenta(obs_a, new_mode), sstart))
+            contacts, mode = tuple(new_contacts), new_mode
+        return obs_a
+
     try:
         for ia in range(len(cuts) - 1):
             ta, tb = cuts[ia], cuts[ia + 1]
             if ia > 0:
-                # contact changes at ta, liftoffs first
-                while ev_index < len(events) and events[ev_index].t <= ta + 1e-12:
-                    ev = events[ev_index]
-                    ev_index += 1
-                    new_contacts = list(contacts)
-                    new_contacts[ev.blade] = ev.kind == "touchdown"
-                    new_mode = mode_index(tuple(new_contacts))
-                    qd_b, obs_b = run.velocities(mode, ta, y, sing, prev[0], prev[1])
-                    e_b = float(obs_b[6])
-                    rd_minus = gait.shape(ta - 1e-9 * max(1.0, ta)).rdot
-                    qd_b[3:] = rd_minus if ev.kind == "touchdown" else qd_b[3:]
-                    run.sign = 1.0
-                    sing_new = run.singular(new_mode, ta, tb)
-                    sstart = bool(len(sing_new.times) and sing_new.times[0] == ta)
-                    y = run.state_after(new_mode, ta, y[:3].copy(), qd_b[:3], rd_minus,
-                                        ev.kind == "touchdown", sstart)
-                    qd_a, obs_a = run.velocities(new_mode, ta, y, sing_new, ta, tb)
-                    prev = (ta, tb)
-                    changes.append(ContactChange(
-                        ta, ev.kind, ev.blade, MODE_NAMES[mode], MODE_NAMES[new_mode], e_b,
-                        float(obs_a[6]), tuple(qd_b), tuple(qd_a), _momenta(obs_b, mode),
-                        _momenta(obs_a, new_mode), sstart))
-                    contacts, mode = tuple(new_contacts), new_mode
+                apply_events(ta, tb)
                 sing = run.singular(mode, ta, tb)
             last = ia == len(cuts) - 2
             sel = (t_samples >= ta - 1e-12) & ((t_samples < tb - 1e-12) | last)
@@ -344,6 +352,12 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
                 CON[k] = contacts
             if bar is not None:
                 bar.update(tb - ta)
+        # contact changes at the final instant act on the last sample (right-continuous)
+        obs_end = apply_events(t_end, t_end)
+        if obs_end is not None and abs(t_samples[-1] - t_end) < 1e-12:
+            QD[-1, :3] = obs_end[:3]
+            OBS[-1] = obs_end
+            CON[-1] = contacts
     finally:
         if bar is not None:
             bar.close()

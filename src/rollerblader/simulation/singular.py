@@ -93,7 +93,7 @@ def check_piece(path: ShapePath, ta: float, tb: float, times: np.ndarray, P: np.
                 gait_name: str) -> None:
     """Raise :class:`SingularConfigurationError` if a two-blade piece holds a singular
     configuration throughout, or reaches one with incompatible shape velocities."""
-    if np.all(_f(path, np.linspace(ta, tb, 9)) < SINGULAR_SIN**2):
+    if tb - ta > 1e-9 and np.all(_f(path, np.linspace(ta, tb, 9)) < SINGULAR_SIN**2):
         raise SingularConfigurationError(
             f"{gait_name}: both blades are down with both legs along the body y axis "
             f"(gamma1 = gamma2 = 0) for the whole interval {ta:.4g}..{tb:.4g} s; the "

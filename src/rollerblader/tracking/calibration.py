@@ -513,7 +513,8 @@ def _check_spread(field_name: str, pts: np.ndarray, unit: str) -> None:
                              f"points spread in two directions, not along one line [{unit}]")
     if len(pts) == 4:
         for a, b, c in ((0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)):
-            area = abs(np.cross(pts[b] - pts[a], pts[c] - pts[a]))
+            u, w = pts[b] - pts[a], pts[c] - pts[a]
+            area = abs(u[0] * w[1] - u[1] * w[0])
             if area < 1e-3 * scale**2:
                 raise ParameterError(field_name, _short(pts),
                                      f"four points with no three on one line (points "

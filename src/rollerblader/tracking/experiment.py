@@ -338,10 +338,12 @@ def read_experiment(path: str | os.PathLike, *, angle_unit: str | None = None,
         names.append(base)
     try:
         float(header_raw[0])
+        numeric = True
+    except ValueError:
+        numeric = False
+    if numeric:
         raise RollerbladerError(f"{where}: line {head_no} is numbers, not a header naming "
                                 f"the columns {', '.join(REQUIRED)}")
-    except ValueError:
-        pass
     missing = [c for c in REQUIRED if c not in names]
     if missing:
         raise RollerbladerError(f"{where}: no column {missing[0]!r} in the header (line "

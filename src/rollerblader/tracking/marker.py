@@ -283,6 +283,7 @@ class MarkerDetector:
         idx = idx[np.argsort(-areas[idx])]
         fits: list[MarkerFit] = []
         failures: list[FrameDetection] = []
+        opt_visible = self.options.min_visible
         for i in idx[: self.options.max_candidates]:
             uv = cents[i]
             floor = self.calibration.image_to_floor(uv)
@@ -297,6 +298,11 @@ class MarkerDetector:
             res = self._fit(frame, floor, ppm)
             if isinstance(res, MarkerFit):
                 fits.append(res)
+            elif res.status == "poor_fit" and areas[i] < opt_visible * expected:
+                # a blob too small to be the whole marker, and no clean square: hidden
+                failures.append(FrameDetection(
+                    "occluded", f"the orange blob is {100 * areas[i] / expected:.0f}% of "
+                                f"the marker's area ({res.detail})"))
             else:
                 failures.append(res)
         ncand = len(fits) + len(failures)
