@@ -111,7 +111,7 @@ def _first_frame(path: str) -> Any:
 def cmd_calibrate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from ..tracking.calibration import Calibration, draw_calibration
+    from ..tracking.calibration import Calibration, draw_calibration, leave_one_out
     out = _out_path(args.out, "calibration file")
     size = _size(args.image_size) if args.image_size else None
     modes = sum(bool(v) for v in (args.points, args.point, args.scale is not None))
@@ -157,12 +157,21 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         if len(floor) == 4:
             _note("note: four points fit a homography exactly, so a mistyped point cannot "
                   "show here; give five or more to check them")
-        worst = int(np.argmax(err_px))
-        if err_px[worst] > args.max_error:
+        if err_px.max() > args.max_error:
+            loo = leave_one_out(floor, image, camera_matrix=K, distortion=dist)
+            order = np.argsort(np.where(np.isnan(loo), np.inf, loo))
+            if len(floor) >= 6 and np.isfinite(loo[order[1]]) \
+                    and loo[order[0]] < 0.5 * args.max_error \
+                    and loo[order[1]] > 3.0 * loo[order[0]] + 0.5:
+                worst = int(order[0])
+                raise RollerbladerError(
+                    f"calibrate: point {worst + 1} is off ({err_px[worst]:.1f} px from the "
+                    f"fit; without it the others fit to {loo[worst]:.2f} px RMS; limit "
+                    f"--max-error {args.max_error:g} px); check its coordinates")
             raise RollerbladerError(
-                f"calibrate: point {worst + 1} is {err_px[worst]:.1f} px from where the "
-                f"others put it (limit --max-error {args.max_error:g} px); check its "
-                "coordinates")
+                f"calibrate: the points disagree by up to {err_px.max():.1f} px (point "
+                f"{int(np.argmax(err_px)) + 1}; limit --max-error {args.max_error:g} px); "
+                "check them (with seven or more points spread out, a wrong one is named)")
     cal.save(out)
     _say(f"calibration: {cal.describe()}")
     _say(f"wrote {out}")
@@ -397,7 +406,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--points", metavar="CSV", help="floor points: CSV with columns x,y "
                    "(floor, m) and u,v (pixel)")
     p.add_argument("--point", action="append", metavar="X,Y,U,V",
-                   help="one floor point (m) and its pixel; repeat four or more times")
+                   help="one floor point (m) and its pixel; repeat four or more times "
+                        "(write --point=-0.5,0,U,V when a number starts with a minus)")
     p.add_argument("--scale", type=float, metavar="PX_PER_M",
                    help="straight-down camera: pixels per metre")
     p.add_argument("--origin", metavar="U,V", help="straight-down camera: pixel of the "

@@ -128,14 +128,44 @@ def _rms(v):
 
 
 @_jit
-def integrate(form, mode, y0, ta, tb, t_out, rtol, atol, max_step, rows, first, periods,
-              P, sing, signs, window, A, B, C, E3, E5, D, A_extra, C_extra,
+def _initial_step(form, mode, t, y, f, rtol, atol, max_step, rows, first, periods, P, sing,
+                  signs, window, ta, tb, stats):
+    """First step size (Hairer, Norsett and Wanner, as in SciPy's select_initial_step)."""
+    n = y.shape[0]
+    no_obs = np.empty(0)
+    scale = atol + np.abs(y) * rtol
+    d0 = _rms(y / scale)
+    d1 = _rms(f / scale)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, tb - ta)
+    y1 = y + h0 * f
+    f1 = np.empty(n)
+    evaluate(form, mode, t + h0, y1, rows, first, periods, P, sing, signs, window,
+             ta, tb, f1, no_obs)
+    stats[0] += 1
+    d2 = _rms((f1 - f) / scale) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    h = min(100 * h0, h1, max_step, tb - ta)
+    if not math.isfinite(h) or h <= 0.0:
+        h = min(1e-4, tb - ta)
+    return h
+
+
+
+@_jit
+def integrate(form, mode, y0, ta, tb, t_out, rtol, atol, max_step, h_start, rows, first,
+              periods, P, sing, signs, window, A, B, C, E3, E5, D, A_extra, C_extra,
               out_y, out_obs, stats):
     """Integrate from ``ta`` to ``tb``; write the state and observation at each ``t_out``
     (sorted, within [ta, tb]) into ``out_y``/``out_obs``. Returns (status, t, y_end).
 
-    ``stats`` (4,) accumulates: evaluations, accepted steps, rejected steps, and holds the
-    time of the failure when status is not OK.
+    ``h_start`` > 0 is the first step to try (the last one of a previous piece); otherwise
+    it is chosen as SciPy does. ``stats`` (5,) accumulates: evaluations, accepted steps,
+    rejected steps; holds the time of the failure when status is not OK, and the step
+    size the next piece may start with.
     """
     n = y0.shape[0]
     K = np.empty((16, n))
@@ -159,26 +189,11 @@ def integrate(form, mode, y0, ta, tb, t_out, rtol, atol, max_step, rows, first, 
             return STATUS_SINGULAR, t, y
     if tb <= ta:
         return STATUS_OK, t, y
-    # Initial step (Hairer, Norsett and Wanner, as in SciPy's select_initial_step).
-    scale = atol + np.abs(y) * rtol
-    d0 = _rms(y / scale)
-    d1 = _rms(f / scale)
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h0 = min(h0, tb - ta)
-    y1 = y + h0 * f
-    f1 = np.empty(n)
-    evaluate(form, mode, t + h0, y1, rows, first, periods, P, sing, signs, window,
-             ta, tb, f1, no_obs)
-    stats[0] += 1
-    d2 = _rms((f1 - f) / scale) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
+    if h_start > 0.0:
+        h = min(h_start, max_step, tb - ta)
     else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
-    h = min(100 * h0, h1, max_step, tb - ta)
-    if not math.isfinite(h) or h <= 0.0:
-        h = min(1e-4, tb - ta)
-
+        h = _initial_step(form, mode, t, y, f, rtol, atol, max_step, rows, first, periods,
+                          P, sing, signs, window, ta, tb, stats)
     ys = np.empty(n)
     y_new = np.empty(n)
     f_new = np.empty(n)
@@ -291,4 +306,6 @@ def integrate(form, mode, y0, ta, tb, t_out, rtol, atol, max_step, rows, first, 
         t = t_new
         y[:] = y_new
         f[:] = f_new
+        if t_new < tb:
+            stats[4] = hh
     return STATUS_OK, t, y

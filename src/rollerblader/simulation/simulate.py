@@ -105,6 +105,7 @@ class _Run:
         self.nfev = 0
         self.nsteps = 0
         self.sign = 1.0
+        self.h_next = 0.0
         self.sing_times, self.sing_flips = singular.scan(self.path, 0.0, t_end, self.P,
                                                          options.window)
 
@@ -171,18 +172,21 @@ class _Run:
         return np.concatenate([g, u])
 
     def integrate(self, mode: int, y0: np.ndarray, ta: float, tb: float, t_out: np.ndarray,
-                  sing: SingularInstants):
+                  sing: SingularInstants, same_mode: bool):
+        """Integrate one piece; a piece that continues the previous one in the same mode
+        (no contact change between) starts with the previous piece's step size."""
         n_out = len(t_out)
         out_y = np.zeros((n_out, len(y0)))
         out_obs = np.zeros((n_out, N_OBS))
-        stats = np.zeros(4)
+        stats = np.zeros(5)
         A, B, C, E3, E5, D, A_extra, C_extra = ig.COEFFS
         status, t, y = ig.integrate(
             self.form, mode, np.ascontiguousarray(y0, dtype=np.float64), ta, tb,
             np.ascontiguousarray(t_out, dtype=np.float64), self.opt.rtol, self.opt.atol,
-            self.opt.max_step, self.rows, self.first, self.periods, self.P,
+            self.opt.max_step, self.h_next if same_mode else 0.0, self.rows, self.first, self.periods, self.P,
             sing.times, sing.signs, self.opt.window, A, B, C, E3, E5, D, A_extra, C_extra,
             out_y, out_obs, stats)
+        self.h_next = float(stats[4]) if stats[4] > 0 else self.h_next
         self.nfev += int(stats[0])
         self.nsteps += int(stats[1])
         if status != ig.STATUS_OK:
@@ -334,22 +338,23 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     try:
         for ia in range(len(cuts) - 1):
             ta, tb = cuts[ia], cuts[ia + 1]
+            n_changes = len(changes)
             if ia > 0:
                 apply_events(ta, tb)
                 sing = run.singular(mode, ta, tb)
+            same_mode = ia > 0 and len(changes) == n_changes
             last = ia == len(cuts) - 2
             sel = (t_samples >= ta - 1e-12) & ((t_samples < tb - 1e-12) | last)
             idx = np.nonzero(sel)[0]
             t_out = np.clip(t_samples[idx], ta, tb)
-            y, out_y, out_obs = run.integrate(mode, y, ta, tb, t_out, sing)
+            y, out_y, out_obs = run.integrate(mode, y, ta, tb, t_out, sing, same_mode)
             prev = (ta, tb)
             if len(sing.signs):
                 run.sign = float(sing.signs[-1])
-            for j, k in enumerate(idx):
-                Q[k, :3] = out_y[j, :3]
-                QD[k, :3] = out_obs[j, :3]
-                OBS[k] = out_obs[j]
-                CON[k] = contacts
+            Q[idx, :3] = out_y[:, :3]
+            QD[idx, :3] = out_obs[:, :3]
+            OBS[idx] = out_obs
+            CON[idx] = contacts
             if bar is not None:
                 bar.update(tb - ta)
         # contact changes at the final instant act on the last sample (right-continuous)

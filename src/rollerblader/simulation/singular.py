@@ -56,11 +56,10 @@ def scan(path: ShapePath, t0: float, t1: float, P: np.ndarray,
     f = _f(path, grid)
     thr = SINGULAR_SIN**2
     found: list[float] = []
-    for i in range(n):
-        left = f[i - 1] if i > 0 else np.inf
-        right = f[i + 1] if i < n - 1 else np.inf
-        if not (f[i] <= left and f[i] <= right) or f[i] > 1e-4:
-            continue
+    left = np.concatenate([[np.inf], f[:-1]])
+    right = np.concatenate([f[1:], [np.inf]])
+    candidates = np.nonzero((f <= left) & (f <= right) & (f <= 1e-4))[0]
+    for i in candidates:
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, n - 1)]
         if f[i] == 0.0:
             ts = float(grid[i])

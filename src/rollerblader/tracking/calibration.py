@@ -472,6 +472,25 @@ class Calibration:
             raise RollerbladerError(f"calibration file {str(path)!r}: {exc}") from None
 
 
+def leave_one_out(floor_points: Any, image_points: Any, **lens: Any) -> np.ndarray:
+    """For each point, the RMS residual [px] of the *other* points when it is left out of the
+    fit. A mistyped point stands out as the one whose removal makes the others fit; this
+    needs six or more points (with five, any four fit exactly)."""
+    floor = _points(floor_points, "calibration.floor_points")
+    image = _points(image_points, "calibration.image_points")
+    out = np.full(len(floor), np.nan)
+    if len(floor) < 6:
+        return out
+    for i in range(len(floor)):
+        keep = np.arange(len(floor)) != i
+        try:
+            cal = Calibration.from_points(floor[keep], image[keep], **lens)
+        except RollerbladerError:
+            continue
+        out[i] = cal.residual_px
+    return out
+
+
 def write_text_atomic(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file, so no partial file is left."""
     path = Path(path)

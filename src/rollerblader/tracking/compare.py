@@ -116,7 +116,7 @@ class CycleStats:
     dx, dy : float
         Mean displacement per cycle in the simulation's frame [m].
     forward : float
-        Mean displacement per cycle along the heading at each cycle's start [m].
+        Mean displacement per cycle along the cycle's mean heading [m].
     dtheta : float
         Mean heading change per cycle [rad].
     """
@@ -416,8 +416,15 @@ def _cycles(poses_at: Any, t0: float, t1: float, period: float) -> CycleStats | 
     ok = np.all(np.isfinite(d), axis=1) & np.isfinite(dth)
     if not np.any(ok):
         return None
-    th0 = P[:-1, 2]
-    fwd = d[:, 0] * np.cos(th0) + d[:, 1] * np.sin(th0)
+    # "forward": along the cycle's mean heading (an undulating gait swings about it)
+    sub = times[:-1, None] + period * (np.arange(16) + 0.5)[None, :] / 16
+    th_sub = poses_at(sub.ravel())[:, 2].reshape(sub.shape)
+    fin = np.isfinite(th_sub)
+    cnt = fin.sum(axis=1)
+    th_mean = np.where(cnt > 0, np.where(fin, th_sub, 0.0).sum(axis=1) / np.maximum(cnt, 1),
+                       np.nan)
+    fwd = d[:, 0] * np.cos(th_mean) + d[:, 1] * np.sin(th_mean)
+    ok &= np.isfinite(fwd)
     return CycleStats(int(ok.sum()), float(np.mean(np.hypot(d[ok, 0], d[ok, 1]))),
                       float(np.mean(d[ok, 0])), float(np.mean(d[ok, 1])),
                       float(np.mean(fwd[ok])), float(np.mean(dth[ok])))
