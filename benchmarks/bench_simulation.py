@@ -26,9 +26,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from rollerblader import Robot, get_gait
-from rollerblader.gaits import Gait, Sinusoid, SinusoidalLeg
-from rollerblader.simulation import simulate, simulate_many
+from rollerblader.gaits import Gait
 from rollerblader.simulation import integrator as ig
+from rollerblader.simulation import simulate, simulate_many
 from rollerblader.simulation.singular import SingularInstants
 
 CYCLES = 10
@@ -109,8 +109,8 @@ def main() -> int:
         times = {}
         for form in ("reduced", "full"):
             rtol, err = loosest_tolerance(gait, form)
-            wall = best_time(lambda: simulate(ROBOT, gait, cycles=CYCLES, formulation=form,
-                                              rtol=rtol, atol=rtol * 1e-2))
+            wall = best_time(lambda g=gait, f=form, tol=rtol: simulate(
+                ROBOT, g, cycles=CYCLES, formulation=f, rtol=tol, atol=tol * 1e-2))
             per = 1e3 * wall / (CYCLES * gait.period)
             times[form] = per
             rows.append((name, form, rtol, err, per))

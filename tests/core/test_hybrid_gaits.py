@@ -43,7 +43,7 @@ def test_every_scheduled_contact_change_is_an_event(runs):
 
 def test_liftoff_before_touchdown_at_the_same_instant(runs):
     ev = runs["gait2", "reduced"].events
-    same = [(a, b) for a, b in zip(ev, ev[1:]) if a.t == b.t]
+    same = [(a, b) for a, b in zip(ev, ev[1:], strict=False) if a.t == b.t]
     assert same and all(a.kind == "liftoff" and b.kind == "touchdown" for a, b in same)
     assert all(a.mode_after == "none" and b.mode_before == "none" for a, b in same)
 

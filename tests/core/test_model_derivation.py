@@ -64,7 +64,7 @@ def test_kinetic_energy_matches_point_masses_and_inertias():
         q = rng.uniform(-1, 1, 7)
         qd = rng.uniform(-1, 1, 7)
         eps = 1e-6
-        v = [(bp - bm) / (2 * eps) for bp, bm in zip(blades(q + eps * qd), blades(q - eps * qd))]
+        v = [(bp - bm) / (2 * eps) for bp, bm in zip(blades(q + eps * qd), blades(q - eps * qd), strict=True)]
         T = (0.5 * M_ * (qd[0] ** 2 + qd[1] ** 2) + 0.5 * Ic * qd[2] ** 2
              + 0.5 * Ip * ((qd[2] + qd[3]) ** 2 + (qd[2] + qd[5]) ** 2)
              + 0.5 * m * (v[0] @ v[0] + v[1] @ v[1]))

@@ -53,11 +53,6 @@ class Leg(ABC):
     @abstractmethod
     def check(self, where: str, period: float) -> None: ...
 
-    def blade_height(self, t: float, period: float) -> float:
-        """Height of the blade above the ground at time t [m] (0 while down)."""
-        down, _ = self.switches(period)
-        return 0.0 if down else 0.03
-
     def to_dict(self) -> dict:
         """A TOML-ready description (inverse of the family's reader)."""
         raise NotImplementedError(type(self).__name__ + " cannot be written to TOML")
@@ -127,18 +122,6 @@ class Gait:
     def contact_events(self, t_start: float, t_end: float) -> list[ContactEvent]:
         """Scheduled contact changes in ``(t_start, t_end]``, in the order they act."""
         return self.schedule.events(t_start, t_end)
-
-    def blade_heights(self, t: float | np.ndarray) -> np.ndarray:
-        """Height of each blade above the ground [m], shape (..., 2): zero while down; the
-        leg family's lift profile while up (used by the hardware layer and 3D plots)."""
-        tt = np.asarray(t, dtype=float)
-        flat = tt.reshape(-1)
-        out = np.empty((flat.size, 2))
-        for i, ti in enumerate(flat):
-            down = self.schedule.state(float(ti))
-            for j, leg in enumerate((self.left, self.right)):
-                out[i, j] = 0.0 if down[j] else leg.blade_height(float(ti), self.period)
-        return out.reshape(tt.shape + (2,))
 
     @property
     def duty_factors(self) -> tuple[float, float]:

@@ -106,7 +106,7 @@ def gait_names() -> list[str]:
 
 
 def get_gait(name: str) -> Gait:
-    """A built-in gait by name."""
+    """A built-in gait by ``name`` (see :func:`gait_names`)."""
     try:
         return BUILTIN[name]()
     except KeyError:
@@ -114,7 +114,16 @@ def get_gait(name: str) -> Gait:
 
 
 def gait_from_dict(data: dict, where: str = "gait") -> Gait:
-    """Build a gait from a parsed TOML table (see docs/gait-files.md)."""
+    """Build a gait from a parsed TOML table (see docs/gaits.md).
+
+    Parameters
+    ----------
+    data : dict
+        The table: ``name``, ``description``, ``period`` [s] and the ``left`` and
+        ``right`` leg tables (each with a ``type``: "sinusoidal" or "stroke").
+    where : str
+        Prefix of field names in error messages.
+    """
     check_keys(where, data, {"name", "description", "period", "left", "right"},
                {"left", "right"})
     legs = []
@@ -136,7 +145,13 @@ def gait_from_dict(data: dict, where: str = "gait") -> Gait:
 
 
 def load_gait(name_or_path: str | Path) -> Gait:
-    """A built-in gait by name, or a gait read from a TOML file."""
+    """A built-in gait by name, or a gait read from a TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A name from :func:`gait_names`, or the path of a ``.toml`` gait file.
+    """
     s = str(name_or_path)
     if s in BUILTIN:
         return get_gait(s)

@@ -87,14 +87,11 @@ class SinusoidalLeg(Leg):
         Leg extension from the pivot to the blade's contact point [m].
     down : bool
         Whether the blade is on the ground for the whole gait.
-    clearance : float
-        Height of a lifted blade above the ground [m] (hardware and 3D plots only).
     """
 
     gamma: Sinusoid
     d: Sinusoid
     down: bool = True
-    clearance: float = 0.03
 
     def gamma_segments(self, period):
         return self.gamma.segments()
@@ -123,25 +120,19 @@ class SinusoidalLeg(Leg):
                                  "gamma to stay strictly within -pi/2..pi/2 rad")
         if not isinstance(self.down, bool):
             raise ParameterError(f"{where}.down", self.down, "true or false")
-        finite(f"{where}.clearance", self.clearance, low=0.0, high=0.2)
-
-    def blade_height(self, t, period):
-        return 0.0 if self.down else self.clearance
 
     def mirrored(self) -> SinusoidalLeg:
-        return SinusoidalLeg(self.gamma.negated(), self.d, self.down, self.clearance)
+        return SinusoidalLeg(self.gamma.negated(), self.d, self.down)
 
     def to_dict(self):
-        return {"type": "sinusoidal", "down": self.down, "clearance": self.clearance,
-                "gamma": self.gamma.to_dict(), "d": self.d.to_dict()}
+        return {"type": "sinusoidal", "down": self.down, "gamma": self.gamma.to_dict(),
+                "d": self.d.to_dict()}
 
     @classmethod
     def from_dict(cls, table: dict, where: str) -> SinusoidalLeg:
-        check_keys(where, table, {"type", "down", "clearance", "gamma", "d"}, {"gamma", "d"})
+        check_keys(where, table, {"type", "down", "gamma", "d"}, {"gamma", "d"})
         down = table.get("down", True)
         if not isinstance(down, bool):
             raise ParameterError(f"{where}.down", down, "true or false")
-        clearance = finite(f"{where}.clearance", table.get("clearance", 0.03), low=0.0,
-                           high=0.2)
         return cls(Sinusoid.from_dict(table["gamma"], where + ".gamma"),
-                   Sinusoid.from_dict(table["d"], where + ".d"), down, clearance)
+                   Sinusoid.from_dict(table["d"], where + ".d"), down)

@@ -4,8 +4,9 @@
   d = d_start + (d_end - d_start) (1 - cos(pi s)) / 2, s the fraction of the phase elapsed.
 * COAST (blade down): d is held.
 * RETURN (blade up): d goes back along the mirror profile while the blade is carried
-  through the air, at most ``clearance`` above the ground (a sin^2 arch; the planar model
-  only needs to know that it is up, the hardware layer and the 3D plots use the height).
+  through the air. The planar model only needs to know that the blade is up; how high it
+  is lifted is the hardware layer's lift profile (rollerblader.hardware.lift), which
+  applies to the contact schedule of any gait.
 
 gamma is held fixed for the whole gait. The leg's cycle starts ``offset`` (a fraction of
 the gait period) after t = 0, so two legs half a cycle apart have offsets 0 and 0.5.
@@ -59,8 +60,6 @@ class StrokeLeg(Leg):
         Reach at the start and at the end of PUSH [m].
     offset : float
         When the leg's first phase starts, as a fraction of the gait period in [0, 1).
-    clearance : float
-        Highest point of the blade above the ground during RETURN [m].
     """
 
     gamma: float
@@ -68,7 +67,6 @@ class StrokeLeg(Leg):
     d_start: float = 0.27
     d_end: float = 0.42
     offset: float = 0.0
-    clearance: float = 0.03
 
     # -- the Leg interface -------------------------------------------------------------
     def check(self, where, period):
@@ -80,7 +78,6 @@ class StrokeLeg(Leg):
             raise ParameterError(where + ".d_end", self.d_end, "a reach different from "
                                  f"d_start = {self.d_start} (a PUSH has to move the leg)")
         finite(where + ".offset", self.offset, low=0.0, high=1.0, high_open=True)
-        finite(where + ".clearance", self.clearance, low=0.0, high=0.2)
         if not isinstance(self.phases, tuple) or not self.phases:
             raise ParameterError(where + ".phases", self.phases, "a non-empty list of phases")
         for i, ph in enumerate(self.phases):
@@ -165,31 +162,18 @@ class StrokeLeg(Leg):
         """Fraction of the cycle the blade spends on the ground (computed)."""
         return sum(ph.duration for ph in self.phases if ph.down)
 
-    def blade_height(self, t: float, period: float) -> float:
-        """Height of the blade above the ground at time t [m]: 0 while down, a sin^2 arch
-        of height ``clearance`` over each RETURN."""
-        lt = (t / period - self.offset) % 1.0 * period
-        for ph, t0, t1 in self._phase_times(period):
-            if t0 <= lt < t1:
-                if ph.down:
-                    return 0.0
-                s = (lt - t0) / (t1 - t0)
-                return self.clearance * math.sin(math.pi * s) ** 2
-        return 0.0
-
     def mirrored(self) -> StrokeLeg:
-        return StrokeLeg(-self.gamma, self.phases, self.d_start, self.d_end, self.offset,
-                         self.clearance)
+        return StrokeLeg(-self.gamma, self.phases, self.d_start, self.d_end, self.offset)
 
     def to_dict(self):
         return {"type": "stroke", "gamma": self.gamma, "d_start": self.d_start,
-                "d_end": self.d_end, "offset": self.offset, "clearance": self.clearance,
+                "d_end": self.d_end, "offset": self.offset,
                 "phases": [{"kind": p.kind, "duration": p.duration} for p in self.phases]}
 
     @classmethod
     def from_dict(cls, table: dict, where: str) -> StrokeLeg:
-        check_keys(where, table, {"type", "gamma", "d_start", "d_end", "offset", "clearance",
-                                  "phases"}, {"gamma", "phases"})
+        check_keys(where, table, {"type", "gamma", "d_start", "d_end", "offset", "phases"},
+                   {"gamma", "phases"})
         phases = table["phases"]
         if not isinstance(phases, list) or not phases:
             raise ParameterError(where + ".phases", phases,
@@ -204,7 +188,7 @@ class StrokeLeg(Leg):
             p = Phase(kind, ph["duration"])
             p.check(w)
             out.append(p)
-        kw = {k: table[k] for k in ("d_start", "d_end", "offset", "clearance") if k in table}
+        kw = {k: table[k] for k in ("d_start", "d_end", "offset") if k in table}
         for k, v in kw.items():
             finite(f"{where}.{k}", v)
         return cls(gamma=finite(where + ".gamma", table["gamma"]), phases=tuple(out), **kw)

@@ -100,7 +100,7 @@ def render(mode: str, fmt: str = "text") -> str:
                          f"\\det S = {L(eq.determinant)}"))
         out.append(block("body momentum", f"\\mu = {L(eq.body_momentum)}"))
         for j in range(eq.momentum_rate.rows):
-            out.append(block(f"momentum equation (Eq. 11), with xi from the connection",
+            out.append(block("momentum equation (Eq. 11), with xi from the connection",
                              f"\\dot p_{{{j + 1}}} = {L(eq.momentum_rate[j])}"))
         return "\n".join(out)
 

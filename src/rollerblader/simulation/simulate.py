@@ -21,8 +21,8 @@ from ..gaits.gait import Gait
 from ..gaits.path import ShapePath
 from ..model.robot import Robot
 from . import integrator as ig
-from .result import ContactChange, SimResult
 from . import singular
+from .result import ContactChange, SimResult
 from .singular import SingularConfigurationError, SingularInstants
 
 FORMULATIONS = ("reduced", "full")

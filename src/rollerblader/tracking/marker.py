@@ -154,10 +154,10 @@ class DetectorOptions:
         ambiguous.
     """
 
-    min_visible: float = 0.92
+    min_visible: float = 0.97
     side_tolerance: float = 0.12
-    max_residual: float = 0.6
-    min_profiles: float = 0.75
+    max_residual: float = 0.45
+    min_profiles: float = 0.85
     profiles_per_edge: int = 16
     oversample: float = 2.0
     min_blob_fraction: float = 0.2
@@ -254,7 +254,9 @@ class MarkerDetector:
         self._bounds = marker.colour.cv_bounds()
         self._area_range: tuple[float, float] | None = None
         self._frame_shape: tuple[int, int] | None = None
+        self._step = 1
         self._grids: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._interp: dict[tuple[int, int], np.ndarray] = {}
 
     # -- public --------------------------------------------------------------------------
     def detect(self, frame: np.ndarray) -> FrameDetection:
@@ -266,12 +268,17 @@ class MarkerDetector:
         if frame.dtype != np.uint8:
             frame = np.clip(frame, 0, 255).astype(np.uint8)
         self._prepare(frame.shape[:2])
-        mask = self.colour_mask(frame)
+        # Candidates from the colour mask; at half resolution when the marker is big enough
+        # (only the rough position is needed here; the fit uses the full frame).
+        k = self._step
+        small = frame if k == 1 else cv2.resize(
+            frame, (frame.shape[1] // k, frame.shape[0] // k), interpolation=cv2.INTER_AREA)
+        mask = self.colour_mask(small)
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         if not contours:
             return FrameDetection("not_found", "no marker-coloured pixels")
         moments = [cv2.moments(c) for c in contours]
-        areas = np.array([m["m00"] for m in moments])
+        areas = np.array([m["m00"] for m in moments]) * (k * k)
         lo, hi = self._area_range  # type: ignore[misc]
         idx = np.nonzero((areas >= lo) & (areas <= hi))[0]
         if idx.size == 0:
@@ -280,6 +287,7 @@ class MarkerDetector:
                                   f"expected about {self._expected_area():.0f} px")
         cents = np.array([[m["m10"] / m["m00"], m["m01"] / m["m00"]] if m["m00"] > 0
                           else [np.nan, np.nan] for m in moments])
+        cents = (cents + 0.5) * k - 0.5     # pixel centres of the small image -> full
         idx = idx[np.argsort(-areas[idx])]
         fits: list[MarkerFit] = []
         failures: list[FrameDetection] = []
@@ -356,6 +364,7 @@ class MarkerDetector:
                 f"{side * max(scales):.1f} px at {max(scales):.0f} px/m); use a bigger "
                 "marker or a closer camera")
         self._area_range = (max(lo, 4.0), hi)
+        self._step = 2 if side * min(scales) >= 16.0 else 1
         self._frame_shape = shape
 
     def _grid(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -367,6 +376,20 @@ class MarkerDetector:
             g = (jj, ii, np.hypot(jj, ii))
             self._grids[n] = g
         return g
+
+    def _interp_matrix(self, n: int, m: int) -> np.ndarray:
+        """(n, m) matrix of linear interpolation from m evenly spaced samples to n."""
+        key = (n, m)
+        A = self._interp.get(key)
+        if A is None:
+            x = np.linspace(0.0, m - 1.0, n)
+            k = np.clip(np.floor(x).astype(int), 0, m - 2)
+            f = x - k
+            A = np.zeros((n, m))
+            A[np.arange(n), k] = 1.0 - f
+            A[np.arange(n), k + 1] += f
+            self._interp[key] = A
+        return A
 
     def _rectify(self, frame: np.ndarray, c0: np.ndarray, delta: float, n: int
                  ) -> np.ndarray | None:
@@ -393,11 +416,16 @@ class MarkerDetector:
             return cv2.warpPerspective(crop, S @ M, (n, n),
                                        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                        borderMode=cv2.BORDER_REPLICATE)
-        jj, ii, _ = self._grid(n)
-        grid = np.empty((n, n, 2))
-        grid[..., 0] = c0[0] + jj * delta
-        grid[..., 1] = c0[1] + ii * delta
-        uv = cal.floor_to_image(grid)
+        # the lens map is smooth over a patch: evaluate it on a coarse grid and interpolate
+        # linearly (error far below 0.01 px), which is much cheaper than every sample
+        m = min(n, 12)
+        A = self._interp_matrix(n, m)
+        oc = (np.linspace(0.0, n - 1.0, m) - mid) * delta
+        coarse = np.empty((m, m, 2))
+        coarse[..., 0] = c0[0] + oc[None, :]
+        coarse[..., 1] = c0[1] + oc[:, None]
+        cuv = cal.floor_to_image(coarse)
+        uv = np.stack([A @ cuv[..., 0] @ A.T, A @ cuv[..., 1] @ A.T], axis=-1)
         flat = uv.reshape(-1, 2)
         umin, vmin = np.floor(flat.min(axis=0)).astype(int)
         umax, vmax = np.ceil(flat.max(axis=0)).astype(int)
@@ -457,7 +485,7 @@ class MarkerDetector:
                 return FrameDetection("poor_fit", "no edges found")
             dcx, dcy, dalpha, h_new, rms, used = res
             cx, cy, alpha, h = cx + dcx, cy + dcy, alpha + dalpha, h_new
-            if it >= 1 and abs(dcx) + abs(dcy) < 0.02 * os_ and abs(dalpha) < 2e-4:
+            if abs(dcx) + abs(dcy) < 0.03 * os_ and abs(dalpha) < 5e-4:
                 break
         if not (0.25 * side_p < h < 1.0 * side_p) or not math.isfinite(h):
             return FrameDetection("poor_fit", "square fit did not converge")
@@ -516,7 +544,7 @@ def _edge_fit(s: np.ndarray, cx: float, cy: float, alpha: float, h: float, m: in
     """
     win = 3.0 * os_                                   # integration half-window
     reach = min(max(win + 2.0 * os_, 0.55 * h), 0.9 * h)   # profile half-length
-    step = 0.25 * os_
+    step = 0.5 * os_
     r = np.arange(-reach, reach + 0.5 * step, step)   # radial offsets from the edge guess
     t = np.linspace(-0.6 * h, 0.6 * h, m)             # tangential positions
     ang = alpha + QUARTER * np.arange(4)

@@ -68,10 +68,8 @@ def demo_trajectory(kind: str = "undulate", *, duration: float = 4.0, rate: floa
     if kind == "undulate":
         x = _ramped_integral(t, speed, period)
         y = 0.02 * ramp * np.sin(w * t)
-        dy = np.gradient(y, t)
-        dx = np.gradient(x, t)
-        theta = np.where(np.hypot(dx, dy) > 1e-9, np.arctan2(dy, dx), 0.0)
-        theta = np.unwrap(theta) * ramp
+        # heading along the fully developed wave (well defined from rest)
+        theta = ramp * np.arctan2(0.02 * w * np.cos(w * t), max(speed, 1e-9))
     elif kind == "circle":
         R = 0.5
         phi = _ramped_integral(t, speed / R, period)

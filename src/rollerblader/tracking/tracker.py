@@ -74,6 +74,9 @@ class TrackerOptions:
         Largest angular acceleration assumed when bridging a gap [rad/s^2].
     branch_margin : float
         Safety margin of the 90-degree branch decision [rad].
+    side_consistency : float
+        A frame whose fitted side differs from the run's median side by more than this
+        fraction is left out (``occluded``): an edge hidden or cut shrinks the square.
     heading_gaps : {"strict", "nearest"}
         After a gap whose 90-degree branch cannot be settled: ``"strict"`` leaves the run
         after it out (``heading_ambiguous``); ``"nearest"`` takes the branch nearest to the
@@ -87,6 +90,7 @@ class TrackerOptions:
     jump_tolerance: float = 0.03
     max_angular_acceleration: float = 5.0
     branch_margin: float = math.radians(10.0)
+    side_consistency: float = 0.04
     heading_gaps: str = "strict"
 
     def __post_init__(self) -> None:
@@ -101,7 +105,8 @@ class TrackerOptions:
                            finite("tracker.initial_heading", self.initial_heading))
         for name, low, high in (("max_speed", 0.0, 100.0), ("jump_tolerance", 0.0, 10.0),
                                 ("max_angular_acceleration", 0.0, 1e4),
-                                ("branch_margin", 0.0, math.radians(40.0))):
+                                ("branch_margin", 0.0, math.radians(40.0)),
+                                ("side_consistency", 0.0, 1.0)):
             object.__setattr__(self, name, finite(f"tracker.{name}", getattr(self, name),
                                                   low=low, high=high, low_open=(name == "max_speed")))
 
@@ -332,6 +337,17 @@ def resolve(records: list[FrameRecord], options: TrackerOptions) -> list[FrameRe
     """Reject jumps and settle the 90-degree heading branches (see the module docstring)."""
     recs = list(records)
     ok = [i for i, r in enumerate(recs) if r.status == "ok" and r.fit is not None]
+    if not ok:
+        return recs
+    # 0. a square smaller (or larger) than the run's usual one is partly hidden or cut
+    sides = np.array([recs[i].fit.side for i in ok])
+    med = float(np.median(sides))
+    for i, side in zip(ok, sides, strict=True):
+        if abs(side / med - 1.0) > options.side_consistency:
+            recs[i] = FrameRecord(recs[i].frame, recs[i].t, "occluded",
+                                  f"side {100 * side:.2f} cm, the run's median "
+                                  f"{100 * med:.2f} cm", recs[i].fit)
+    ok = [i for i in ok if recs[i].status == "ok"]
     if not ok:
         return recs
     # 1. jumps: split into pieces of plausible motion, trust the longest first.
