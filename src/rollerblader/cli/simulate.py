@@ -32,6 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="CSV", help="write the samples as CSV")
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
     p.add_argument("--plot", metavar="PNG|SVG", help="write the overview figure")
+    p.add_argument("--gait-plot", metavar="PNG|SVG", help="write the gait's timing diagram "
+                   "and blade paths relative to the body (as the paper's Fig. 5a-b)")
     p.add_argument("--animate", metavar="GIF|MP4", help="write an animation")
     p.add_argument("--quiet", action="store_true", help="print no summary")
     p.set_defaults(func=cmd_simulate)
@@ -75,6 +77,7 @@ def cmd_simulate(args) -> int:
     _check_output("--out", args.out)
     _check_output("--json", args.json)
     _check_output("--plot", args.plot, PLOT_EXT)
+    _check_output("--gait-plot", args.gait_plot, PLOT_EXT)
     _check_output("--animate", args.animate, ANIM_EXT)
     robot = Robot.from_toml(args.robot) if args.robot else Robot()
     gait = load_gait(args.gait)
@@ -89,12 +92,16 @@ def cmd_simulate(args) -> int:
         res.save_json(args.json)
     if args.plot:
         res.plot(args.plot)
+    if args.gait_plot:
+        from ..analysis.plots import plot_gait_diagram
+
+        plot_gait_diagram(res, args.gait_plot)
     if args.animate:
         res.animate(args.animate)
     if not args.quiet:
         print(res.text_summary())
         for flag, path in (("csv", args.out), ("json", args.json), ("plot", args.plot),
-                           ("animation", args.animate)):
+                           ("gait plot", args.gait_plot), ("animation", args.animate)):
             if path:
                 print(f"wrote {flag:<9} {path}")
     return 0

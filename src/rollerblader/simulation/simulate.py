@@ -301,7 +301,7 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=t_end, unit="s", desc=f"simulate {gait.name}", leave=False,
+        bar = tqdm(total=t_end, unit="s", desc=f"simulate {gait.name}", leave=False, delay=0.5,
                    bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
     ev_index = 0
     prev = (0.0, cuts[1])
