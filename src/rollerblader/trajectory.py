@@ -12,13 +12,12 @@ Units: s, m, rad, m/s, rad/s; contact columns are 1 while the blade is down, 0 w
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ._io import atomic_write
 from ._validation import RollerbladerError
 
 Q_NAMES = ("x", "y", "theta", "gamma1", "d1", "gamma2", "d2")
@@ -87,19 +86,13 @@ class Trajectory:
         """
         cols = [self.column(c) for c in self.columns]
         data = np.column_stack([np.asarray(c, dtype=float) for c in cols])
-        path = Path(path)
-        fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".",
-                                   prefix=".tmp-", suffix=".csv")
-        try:
-            with os.fdopen(fd, "w", newline="") as fh:
-                for k, v in (meta or {}).items():
-                    fh.write(f"# {k}: {v}\n")
-                fh.write(",".join(self.columns) + "\n")
-                np.savetxt(fh, data, delimiter=",", fmt="%.12g")
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        def write(fh):
+            for k, v in (meta or {}).items():
+                fh.write(f"# {k}: {v}\n")
+            fh.write(",".join(self.columns) + "\n")
+            np.savetxt(fh, data, delimiter=",", fmt="%.12g")
+
+        atomic_write(path, write, "trajectory CSV", newline="")
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Trajectory:

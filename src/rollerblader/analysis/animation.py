@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -27,6 +26,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import FancyArrowPatch, Polygon
 
+from .._io import atomic_output
 from .._validation import ParameterError, RollerbladerError, finite
 from .outline import robot_outline
 from .plots import (
@@ -256,17 +256,10 @@ def animate_result(result: SimResult, path: str | os.PathLike, *, fps: float = 2
         if bar is not None:
             bar.update(1)
 
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=ext)
-    os.close(fd)
     try:
-        with mpl.rc_context({"animation.ffmpeg_path": ffmpeg} if ffmpeg else {}):
+        with atomic_output(path, "animation") as tmp, \
+                mpl.rc_context({"animation.ffmpeg_path": ffmpeg} if ffmpeg else {}):
             anim.save(tmp, writer=writer, dpi=dpi, progress_callback=on_frame)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     finally:
         if bar is not None:
             bar.close()

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -30,6 +29,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrowPatch, Patch, Polygon
 
+from .._io import atomic_output
 from .._validation import ParameterError, finite
 from ..model.robot import Robot
 from .outline import OutlineStyle, robot_outline
@@ -98,15 +98,8 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: float = 150,
     path = Path(path)
     if fig.canvas is None or not hasattr(fig.canvas, "print_figure"):
         FigureCanvasAgg(fig)
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=path.suffix)
-    os.close(fd)
-    try:
+    with atomic_output(path, what) as tmp:
         fig.savefig(tmp, format=fmt, dpi=dpi, metadata=_metadata(fmt))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _metadata(fmt: str) -> dict[str, Any] | None:

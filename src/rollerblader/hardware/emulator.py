@@ -32,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import atomic_write
 from .._validation import ParameterError, RollerbladerError
-from ._io import atomic_write
 from .calibration import Calibration
 from .minissc import BITS_PER_BYTE, SYNC, check_baud
 

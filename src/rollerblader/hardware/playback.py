@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import atomic_write
 from .._validation import ParameterError, RollerbladerError, finite
 from ..gaits import Gait
-from ._io import atomic_write
 from .calibration import Calibration
 from .legs import LEGS, SERVO_NAMES, LegGeometry, read_leg_file
 from .lift import LiftProfile, blade_heights

@@ -8,7 +8,6 @@ Uses matplotlib's object interface only (no pyplot state), so it works headless 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -16,8 +15,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from ..analysis.plots import save_figure as _save
 from ..model import Robot
-from ._io import atomic_path
 from .legs import LEGS, SERVO_NAMES, LegGeometry
 from .playback import GaitCheck, ServoSeries
 from .servos import SpeedReport
@@ -216,15 +215,9 @@ def check_figure(check: GaitCheck, robot: Robot | None = None) -> Figure:
 
 
 def save_figure(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
-    """Save ``fig`` (format from the suffix) whole or not at all."""
-    p, tmp = atomic_path(path, "plot")
-    try:
-        fig.savefig(tmp, dpi=dpi, format=p.suffix.lstrip(".") or "png")
-        os.replace(tmp, p)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return p
+    """Save ``fig`` (format from the suffix: PNG, SVG or PDF) whole or not at all."""
+    _save(fig, path, dpi=dpi)
+    return Path(path)
 
 
 def received_figure(t: Sequence[np.ndarray], angles: Sequence[np.ndarray],

@@ -159,7 +159,7 @@ class DetectorOptions:
     max_residual: float = 0.45
     min_profiles: float = 0.85
     profiles_per_edge: int = 16
-    oversample: float = 2.0
+    oversample: float = 1.0
     min_blob_fraction: float = 0.2
     max_blob_fraction: float = 3.0
     max_candidates: int = 6
