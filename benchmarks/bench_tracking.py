@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
 
     rows = []
-    all_pos, all_head, all_pos_n, all_head_n = [], [], [], []
+    all_pos, all_head, all_pos_n, all_head_n, all_mod_n = [], [], [], [], []
     frames = seconds = detect_s = 0.0
     naive_s = naive_frames = 0.0
     wrong = occluded = tracked_total = 0
@@ -158,6 +158,7 @@ def main(argv: list[str] | None = None) -> int:
         head_n -= 90.0 * np.round(np.median(head_n) / 90.0)
         all_pos_n.append(pos_n)
         all_head_n.append(head_n)
+        all_mod_n.append(np.degrees(wrap_quarter(np.radians(head_n))))
         rows.append((kind, len(tr.t), len(fr), math.sqrt(np.mean(pos**2)), pos.max(),
                      math.sqrt(np.mean(head**2)), math.sqrt(np.mean(pos_n**2)), pos_n.max(),
                      math.sqrt(np.mean(head_n**2))))
@@ -198,6 +199,9 @@ def main(argv: list[str] | None = None) -> int:
           f"(naive centroid {pos_n.max() / PAPER_MAX_CM:.2f}x); naive / ours: position RMS "
           f"{math.sqrt(np.mean(pos_n**2)) / math.sqrt(np.mean(pos**2)):.1f}x, heading RMS "
           f"{math.sqrt(np.mean(head_n**2)) / math.sqrt(np.mean(head**2)):.1f}x")
+    mod_n = np.concatenate(all_mod_n)
+    print(f"naive heading RMS ignoring its 90-degree branch slips: "
+          f"{math.sqrt(np.mean(mod_n**2)):.2f} deg")
     print(f"speed: {fps:.0f} frames/s end to end (decode + detect), {fps_detect:.0f} "
           f"frames/s detection alone, decoding alone {np.mean(decode):.0f} frames/s")
     print(f"frames: {tracked_total} of {int(frames)} tracked; {occluded} had the marker more "

@@ -80,3 +80,17 @@ def test_fibre_bases_are_annihilated_by_the_constraints():
         for i in blades:
             assert (A[i, :] * Z).applyfunc(sp.simplify) == sp.zeros(1, Z.cols)
         assert Z.rank() == 3 - len(blades)
+
+
+def test_robot_reads_from_toml_and_refuses_unknown_keys(tmp_path):
+    import pytest
+
+    from rollerblader import ParameterError, Robot
+
+    p = tmp_path / "r.toml"
+    p.write_text("[robot]\nM = 4.5\nb = 0.1\n")
+    r = Robot.from_toml(p)
+    assert (r.M, r.b, r.m) == (4.5, 0.1, Robot().m)
+    p.write_text("[robot]\nmass = 4.5\n")
+    with pytest.raises(ParameterError, match=r"robot\.mass: got 4\.5, expected one of"):
+        Robot.from_toml(p)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from rollerblader import RollerbladerError
-from rollerblader.trajectory import Trajectory
 from rollerblader.tracking import Experiment, read_experiment, write_experiment
+from rollerblader.trajectory import Trajectory
 
 
 def _exp(n: int = 30) -> Experiment:
@@ -46,7 +46,7 @@ def test_theta_wrapped_at_pi_is_unwrapped(tmp_path):
     theta = 2.5 * t                                   # goes past pi twice
     wrapped = np.angle(np.exp(1j * theta))
     p = tmp_path / "e.csv"
-    p.write_text("t,x,y,theta\n" + "".join(f"{a},0,0,{b}\n" for a, b in zip(t, wrapped)))
+    p.write_text("t,x,y,theta\n" + "".join(f"{a},0,0,{b}\n" for a, b in zip(t, wrapped, strict=True)))
     exp = read_experiment(p)
     assert np.allclose(exp.theta, theta, atol=1e-12)
 

@@ -232,7 +232,9 @@ def cmd_track(args: argparse.Namespace) -> int:
         if getattr(args, opt):
             _out_path(getattr(args, opt), f"--{opt}")
     cal, cal_label = _calibration_from_args(args)
-    options = TrackerOptions(marker=_marker_from_args(args),
+    from ..tracking.marker import DetectorOptions
+    detector = DetectorOptions(min_visible=args.min_visible, max_residual=args.max_residual)
+    options = TrackerOptions(marker=_marker_from_args(args), detector=detector,
                              initial_heading=math.radians(args.initial_heading),
                              max_speed=args.max_speed, heading_gaps=args.heading_gaps)
     res = track_video(args.video, cal, options, fps=args.fps, timestamps=args.timestamps,
@@ -456,6 +458,10 @@ def register(subparsers: Any) -> None:
                         "branch")
     g.add_argument("--max-speed", type=float, default=2.0, metavar="M_PER_S",
                    help="detections implying a faster motion are rejected as jumps")
+    g.add_argument("--min-visible", type=float, default=0.97, metavar="F",
+                   help="fraction of the marker that must be seen; less is 'occluded'")
+    g.add_argument("--max-residual", type=float, default=0.45, metavar="PX",
+                   help="largest RMS distance of the marker's edges from a square [px]")
     g.add_argument("--heading-gaps", choices=("strict", "nearest"), default="strict",
                    help="after a gap where the 90-degree branch is uncertain: leave the "
                         "frames out (strict) or take the nearest branch (nearest)")

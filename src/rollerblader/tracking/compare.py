@@ -336,18 +336,16 @@ def estimate_time_offset(sim: Experiment, exp: Experiment,
     ks = range(4) if options.branch else range(1)
     n = len(e_grid)
     best = (-math.inf, 0, 0)
-    curves = {}
     for k in ks:
         R = _rot(k * 0.5 * math.pi)
         e_sig = np.column_stack([e_base[:, :2] @ R.T, ls * e_base[:, 2]])
         cc = np.full(L1 - L0 + 1, -math.inf)
-        for j, L in enumerate(range(L0, L1 + 1)):
+        for j in range(L1 - L0 + 1):               # lag L0 + j
             seg = s_sig[j:j + n]
             m = ve & vs[j:j + n]
             if m.sum() < max(3, 0.25 * n):
                 continue
             cc[j] = _pearson(e_sig[m], seg[m])
-        curves[k] = cc
         j = int(np.argmax(cc))
         if cc[j] > best[0]:
             best = (cc[j], j, k)

@@ -478,8 +478,7 @@ class MarkerDetector:
         h = 0.5 * side_p                            # half side [patch px]
 
         m = opt.profiles_per_edge
-        res = None
-        for it in range(4):
+        for _ in range(4):
             res = _edge_fit(s, cx, cy, alpha, h, m, os_)
             if res is None:
                 return FrameDetection("poor_fit", "no edges found")
