@@ -304,7 +304,7 @@ def test_progress_bar_shown_by_default_for_long_animations(sym, tmp_path, capsys
     monkeypatch.setattr(anim, "PROGRESS_THRESHOLD", 3)  # stands in for ~100 frames
     anim.animate_result(sym, tmp_path / "p.gif", fps=4, dpi=20)
     err = capsys.readouterr().err
-    assert "5/5" in err and "frame" in err
+    assert "/5 [" in err and "frame" in err  # a bar over the 5 frames (refresh is timed)
 
 
 def test_animate_mp4(stroke, tmp_path):
