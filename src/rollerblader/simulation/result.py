@@ -244,7 +244,6 @@ class SimResult:
             "nfev": self.nfev,
             "nsteps": self.nsteps,
         }
-        out.update(self.options.get("summary_extra", {}))
         return out
 
     def text_summary(self) -> str:

@@ -96,7 +96,7 @@ class _Run:
 
     def __init__(self, robot: Robot, gait: Gait, formulation: str, options: SolverOptions,
                  t_end: float):
-        self.robot, self.gait, self.form_name = robot, gait, formulation
+        self.gait = gait
         self.form = ig.REDUCED if formulation == "reduced" else ig.FULL
         self.opt = options
         self.P = robot.params
@@ -110,9 +110,6 @@ class _Run:
                                                          options.window)
 
     # -- evaluation helpers ------------------------------------------------------------
-    def shape(self, t: float):
-        return self.path(t)
-
     def velocities(self, mode: int, t: float, y: np.ndarray, sing: SingularInstants,
                    ta: float, tb: float):
         """(qdot (7,), obs) at (t, y) in ``mode`` on the piece [ta, tb], singular instants
@@ -121,7 +118,7 @@ class _Run:
         obs = np.empty(N_OBS)
         ig.evaluate(self.form, mode, t, y, self.rows, self.first, self.periods, self.P,
                     sing.times, sing.signs, self.opt.window, ta, tb, dy, obs)
-        rd = self.shape(t).rdot
+        rd = self.path(t).rdot
         return np.concatenate([obs[:3], rd]), obs
 
     def right_limit(self, fn, t: float):
@@ -154,7 +151,7 @@ class _Run:
         theta = float(g[2])
         if self.form == ig.FULL:
             def fn(s):
-                r = self.shape(s)
+                r = self.path(s)
                 if not impulsive:
                     return gd_minus
                 return tr.full_impulse(mode, np.concatenate([g, r.r]), gd_minus, rd_minus,
@@ -164,7 +161,7 @@ class _Run:
         xi_minus = tr.body_velocity(theta, gd_minus)
 
         def fn_u(s):
-            r = self.shape(s)
+            r = self.path(s)
             rd_m = rd_minus if impulsive else r.rdot
             mu = tr.body_momentum(r.r, xi_minus, rd_m, self.P)
             return tr.reduced_momenta(mode, r.r, r.rdot, mu, self.P, self.sign)
@@ -183,15 +180,15 @@ class _Run:
         status, t, y = ig.integrate(
             self.form, mode, np.ascontiguousarray(y0, dtype=np.float64), ta, tb,
             np.ascontiguousarray(t_out, dtype=np.float64), self.opt.rtol, self.opt.atol,
-            self.opt.max_step, self.h_next if same_mode else 0.0, self.rows, self.first, self.periods, self.P,
-            sing.times, sing.signs, self.opt.window, A, B, C, E3, E5, D, A_extra, C_extra,
+            self.opt.max_step, self.h_next if same_mode else 0.0, self.rows, self.first,
+            self.periods, self.P, sing.times, sing.signs, self.opt.window, A, B, C, E3, E5, D, A_extra, C_extra,
             out_y, out_obs, stats)
         self.h_next = float(stats[4]) if stats[4] > 0 else self.h_next
         self.nfev += int(stats[0])
         self.nsteps += int(stats[1])
         if status != ig.STATUS_OK:
             tf = float(stats[3])
-            r = self.shape(tf).r
+            r = self.path(tf).r
             cause = {ig.STATUS_SMALL_STEP: "the step size fell below the resolution of t",
                      ig.STATUS_SINGULAR: "the connection is singular there",
                      }.get(status, f"status {status}")
