@@ -35,7 +35,6 @@ from rollerblader.tracking import (  # noqa: E402
     CameraEffects,
     MarkerDetector,
     RenderOptions,
-    TrackerOptions,
     VideoSource,
     demo_trajectory,
     render_video,
@@ -131,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     for kind in KINDS:
         rr = runs[kind]
         tr = rr.truth
-        res = track_video(rr.path, cal, TrackerOptions(heading_gaps="nearest"))
+        res = track_video(rr.path, cal)                  # default options
         fr = res.frames
         pos = np.hypot(res.x - tr.x[fr], res.y - tr.y[fr]) * 100
         head = np.degrees(res.theta - tr.theta[fr])

@@ -2,7 +2,8 @@
 
     python examples/track_synthetic.py [--out DIR] [--kind wander] [--duration 6]
 
-Headless (Matplotlib's Agg backend); writes into DIR (default: a new temporary folder):
+Headless (Matplotlib's Agg backend); writes into DIR (default: ``track_synthetic_out`` in
+the current folder):
 
 - ``run.mp4``              the synthetic video (10 Hz, as the paper's camera)
 - ``run.calibration.json`` the camera's calibration
@@ -20,7 +21,6 @@ import argparse
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 os.environ.setdefault("MPLBACKEND", "Agg")
@@ -41,12 +41,12 @@ from rollerblader.tracking import (  # noqa: E402
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", help="output folder (default: a new temporary folder)")
+    ap.add_argument("--out", default="track_synthetic_out", help="output folder")
     ap.add_argument("--kind", default="wander", choices=("undulate", "circle", "spin",
                                                          "wander"))
     ap.add_argument("--duration", type=float, default=6.0, help="length of the run [s]")
     args = ap.parse_args(argv)
-    out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="rollerblader-"))
+    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
     # 1. a run to film (in a real study: the simulator's output CSV)

@@ -7,7 +7,7 @@ import inspect
 import pytest
 
 MODULES = ["rollerblader", "rollerblader.simulation", "rollerblader.gaits",
-           "rollerblader.model"]
+           "rollerblader.model", "rollerblader.tracking", "rollerblader.hardware"]
 
 
 def public_objects():

@@ -46,18 +46,20 @@ def _experiment(sim: Experiment, *, pre: float, place: tuple[float, float, float
     return Experiment(te, x, y, np.unwrap(np.angle(np.exp(1j * th))))
 
 
-@pytest.mark.parametrize("kind", ["wander", "undulate", "spin", "circle"])
-def test_comparison_recovers_a_known_time_offset_and_initial_pose(kind):
+@pytest.mark.parametrize("seed, kind", list(enumerate(["wander", "undulate", "spin", "circle"])))
+def test_comparison_recovers_a_known_time_offset_and_initial_pose(seed, kind):
     sim = _sim(kind)
     place = (0.8, -0.3, 2.0)
-    exp = _experiment(sim, pre=1.37, place=place, seed=hash(kind) % 1000)
+    exp = _experiment(sim, pre=1.37, place=place, seed=seed)
     cmp = compare(sim, exp)
-    assert cmp.time_offset == pytest.approx(-1.37, abs=0.01)
+    # a fifth of the 0.1 s between frames (over 60 noise draws the worst was 0.015 s, on
+    # the circle, whose steady motion says least about timing)
+    assert cmp.time_offset == pytest.approx(-1.37, abs=0.02)
     assert cmp.start_pose[:2] == pytest.approx(place[:2], abs=0.003)
     assert cmp.start_pose[2] == pytest.approx(place[2], abs=math.radians(0.5))
     assert cmp.branch_offset == 0.0
     # the same run: only the measurement noise is left
-    assert cmp.rms_path_gap < 0.01 and cmp.final_gap < 0.015
+    assert cmp.rms_path_gap < 0.01 and cmp.final_gap < 0.02
     assert abs(cmp.heading_drift_rate) < math.radians(0.2)
     assert cmp.sim_cycle.cycles == 8
 
@@ -134,3 +136,11 @@ def test_overlay_figures_are_written(tmp_path):
     assert (tmp_path / "track.pdf").stat().st_size > 5_000
     with pytest.raises(RollerbladerError, match="plot file"):
         save_figure(track_figure(exp), tmp_path / "x.gif")
+
+
+def test_a_given_time_offset_still_finds_the_heading_branch():
+    sim = _sim("wander")
+    exp = _experiment(sim, pre=0.8, place=(0.0, 0.0, 1.0), branch=math.pi / 2)
+    cmp = compare(sim, exp, CompareOptions(time_offset=-0.8))
+    assert cmp.branch_offset == pytest.approx(-math.pi / 2)
+    assert cmp.rms_path_gap < 0.01

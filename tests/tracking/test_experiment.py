@@ -132,6 +132,29 @@ def test_rigid_motion_of_an_experiment():
 
 
 def test_writing_into_a_missing_directory_fails_cleanly(tmp_path):
-    with pytest.raises(RollerbladerError, match="no directory"):
+    with pytest.raises(RollerbladerError, match="does not exist"):
         write_experiment(tmp_path / "nope" / "e.csv", _exp())
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_simulations_repeated_event_time_keeps_the_state_after_the_event(tmp_path):
+    p = tmp_path / "sim.csv"
+    p.write_text("t,x,y,theta,xdot\n0,0,0,0,0\n0.5,0.1,0,0,0.3\n0.5,0.1,0,0,0.1\n"
+                 "1,0.2,0,0,0.1\n")
+    exp = read_experiment(p)
+    assert np.allclose(exp.t, [0, 0.5, 1]) and np.allclose(exp.extra["xdot"], [0, 0.1, 0.1])
+    assert exp.dropped == 0 and "events" in exp.meta["read_notes"]
+    p.write_text("t,x,y,theta\n0,0,0,0\n0.5,0.1,0,0\n0.5,0.2,0,0\n1,0.3,0,0\n")
+    with pytest.raises(RollerbladerError, match="pose differs"):
+        read_experiment(p)
+    t = np.array([0.0, 0.5, 0.5, 1.0])
+    q = np.zeros((4, 7))
+    q[:, 0] = [0, 0.1, 0.1, 0.2]
+    traj = Trajectory(t, q, np.zeros((4, 7)), np.ones((4, 2), bool))
+    assert np.allclose(Experiment.from_trajectory(traj).t, [0, 0.5, 1])
+
+
+def test_an_unwrapped_file_keeps_a_real_turn_of_more_than_pi_across_a_gap(tmp_path):
+    p = tmp_path / "e.csv"
+    p.write_text("# theta: unwrapped\nt,x,y,theta\n0,0,0,0\n0.1,0,0,0.2\n2.0,0,0,3.9\n")
+    assert np.allclose(read_experiment(p).theta, [0, 0.2, 3.9])

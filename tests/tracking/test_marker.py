@@ -123,3 +123,14 @@ def test_marker_too_small_for_the_camera_is_refused():
     det = MarkerDetector(far)
     with pytest.raises(ParameterError, match="marker.side"):
         det.detect(np.zeros((480, 640, 3), np.uint8))
+
+
+def test_default_colour_range_finds_the_marker_on_a_dark_floor():
+    cal = camera()
+    dark = RenderOptions(effects=CameraEffects(noise=6.0, blur=0.8, lighting=0.6, seed=4),
+                         floor=35.0)
+    ren, det = Renderer(cal, dark), MarkerDetector(cal)
+    for x, y, th in ((0.0, 0.0, 0.3), (0.9, 0.5, -2.0), (-0.4, -0.5, 1.2)):
+        d = det.detect(ren.draw(_q(x, y, th))[0])
+        assert d.ok, d.reason
+        assert math.hypot(d.fit.x - x, d.fit.y - y) < 0.002

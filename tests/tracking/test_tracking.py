@@ -194,3 +194,39 @@ def test_camera_index_and_missing_files():
     assert parse_source("0") == 0 and parse_source(2) == 2
     with pytest.raises(RollerbladerError, match="no such file"):
         VideoSource("no-such-video.mp4")
+
+
+def test_camera_source_is_stamped_by_the_clock_and_stops_cleanly_on_ctrl_c(
+        rendered, tmp_path, monkeypatch):
+    import cv2
+    r = rendered["circle"]
+    real = cv2.VideoCapture
+
+    class Camera:
+        """Plays the rendered video as if it were camera 0; Ctrl-C after 8 frames."""
+
+        def __init__(self, source):
+            assert source == 0
+            self.cap, self.n = real(str(r.video)), 0
+
+        def isOpened(self):
+            return True
+
+        def get(self, prop):
+            return 0.0 if prop == cv2.CAP_PROP_FPS else self.cap.get(prop)
+
+        def read(self):
+            self.n += 1
+            if self.n > 8:
+                raise KeyboardInterrupt
+            return self.cap.read()
+
+        def release(self):
+            self.cap.release()
+
+    monkeypatch.setattr(cv2, "VideoCapture", Camera)
+    res = track_video(0, r.calibration, preview=tmp_path / "live.mp4")
+    assert len(res.records) == 8 and len(res.tracked) == 8
+    assert res.source == "camera 0" and math.isnan(res.fps)
+    assert np.all(np.diff(res.t) >= 0) and res.t[-1] < 5.0      # clock times
+    assert (tmp_path / "live.mp4").is_file()

@@ -7,11 +7,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pytest
 
-cv2 = pytest.importorskip("cv2")
-
-from rollerblader.tracking import (  # noqa: E402
+from rollerblader.tracking import (
     Calibration,
     CameraEffects,
     RenderOptions,

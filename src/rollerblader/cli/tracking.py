@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from .._io import atomic_output
 from .._validation import ParameterError, RollerbladerError
 
 # -- argument parsing helpers ------------------------------------------------------------
@@ -114,6 +115,13 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from ..tracking.calibration import Calibration, draw_calibration, leave_one_out
     out = _out_path(args.out, "calibration file")
     size = _size(args.image_size) if args.image_size else None
+    if bool(args.check_image) != bool(args.overlay):
+        raise RollerbladerError("calibrate: --check-image IMAGE and --overlay OUT.png go "
+                                "together")
+    if args.overlay:
+        ov = _out_path(args.overlay, "overlay image")
+        if ov.suffix.lower() not in (".png", ".jpg", ".jpeg"):
+            raise ParameterError("--overlay", args.overlay, "a .png or .jpg file name")
     modes = sum(bool(v) for v in (args.points, args.point, args.scale is not None))
     if modes != 1:
         raise RollerbladerError("calibrate: give exactly one of --points FILE, --point "
@@ -156,7 +164,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
                  f"{ep:5.2f} px  {1000 * em:6.1f} mm")
         if len(floor) == 4:
             _note("note: four points fit a homography exactly, so a mistyped point cannot "
-                  "show here; give five or more to check them")
+                  "show here; give six or more to check them")
         if err_px.max() > args.max_error:
             loo = leave_one_out(floor, image, camera_matrix=K, distortion=dist)
             order = np.argsort(np.where(np.isnan(loo), np.inf, loo))
@@ -171,30 +179,20 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             raise RollerbladerError(
                 f"calibrate: the points disagree by up to {err_px.max():.1f} px (point "
                 f"{int(np.argmax(err_px)) + 1}; limit --max-error {args.max_error:g} px); "
-                "check them (with seven or more points spread out, a wrong one is named)")
+                "check them (with more points, spread out, the wrong one can be named)")
     cal.save(out)
     _say(f"calibration: {cal.describe()}")
     _say(f"wrote {out}")
     if args.check_image:
-        if not args.overlay:
-            raise RollerbladerError("calibrate: --check-image needs --overlay OUT.png")
         from ..tracking._optional import cv2 as _cv2
         img = _first_frame(args.check_image)
+        if size is not None and (img.shape[1], img.shape[0]) != size:
+            raise RollerbladerError(f"calibrate: the check image is {img.shape[1]}x"
+                                    f"{img.shape[0]}, not the --image-size {size[0]}x{size[1]}")
         drawn = draw_calibration(img, cal, spacing=args.grid)
-        ov = _out_path(args.overlay, "overlay image")
-        if ov.suffix.lower() not in (".png", ".jpg", ".jpeg"):
-            raise ParameterError("--overlay", args.overlay, "a .png or .jpg file name")
-        import os
-        import tempfile
-        fd, tmp = tempfile.mkstemp(dir=ov.parent if str(ov.parent) else ".",
-                                   prefix=".tmp-", suffix=ov.suffix)
-        os.close(fd)
-        try:
-            if not _cv2().imwrite(tmp, drawn):
+        with atomic_output(ov, "overlay image") as tmp:
+            if not _cv2().imwrite(str(tmp), drawn):
                 raise RollerbladerError(f"cannot write {args.overlay!r}")
-            os.replace(tmp, ov)
-        finally:
-            Path(tmp).unlink(missing_ok=True)
         _say(f"wrote {ov} (floor grid every {args.grid:g} m drawn on the image)")
     return 0
 
@@ -225,6 +223,7 @@ def _marker_from_args(args: argparse.Namespace) -> Any:
 
 
 def cmd_track(args: argparse.Namespace) -> int:
+    from ..tracking.marker import DetectorOptions
     from ..tracking.plots import save_figure, track_figure
     from ..tracking.tracker import TrackerOptions, track_video
     out = _out_path(args.out, "output")
@@ -232,7 +231,6 @@ def cmd_track(args: argparse.Namespace) -> int:
         if getattr(args, opt):
             _out_path(getattr(args, opt), f"--{opt}")
     cal, cal_label = _calibration_from_args(args)
-    from ..tracking.marker import DetectorOptions
     detector = DetectorOptions(min_visible=args.min_visible, max_residual=args.max_residual)
     options = TrackerOptions(marker=_marker_from_args(args), detector=detector,
                              initial_heading=math.radians(args.initial_heading),
@@ -278,6 +276,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     from ..tracking.synthetic import KINDS, demo_trajectory
     from ..trajectory import Trajectory
     out = _out_path(args.out, "output video")
+    cal_out = _out_path(args.calibration_out, "--calibration-out") if args.calibration_out \
+        else out.with_name(out.stem + ".calibration.json")
+    if args.truth:
+        _out_path(args.truth, "--truth")
     if args.sim.startswith("demo:"):
         kind = args.sim[5:]
         if kind not in KINDS:
@@ -300,7 +302,7 @@ def cmd_render(args: argparse.Namespace) -> int:
                             exposure=args.exposure, seed=args.seed)
     options = RenderOptions(fps=args.fps, marker=MarkerSpec(side=args.marker_side),
                             effects=effects, place=place, pre_roll=args.pre_roll,
-                            post_roll=args.post_roll)
+                            post_roll=args.post_roll, floor=args.floor)
     size = _size(args.size)
     if args.calibration:
         cal = Calibration.load(args.calibration)
@@ -318,10 +320,8 @@ def cmd_render(args: argparse.Namespace) -> int:
                           yaw=math.radians(args.yaw), distortion=dist)
     res = render_video(traj, out, cal, options, progress=not args.no_progress,
                        quality=args.quality)
-    cal_out = Path(args.calibration_out) if args.calibration_out else \
-        out.with_name(out.stem + ".calibration.json")
     cal.save(cal_out)
-    _say(f"wrote {out} ({len(res.truth.t)} frames at {args.fps:g} fps, {res.codec}; camera "
+    _say(f"wrote {out} ({len(res.truth.t)} frames at {args.fps:g} fps, {res.codec}; camera: "
          f"{cal.describe()})")
     _say(f"wrote {cal_out} (the camera's calibration: use it with 'rollerblader track "
          f"--calibration')")
@@ -379,24 +379,37 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def _add_marker_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("marker")
     g.add_argument("--marker-side", type=float, default=0.08, metavar="M",
-                   help="side of the square marker [m] (default 0.08)")
+                   help="side of the square marker [m]")
     g.add_argument("--hue", default="10,45", metavar="LO,HI",
                    help="hue range of the marker [deg, 0-360; LO > HI wraps through red] "
-                        "(default 10,45: orange)")
+                        "(orange)")
     g.add_argument("--saturation-min", type=float, default=0.45, metavar="S",
-                   help="lowest saturation [0-1] (default 0.45)")
+                   help="lowest saturation [0-1]")
     g.add_argument("--value-min", type=float, default=0.2, metavar="V",
-                   help="lowest brightness [0-1] (default 0.2)")
+                   help="lowest brightness [0-1]")
+
+
+class _Help(argparse.HelpFormatter):
+    """Shows an option's default when it has a meaningful one and the help does not."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        d = action.default
+        if "default" not in text and action.option_strings \
+                and not (d is None or d is False or d == argparse.SUPPRESS):
+            text += " (default: %(default)s)"
+        return text
 
 
 def register(subparsers: Any) -> None:
     """Add ``calibrate``, ``track``, ``render`` and ``compare`` to the ``rollerblader``
     command."""
-    fmt = argparse.ArgumentDefaultsHelpFormatter
+    fmt = _Help
 
     # calibrate
     p = subparsers.add_parser(
         "calibrate", help="pixel-to-floor calibration from floor points or a scale",
+        formatter_class=fmt,
         description="Make a calibration file for 'track'. Either fit a homography to four "
                     "or more floor points whose pixels you know (--points FILE with columns "
                     "x,y,u,v, or --point X,Y,U,V repeated), or, for a camera looking "
@@ -499,7 +512,8 @@ def register(subparsers: Any) -> None:
     g.add_argument("--yaw", type=float, default=0.0, metavar="DEG",
                    help="camera rotation about the vertical [deg]")
     g.add_argument("--distortion", metavar="K1[,K2[,P1,P2[,K3]]]", help="lens distortion")
-    g.add_argument("--calibration", metavar="FILE", help="use this camera instead")
+    g.add_argument("--calibration", metavar="FILE", help="use this camera instead (its "
+                   "image size, if it has one, wins over --size)")
     g.add_argument("--calibration-out", metavar="FILE",
                    help="where to write the camera's calibration (default: VIDEO "
                         "name + .calibration.json)")
@@ -526,6 +540,8 @@ def register(subparsers: Any) -> None:
                    help="seconds at rest after it ends")
     g.add_argument("--marker-side", type=float, default=0.08, metavar="M",
                    help="side of the marker [m]")
+    g.add_argument("--floor", type=float, default=112.0, metavar="GREY",
+                   help="grey level of the floor [0-255]")
     g.add_argument("--demo-duration", type=float, default=6.0, metavar="S",
                    help="length of a demo: trajectory [s]")
     g.add_argument("--truth", metavar="CSV", help="also write the ground truth per frame")

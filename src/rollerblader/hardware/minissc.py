@@ -55,7 +55,15 @@ def packet(servo: int, position: int) -> bytes:
 
 
 def frame(channels: Sequence[int], positions: Sequence[int]) -> bytes:
-    """One packet per servo, in the order given."""
+    """The bytes of one frame: a three-byte packet (255, channel, position) per servo.
+
+    Parameters
+    ----------
+    channels : sequence of int
+        MiniSSC II servo numbers, in the order to send.
+    positions : sequence of int
+        Positions 0..254, one per channel.
+    """
     if len(channels) != len(positions):
         raise ParameterError("positions", list(positions),
                              f"{len(channels)} positions, one per channel")

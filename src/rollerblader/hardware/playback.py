@@ -156,6 +156,17 @@ def gait_series(gait: Gait, leg: LegGeometry, lift: LiftProfile, t: np.ndarray
                 ) -> ServoSeries:
     """The six servo angles and speeds of ``gait`` at gait times ``t`` [s].
 
+    Parameters
+    ----------
+    gait : Gait
+        Any gait (its shape path and contact schedule are read).
+    leg : LegGeometry
+        The prototype leg's dimensions and joint limits.
+    lift : LiftProfile
+        How high a blade is carried while it is up.
+    t : ndarray
+        Gait times [s].
+
     Raises
     ------
     ReachError
@@ -353,6 +364,21 @@ def ramp(leg: LegGeometry, start: np.ndarray, end: np.ndarray, safe_speed: float
     """A ramp from ``start`` to ``end`` (each (2, 3)) whose fastest servo turns at
     ``safe_speed`` [rad/s] (or slower, for the shortest ramp ``min_duration`` [s]).
 
+    Parameters
+    ----------
+    leg : LegGeometry
+        The leg whose inverse kinematics turns poses into servo angles.
+    start, end : ndarray (2, 3)
+        Task-space poses (gamma [rad], d [m], blade height [m]) of both legs.
+    safe_speed : float
+        Speed of the fastest servo [rad/s].
+    clearance : float
+        Height a blade is lifted to while it travels [m].
+    when : str
+        Name of the ramp in error messages.
+    min_duration : float
+        Shortest ramp [s].
+
     Raises
     ------
     ReachError
@@ -535,6 +561,15 @@ def plan_playback(gait: Gait, rig: Rig, options: PlaybackOptions = PlaybackOptio
                   ) -> Plan:
     """All frames of a playback of ``gait``, every one checked before any is sent.
 
+    Parameters
+    ----------
+    gait : Gait
+        The gait to play.
+    rig : Rig
+        Leg geometry, calibration, lift profile and named poses of the robot.
+    options : PlaybackOptions
+        Rate, cycles, supply voltage, speed margin, safe pose.
+
     Raises
     ------
     SpeedError
@@ -608,6 +643,19 @@ def stream_plan(plan: Plan, link: Link, stop: Stop | None = None,
     """Stream a plan's frames on ``link`` at its rate; on a stop request, ramp from the
     last pose sent to the safe pose (:meth:`Plan.ramp_to_safe`). The link is closed at
     the end in every case; a dropped link is in :attr:`StreamResult.error`.
+
+    Parameters
+    ----------
+    plan : Plan
+        The checked frames (see :func:`plan_playback`).
+    link : Link
+        Where the bytes go (a serial port, a socket, or a dry run).
+    stop : Stop, optional
+        A stop request to watch (Ctrl-C, SIGTERM, a test).
+    clock, sleep : callables, optional
+        Time source [s] and sleep function (injectable for tests; default: monotonic).
+    on_frame : callable, optional
+        Called as ``on_frame(i, n)`` after each frame.
 
     Raises
     ------

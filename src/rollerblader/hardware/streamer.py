@@ -64,8 +64,9 @@ class Stop:
 @contextmanager
 def stop_on_signals(stop: Stop, signals: Sequence[int] = (signal.SIGINT, signal.SIGTERM)
                     ) -> Iterator[Stop]:
-    """While active, SIGINT and SIGTERM request ``stop`` (instead of killing the process
-    mid-frame). Installs nothing outside the main thread (where Python cannot)."""
+    """While active, the ``signals`` (default SIGINT and SIGTERM) request ``stop`` instead
+    of killing the process mid-frame. Installs nothing outside the main thread (where
+    Python cannot)."""
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return

@@ -23,8 +23,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from .._io import write_text_atomic
 from .._validation import ParameterError, RollerbladerError, check_keys, finite, read_toml
 
 FORMAT = "rollerblader.calibration"
@@ -310,19 +309,42 @@ class Calibration:
         return self.distortion is not None and bool(np.any(self.distortion != 0.0))
 
     def floor_to_image(self, xy: Any) -> np.ndarray:
-        """Floor points (..., 2) [m] to recorded pixels (..., 2) [px]."""
+        """Where floor points appear in the image.
+
+        Parameters
+        ----------
+        xy : array_like, shape (..., 2)
+            Floor points [m].
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+            Recorded (distorted) pixels (u, v) [px].
+        """
         uv = _apply_h(self.homography, np.asarray(xy, dtype=float))
         return self.distort_pixels(uv) if self.has_distortion else uv
 
     def image_to_floor(self, uv: Any) -> np.ndarray:
-        """Recorded pixels (..., 2) [px] to floor points (..., 2) [m]."""
+        """The floor points seen at given pixels.
+
+        Parameters
+        ----------
+        uv : array_like, shape (..., 2)
+            Recorded pixels (u, v) [px].
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+            Floor points (x, y) [m].
+        """
         uv = np.asarray(uv, dtype=float)
         if self.has_distortion:
             uv = self.undistort_pixels(uv)
         return _apply_h(self._inverse, uv)  # type: ignore[attr-defined]
 
     def distort_pixels(self, uv: Any) -> np.ndarray:
-        """Ideal (pinhole) pixels to the pixels a lens with this distortion records."""
+        """Ideal (pinhole) pixels ``uv`` (..., 2) [px] to the pixels a lens with this
+        distortion records (unchanged without a lens model)."""
         uv = np.asarray(uv, dtype=float)
         if not self.has_distortion:
             return uv
@@ -338,7 +360,8 @@ class Calibration:
                         axis=-1)
 
     def undistort_pixels(self, uv: Any, iterations: int = 30) -> np.ndarray:
-        """Recorded pixels to ideal (pinhole) pixels (fixed-point iteration, as OpenCV)."""
+        """Recorded pixels ``uv`` (..., 2) [px] to ideal (pinhole) pixels, by ``iterations``
+        steps of fixed-point iteration (as OpenCV's ``undistortPoints``)."""
         uv = np.asarray(uv, dtype=float)
         if not self.has_distortion:
             return uv
@@ -357,7 +380,8 @@ class Calibration:
         return np.stack([K[0, 0] * x + K[0, 1] * y + K[0, 2], K[1, 1] * y + K[1, 2]], axis=-1)
 
     def jacobian(self, xy: Sequence[float], step: float = 1e-4) -> np.ndarray:
-        """d(u, v)/d(x, y) at a floor point [px/m], a (2, 2) matrix."""
+        """d(u, v)/d(x, y) [px/m], a (2, 2) matrix, at floor point ``xy`` [m] (central
+        differences of ``step`` [m])."""
         p = np.asarray(xy, dtype=float)
         cols = []
         for e in (np.array([step, 0.0]), np.array([0.0, step])):
@@ -365,17 +389,19 @@ class Calibration:
         return np.column_stack(cols)
 
     def pixels_per_metre(self, xy: Sequence[float] = (0.0, 0.0)) -> float:
-        """Local scale sqrt(|det J|) [px/m] at a floor point."""
+        """Local scale sqrt(|det J|) [px/m] at floor point ``xy`` [m]."""
         return float(math.sqrt(abs(np.linalg.det(self.jacobian(xy)))))
 
     def reprojection_errors(self, floor_points: Any, image_points: Any) -> np.ndarray:
-        """Distance [px] between where floor points should appear and where they were seen."""
+        """Distance [px] between where ``floor_points`` (n, 2) [m] should appear and where
+        they were seen, ``image_points`` (n, 2) [px]."""
         floor = _points(floor_points, "floor_points")
         image = _points(image_points, "image_points")
         return np.linalg.norm(self.floor_to_image(floor) - image, axis=1)
 
     def floor_errors(self, floor_points: Any, image_points: Any) -> np.ndarray:
-        """Distance [m] on the floor between known points and the floor point of their pixel."""
+        """Distance [m] on the floor between known ``floor_points`` (n, 2) [m] and the floor
+        points of their pixels ``image_points`` (n, 2) [px]."""
         floor = _points(floor_points, "floor_points")
         image = _points(image_points, "image_points")
         return np.linalg.norm(self.image_to_floor(image) - floor, axis=1)
@@ -398,8 +424,9 @@ class Calibration:
                      f"centre" if self.image_size else
                      f"{self.pixels_per_metre():.1f} px/m at the floor origin")
         if self.residual_px is not None:
-            parts.append(f"residual {self.residual_px:.2f} px RMS over "
-                         f"{len(self.floor_points)} points")
+            parts.append(f"residual {self.residual_px:.2f} px RMS"
+                         + (f" over {len(self.floor_points)} points"
+                            if self.floor_points is not None else ""))
         if self.has_distortion:
             parts.append("lens distortion " + ",".join(f"{v:.4g}" for v in self.distortion))
         return "; ".join(parts)
@@ -441,7 +468,8 @@ class Calibration:
         return cls(**kw)
 
     def save(self, path: str | Path) -> None:
-        """Write the calibration atomically as JSON, or TOML if the name ends in ``.toml``."""
+        """Write the calibration to ``path`` atomically: JSON, or TOML if the name ends in
+        ``.toml``."""
         path = Path(path)
         text = _to_toml(self.to_dict()) if path.suffix.lower() == ".toml" else \
             json.dumps(self.to_dict(), indent=2) + "\n"
@@ -489,22 +517,6 @@ def leave_one_out(floor_points: Any, image_points: Any, **lens: Any) -> np.ndarr
             continue
         out[i] = cal.residual_px
     return out
-
-
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file, so no partial file is left."""
-    path = Path(path)
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise RollerbladerError(f"cannot write {str(path)!r}: no directory {str(parent)!r}")
-    fd, tmp = tempfile.mkstemp(dir=parent, prefix=".tmp-", suffix=path.suffix)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _to_toml(d: dict[str, Any]) -> str:
@@ -581,9 +593,23 @@ def draw_calibration(image: np.ndarray, calibration: Calibration, *, spacing: fl
                      extent: float | None = None) -> np.ndarray:
     """A copy of a BGR image with the calibration's floor grid drawn on it, to check it.
 
-    Grid lines every ``spacing`` [m], the floor's x axis red and y axis green (from the
-    origin, 1 m long), and the calibration's own points if it has them: circles where they
-    were seen, crosses where the calibration puts them.
+    Parameters
+    ----------
+    image : ndarray, shape (h, w, 3)
+        A frame from the camera (BGR, uint8).
+    calibration : Calibration
+        The calibration to draw.
+    spacing : float
+        Grid spacing [m]. The floor's x axis is drawn red and its y axis green (from the
+        origin, 1 m long); the calibration's own points, if it has them, as circles where
+        they were seen and crosses where the calibration puts them.
+    extent : float, optional
+        Draw the grid only within +-extent [m] of the origin.
+
+    Returns
+    -------
+    ndarray
+        The drawing (BGR, uint8).
     """
     from ._optional import cv2 as _cv2
     cv2 = _cv2()

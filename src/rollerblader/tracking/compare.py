@@ -133,8 +133,47 @@ class CycleStats:
 class Comparison:
     """The result of :func:`compare`. Lengths in m, angles in rad, times in s.
 
-    ``aligned`` is the experiment moved into the simulation's time and frame; ``sim`` the
-    simulation as read. Both are kept for plots.
+    Attributes
+    ----------
+    time_offset : float
+        tau: experiment time + tau = simulation time [s].
+    time_offset_estimated : bool
+        False when it was given.
+    correlation : float
+        Correlation of the two runs' body velocities at that offset (1 = same motion).
+    branch_offset : float
+        Added to the experiment's heading to match the simulation's body axes (a multiple
+        of pi/2: the square marker's symmetry) [rad].
+    transform : (float, float, float)
+        Rigid motion (x0, y0, phi) from the floor frame to the simulation's frame:
+        p_sim = R(phi) p_floor + (x0, y0).
+    start_pose : (float, float, float)
+        Where the experiment started on the floor: its (x, y, theta) at the simulation's
+        start time.
+    align : str
+        The alignment mode used.
+    overlap : (float, float)
+        The common time, in simulation time [s].
+    samples : int
+        Experiment samples in the common time.
+    final_gap, final_gap_xy, final_gap_heading
+        Distance, (dx, dy) (experiment minus simulation, simulation frame) and heading
+        difference at the last common sample.
+    rms_path_gap : float
+        RMS distance between the runs at the same times.
+    rms_shape_gap, max_shape_gap : float
+        RMS and largest distance of the experiment's points from the simulated path.
+    heading_drift_rate : float
+        Slope of (theta_exp - theta_sim) over time [rad/s].
+    period, period_source
+        The cycle period used [s] and where it came from.
+    sim_cycle, exp_cycle : CycleStats or None
+        Per-cycle motion of each run (None without a whole cycle).
+    notes : tuple of str
+        Things a reader should know (weak correlation, gaps, dropped rows).
+    sim, aligned : Experiment
+        The simulation as read, and the experiment moved into its time and frame (for
+        plots).
     """
 
     time_offset: float
@@ -243,6 +282,11 @@ class Comparison:
         return "\n".join(lines)
 
 
+def _wrap(a: float) -> float:
+    """Angle into (-pi, pi] [rad]."""
+    return float(math.pi - (math.pi - a) % (2.0 * math.pi))
+
+
 def _rot(phi: float) -> np.ndarray:
     c, s = math.cos(phi), math.sin(phi)
     return np.array([[c, -s], [s, c]])
@@ -289,6 +333,49 @@ def _pearson(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.sum(a * b)) / den if den > 0 else -math.inf
 
 
+class _VelocityMatch:
+    """The experiment's body velocity on a uniform grid, and its correlation with the
+    simulation's, smoothed alike, for a time offset tau and a 90-degree branch k."""
+
+    def __init__(self, sim: Experiment, exp: Experiment, options: CompareOptions):
+        self.sim, self.options = sim, options
+        self.h = h = min(max(exp.sample_interval, 1e-3), 0.05)
+        self.window = max(5, int(round(0.3 / h)) | 1)
+        self.grid = np.arange(exp.t[0], exp.t[-1] + 0.5 * h, h)
+        e_vel = _body_velocity(exp.at(self.grid, max_gap=options.max_gap), h, self.window)
+        self.valid = np.all(np.isfinite(e_vel), axis=1)
+        if self.valid.sum() < 3:
+            raise RollerbladerError("compare: the experiment has too few evenly spaced "
+                                    "samples to estimate a time offset; give --time-offset")
+        self.base = np.where(self.valid[:, None], e_vel, 0.0)
+        ls = options.length_scale
+        if np.sum(self.base[:, :2] ** 2) + np.sum((ls * self.base[:, 2]) ** 2) < 1e-12:
+            raise RollerbladerError("compare: the experiment does not move, so the time "
+                                    "offset cannot be found from the motion; give "
+                                    "--time-offset")
+
+    def signal(self, v: np.ndarray, k: int = 0) -> np.ndarray:
+        """(forward, sideways, length_scale * turning rate), the first two turned by k
+        quarter turns."""
+        R = _rot(k * 0.5 * math.pi)
+        return np.column_stack([v[:, :2] @ R.T, self.options.length_scale * v[:, 2]])
+
+    def sim_velocity(self, t: np.ndarray) -> np.ndarray:
+        return _body_velocity(_sim_at(self.sim, t), self.h, self.window)
+
+    def score(self, tau: float, k: int) -> float:
+        """Correlation of the velocities with the simulation shifted by tau."""
+        sv = self.signal(self.sim_velocity(self.grid + tau))
+        m = self.valid & np.all(np.isfinite(sv), axis=1)
+        return _pearson(self.signal(self.base, k)[m], sv[m])
+
+    def branch(self, tau: float) -> tuple[int, float]:
+        """The quarter turn k (and its correlation) that matches best at offset tau."""
+        scores = [self.score(tau, k) for k in range(4)]
+        k = int(np.argmax(scores))
+        return k, float(scores[k])
+
+
 def estimate_time_offset(sim: Experiment, exp: Experiment,
                          options: CompareOptions = CompareOptions()
                          ) -> tuple[float, float, int]:
@@ -296,14 +383,11 @@ def estimate_time_offset(sim: Experiment, exp: Experiment,
 
     Returns
     -------
-    (tau [s], peak normalised correlation, k): the experiment's heading must be turned by
+    (tau [s], peak correlation, k): the experiment's heading must be turned by
     -k * 90 degrees to match the simulation's body axes
     """
-    h = min(max(exp.sample_interval, 1e-3), 0.05)
-    window = max(5, int(round(0.3 / h)) | 1)
-    e_grid = np.arange(exp.t[0], exp.t[-1] + 0.5 * h, h)
-    e_pose = exp.at(e_grid, max_gap=options.max_gap)
-    e_vel = _body_velocity(e_pose, h, window)
+    match = _VelocityMatch(sim, exp, options)
+    h = match.h
     dur_s, dur_e = sim.duration, exp.duration
     ov = options.min_overlap * min(dur_s, dur_e)
     lo = sim.t[0] - exp.t[-1] + ov
@@ -316,39 +400,25 @@ def estimate_time_offset(sim: Experiment, exp: Experiment,
             f"(simulation {dur_s:.2f} s, experiment {dur_e:.2f} s"
             + (f", offset within +-{options.max_offset:g} s" if options.max_offset is not None
                else "") + ")")
+    # coarse: whole grid lags, the simulation's velocity computed once on a long grid
     L0, L1 = int(math.floor(lo / h)), int(math.ceil(hi / h))
-    s_grid = exp.t[0] + np.arange(L0, L1 + len(e_grid) + 1) * h
-    s_pose = _sim_at(sim, s_grid)
-    s_vel = _body_velocity(s_pose, h, window)
-    ls = options.length_scale
-    s_sig = np.column_stack([s_vel[:, 0], s_vel[:, 1], ls * s_vel[:, 2]])
+    n = len(match.grid)
+    s_sig = match.signal(match.sim_velocity(exp.t[0] + np.arange(L0, L1 + n + 1) * h))
     vs = np.all(np.isfinite(s_sig), axis=1)
-    s_sig = np.where(vs[:, None], s_sig, 0.0)
-    ve = np.all(np.isfinite(e_vel), axis=1)
-    if ve.sum() < 3:
-        raise RollerbladerError("compare: the experiment has too few evenly spaced samples "
-                                "to estimate a time offset; give --time-offset")
-    e_base = np.where(ve[:, None], e_vel, 0.0)
-    if np.sum(e_base[:, :2] ** 2) + np.sum((ls * e_base[:, 2]) ** 2) < 1e-12 \
-            or np.sum(s_sig**2) < 1e-12:
-        raise RollerbladerError("compare: one of the runs does not move, so the time offset "
+    if np.sum(np.where(vs[:, None], s_sig, 0.0) ** 2) < 1e-12:
+        raise RollerbladerError("compare: the simulation does not move, so the time offset "
                                 "cannot be found from the motion; give --time-offset")
-    ks = range(4) if options.branch else range(1)
-    n = len(e_grid)
+    ve = match.valid
     best = (-math.inf, 0, 0)
-    for k in ks:
-        R = _rot(k * 0.5 * math.pi)
-        e_sig = np.column_stack([e_base[:, :2] @ R.T, ls * e_base[:, 2]])
-        cc = np.full(L1 - L0 + 1, -math.inf)
+    for k in range(4) if options.branch else range(1):
+        e_sig = match.signal(match.base, k)
         for j in range(L1 - L0 + 1):               # lag L0 + j
-            seg = s_sig[j:j + n]
             m = ve & vs[j:j + n]
             if m.sum() < max(3, 0.25 * n):
                 continue
-            cc[j] = _pearson(e_sig[m], seg[m])
-        j = int(np.argmax(cc))
-        if cc[j] > best[0]:
-            best = (cc[j], j, k)
+            c = _pearson(e_sig[m], s_sig[j:j + n][m])
+            if c > best[0]:
+                best = (c, j, k)
     peak, j, k = best
     if not math.isfinite(peak):
         raise RollerbladerError("compare: no time offset gives enough overlap; give "
@@ -356,18 +426,9 @@ def estimate_time_offset(sim: Experiment, exp: Experiment,
     # refine: the simulation is dense, so the correlation is a smooth function of a
     # continuous tau; maximise it between the neighbouring grid lags
     from scipy.optimize import minimize_scalar
-    R = _rot(k * 0.5 * math.pi)
-    e_sig = np.column_stack([e_base[:, :2] @ R.T, ls * e_base[:, 2]])
-
-    def neg_ncc(tau: float) -> float:
-        sv = _body_velocity(_sim_at(sim, e_grid + tau), h, window)
-        sg = np.column_stack([sv[:, 0], sv[:, 1], ls * sv[:, 2]])
-        m = ve & np.all(np.isfinite(sg), axis=1)
-        return -_pearson(e_sig[m], sg[m])
-
     tau0 = (L0 + j) * h
-    res = minimize_scalar(neg_ncc, bounds=(tau0 - h, tau0 + h), method="bounded",
-                          options={"xatol": 1e-4})
+    res = minimize_scalar(lambda tau: -match.score(tau, k), bounds=(tau0 - h, tau0 + h),
+                          method="bounded", options={"xatol": 1e-4})
     return float(res.x), -float(res.fun), int(k)
 
 
@@ -475,15 +536,10 @@ def compare(sim: Experiment, exp: Experiment,
             notes.append(f"the velocities correlate weakly ({corr:.2f}); the time offset "
                          "may be wrong; give it with --time-offset if you know it")
     else:
-        tau, corr, estimated = options.time_offset, math.nan, False
-        k = 0
+        tau, estimated = options.time_offset, False
+        k, corr = 0, math.nan
         if options.branch:
-            try:
-                _, corr_k, k = estimate_time_offset(
-                    sim, exp, CompareOptions(max_offset=abs(tau) + 1e-9, branch=True,
-                                             min_overlap=options.min_overlap))
-            except RollerbladerError:
-                k = 0
+            k, corr = _VelocityMatch(sim, exp, options).branch(tau)
     branch = -k * 0.5 * math.pi
     branch -= 2 * math.pi * round(branch / (2 * math.pi))
     e = exp.shifted(tau)
@@ -517,7 +573,7 @@ def compare(sim: Experiment, exp: Experiment,
     Rinv = _rot(-g[2])
     s0 = _sim_at(sim, np.array([sim.t[0]]))[0]
     p0 = Rinv @ (s0[:2] - np.array(g[:2]))
-    start_pose = (float(p0[0]), float(p0[1]), float(s0[2] - g[2]))
+    start_pose = (float(p0[0]), float(p0[1]), _wrap(s0[2] - g[2]))
     # measures at the experiment's samples in the common time
     common = (aligned.t >= t_lo - 1e-9) & (aligned.t <= t_hi + 1e-9)
     if common.sum() < 2:
@@ -548,7 +604,7 @@ def compare(sim: Experiment, exp: Experiment,
                      f"{longest:.2f} s")
     return Comparison(
         time_offset=float(tau), time_offset_estimated=estimated, correlation=float(corr),
-        branch_offset=float(branch), transform=tuple(float(v) for v in g),
+        branch_offset=float(branch), transform=(float(g[0]), float(g[1]), _wrap(g[2])),
         start_pose=start_pose, align=options.align, overlap=(float(t_lo), float(t_hi)),
         samples=int(common.sum()), final_gap=float(dist[-1]),
         final_gap_xy=(float(gap[-1, 0]), float(gap[-1, 1])),
@@ -578,7 +634,16 @@ def _distance_to_path(p: np.ndarray, sim: Experiment) -> np.ndarray:
 
 def compare_files(sim_path: str | Path, exp_path: str | Path,
                   options: CompareOptions = CompareOptions()) -> Comparison:
-    """:func:`compare` on two files (a simulation CSV and an experiment CSV)."""
+    """:func:`compare` on two files.
+
+    Parameters
+    ----------
+    sim_path, exp_path : str or path
+        The simulation CSV and the experiment CSV (read by
+        :func:`~.experiment.read_experiment`).
+    options : CompareOptions
+        Alignment and per-cycle settings.
+    """
     return compare(read_experiment(sim_path), read_experiment(exp_path), options)
 
 

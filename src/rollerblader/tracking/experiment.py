@@ -31,7 +31,6 @@ import json
 import math
 import os
 import re
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from .._io import atomic_write
 from .._validation import ParameterError, RollerbladerError, read_toml
 
 FORMAT = "rollerblader.experiment"
@@ -181,27 +181,41 @@ class Experiment:
     @classmethod
     def from_trajectory(cls, traj: Any, meta: Mapping[str, Any] | None = None) -> Experiment:
         """The (t, x, y, theta) part of a :class:`~rollerblader.trajectory.Trajectory`."""
-        q = np.asarray(traj.q)
+        t = np.asarray(traj.t, dtype=float)
+        q = np.asarray(traj.q, dtype=float)
+        # a simulation may repeat the time of a contact event (before / after): keep the
+        # later sample of each time
+        keep = np.append(np.diff(t) > 0, True)
+        t, q = t[keep], q[keep]
         extra = {name: q[:, i] for i, name in enumerate(("gamma1", "d1", "gamma2", "d2"),
                                                          start=3)}
-        return cls(np.asarray(traj.t), q[:, 0], q[:, 1], np.unwrap(q[:, 2]),
-                   dict(meta or {}), extra)
+        return cls(t, q[:, 0], q[:, 1], np.unwrap(q[:, 2]), dict(meta or {}), extra)
 
     # -- files ---------------------------------------------------------------------------
     def to_csv(self, path: str | os.PathLike, *, extra: bool = True) -> None:
-        """Write the file atomically (see the module docstring for the layout)."""
+        """Write to ``path`` atomically (layout in the module docstring); ``extra`` also
+        writes the further columns."""
         write_experiment(path, self, extra=extra)
 
 
 def write_experiment(path: str | os.PathLike, exp: Experiment, *, extra: bool = True) -> None:
-    """Write ``exp`` as CSV with ``# key: value`` metadata lines; atomic."""
+    """Write an experiment as CSV with ``# key: value`` metadata lines.
+
+    Parameters
+    ----------
+    path : str or path
+        File to write; written through a temporary file, so a failure leaves none.
+    exp : Experiment
+        What to write.
+    extra : bool
+        Also write the further columns (``frame``, ``visible``, ...).
+    """
     path = Path(path)
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise RollerbladerError(f"cannot write {str(path)!r}: no directory {str(parent)!r}")
     meta = {"format": FORMAT}
     meta.update(exp.meta)
-    meta.setdefault("units", "t [s], x [m], y [m], theta [rad, unwrapped]")
+    meta.setdefault("units", "t [s], x [m], y [m], theta [rad]")
+    if np.all(np.abs(np.diff(exp.theta)) < math.pi):
+        meta.setdefault("theta", "unwrapped")
     cols = list(REQUIRED) + (list(exp.extra) if extra else [])
     data = np.column_stack([exp.t, exp.x, exp.y, exp.theta]
                            + ([exp.extra[k] for k in exp.extra] if extra else []))
@@ -215,14 +229,7 @@ def write_experiment(path: str | os.PathLike, exp: Experiment, *, extra: bool = 
         if c == "frame":
             fmt[i] = "%d"
     np.savetxt(buf, data, delimiter=",", fmt=fmt)
-    fd, tmp = tempfile.mkstemp(dir=parent, prefix=".tmp-", suffix=".csv")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(buf.getvalue())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, lambda fh: fh.write(buf.getvalue()), "experiment CSV", newline="")
 
 
 def side_file(path: str | os.PathLike) -> Path | None:
@@ -261,6 +268,18 @@ def _unit(kind: str, name: str, table: dict[str, float]) -> float:
     if key not in table:
         raise ParameterError(f"{kind}_unit", name, f"one of {sorted(table)}")
     return table[key]
+
+
+def _unwrap_if_wrapped(theta: np.ndarray, meta: dict[str, str]) -> np.ndarray:
+    """Unwrap theta if it was written wrapped (all values within one turn, with jumps of
+    more than pi between samples). A file that says it is unwrapped, or whose values span
+    more than a turn, is left alone: a real turn of more than pi across a long gap must not
+    be undone."""
+    if meta.get("theta", "").strip().lower().startswith("unwrapped"):
+        return theta
+    if np.ptp(theta) > 2.0 * math.pi + 1e-6:
+        return theta
+    return np.unwrap(theta)
 
 
 def read_experiment(path: str | os.PathLike, *, angle_unit: str | None = None,
@@ -410,26 +429,40 @@ def read_experiment(path: str | os.PathLike, *, angle_unit: str | None = None,
     data = np.array(rows, dtype=float)
     col = {c: data[:, i] for i, c in enumerate(names)}
     t = col["t"] * ft
-    # times: drop exact duplicate rows; anything else going backwards is an error
+    # Repeated times: an exact repeat is dropped; a repeat with the same pose but other
+    # columns changed (a simulation writes the states just before and just after a contact
+    # event) keeps the later row. A different pose at the same time, or time going
+    # backwards, is an error.
     keep = np.ones(t.size, dtype=bool)
-    n_dup = 0
+    pose_cols = [names.index(c) for c in REQUIRED]
+    n_dup = n_event = 0
+    last = 0
     for i in range(1, t.size):
-        j = i - 1
-        while j >= 0 and not keep[j]:
-            j -= 1
+        j = last
         if t[i] > t[j]:
+            last = i
             continue
         if t[i] == t[j] and np.array_equal(data[i], data[j], equal_nan=True):
             keep[i] = False
             n_dup += 1
             continue
+        if t[i] == t[j] and np.allclose(data[i, pose_cols], data[j, pose_cols], rtol=1e-9,
+                                        atol=1e-9):
+            keep[j] = False
+            n_event += 1
+            last = i
+            continue
         raise RollerbladerError(f"{where}: line {row_lines[i]}: time {col['t'][i]!r} is not "
-                                f"after the time {col['t'][j]!r} of line {row_lines[j]}")
+                                f"after the time {col['t'][j]!r} of line {row_lines[j]}"
+                                + (" (and the pose differs)" if t[i] == t[j] else ""))
     if n_dup:
         notes.append(f"{n_dup} repeated row(s) left out")
+    if n_event:
+        notes.append(f"{n_event} repeated time(s) with the same pose (events) kept once, "
+                     "the later row")
     data = data[keep]
     col = {c: data[:, i] for i, c in enumerate(names)}
-    theta = np.unwrap(col["theta"] * fa)
+    theta = _unwrap_if_wrapped(col["theta"] * fa, meta)
     if notes:
         meta["read_notes"] = "; ".join(notes)
     extra = {c: col[c] for c in names if c not in REQUIRED}

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .._io import atomic_output
 from .._validation import ParameterError, RollerbladerError
 from .compare import Comparison
 from .experiment import Experiment
@@ -205,19 +205,20 @@ def track_figure(exp: Experiment, *, title: str | None = None,
 
 
 def save_figure(fig: Any, path: str | os.PathLike, *, dpi: int = 130) -> None:
-    """Write a figure atomically; the format follows the extension (.png, .pdf, .svg)."""
+    """Write a figure atomically.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or path
+        Output file; the format follows the extension (.png, .pdf, .svg).
+    dpi : int
+        Resolution of a PNG [dots per inch].
+    """
     path = Path(path)
     ext = path.suffix.lower()
     if ext not in FORMATS:
         raise ParameterError("plot file", str(path), f"a name ending in one of {list(FORMATS)}")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise RollerbladerError(f"cannot write {str(path)!r}: no directory {str(parent)!r}")
-    fd, tmp = tempfile.mkstemp(dir=parent, prefix=".tmp-", suffix=ext)
-    os.close(fd)
-    try:
+    with atomic_output(path, "plot file") as tmp:
         fig.savefig(tmp, format=ext[1:], dpi=dpi)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

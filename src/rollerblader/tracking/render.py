@@ -111,6 +111,8 @@ class RenderOptions:
         Time [s] shown before the trajectory starts and after it ends (robot at rest).
     grid : float
         Spacing of the floor's tape lines [m]; 0 for none.
+    floor : float
+        Grey level of the floor [0-255] (112 a grey floor, 40 a dark one).
     distractors : tuple of (float, float, float)
         Orange discs (x [m], y [m], radius [m]) lying on the floor, to test that only the
         square is taken for the marker.
@@ -124,6 +126,7 @@ class RenderOptions:
     pre_roll: float = 0.0
     post_roll: float = 0.0
     grid: float = 0.5
+    floor: float = 112.0
     distractors: tuple[tuple[float, float, float], ...] = ()
 
     def __post_init__(self) -> None:
@@ -132,6 +135,8 @@ class RenderOptions:
             object.__setattr__(self, name, finite(f"render.{name}", getattr(self, name),
                                                   low=0.0, high=3600.0))
         object.__setattr__(self, "grid", finite("render.grid", self.grid, low=0.0))
+        object.__setattr__(self, "floor", finite("render.floor", self.floor, low=0.0,
+                                                 high=255.0))
         try:
             place = tuple(float(v) for v in self.place)
         except (TypeError, ValueError):
@@ -177,6 +182,8 @@ class RenderTruth:
     visible: np.ndarray
 
     def to_experiment(self, meta: dict[str, Any] | None = None) -> Experiment:
+        """The truth as an :class:`~.experiment.Experiment` (with ``frame``, ``t_source``
+        and ``visible`` columns), with metadata ``meta``."""
         return Experiment(self.t, self.x, self.y, self.theta, dict(meta or {}),
                           {"frame": np.arange(self.t.size), "t_source": self.t_source,
                            "visible": self.visible})
@@ -297,10 +304,13 @@ class Renderer:
         low = rng.normal(0.0, 1.0, (h // 24 + 3, w // 24 + 3)).astype(np.float32)
         low = cv2.resize(low, (w, h), interpolation=cv2.INTER_CUBIC)
         grain = rng.normal(0.0, 1.0, (h, w)).astype(np.float32)
-        grey = 112.0 + 7.0 * low + 2.5 * grain
+        base = self.opt.floor
+        grey = base + 0.0625 * base * low + 2.5 * grain
         img = np.dstack([grey * 0.98, grey, grey * 1.02])
         img = np.clip(img, 0, 255).astype(np.uint8)
         view = self.cal.floor_view()
+        tape = base - 34.0 if base > 60.0 else base + 40.0
+        tape_bgr = (tape - 2.0, tape, tape + 2.0)
         if self.opt.grid > 0 and view is not None:
             lo, hi = view.min(axis=0) - 1.0, view.max(axis=0) + 1.0
             g = self.opt.grid
@@ -308,11 +318,11 @@ class Renderer:
             for x in np.arange(math.floor(lo[0] / g) * g, hi[0] + g, g):
                 line = np.array([[x, lo[1]], [x, hi[1]]])
                 cv2.polylines(img, [self._fix(self._poly(line, False, 64))], False,
-                              (78, 80, 82), px, cv2.LINE_AA, 4)
+                              tape_bgr, px, cv2.LINE_AA, 4)
             for y in np.arange(math.floor(lo[1] / g) * g, hi[1] + g, g):
                 line = np.array([[lo[0], y], [hi[0], y]])
                 cv2.polylines(img, [self._fix(self._poly(line, False, 64))], False,
-                              (78, 80, 82), px, cv2.LINE_AA, 4)
+                              tape_bgr, px, cv2.LINE_AA, 4)
         for (x, y, r) in self.opt.distractors:
             ang = np.linspace(0, 2 * math.pi, 64, endpoint=False)
             disc = np.column_stack([x + r * np.cos(ang), y + r * np.sin(ang)])
@@ -341,15 +351,29 @@ class Renderer:
              occluder: np.ndarray | None = None) -> tuple[np.ndarray, float]:
         """One frame (BGR uint8) of the robot at floor configuration ``q`` (7,).
 
+        ``contacts`` says which blades are down (a lifted blade is drawn lighter);
         ``occluder`` is a floor polygon (n, 2) drawn over everything. Returns the frame
         and the fraction of the marker left visible.
         """
+        return self.draw_blurred(np.asarray(q, dtype=float)[None, :], contacts, occluder)
+
+    def draw_blurred(self, qs: np.ndarray, contacts: tuple[bool, bool],
+                     occluder: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+        """Like :meth:`draw` (same ``contacts`` and ``occluder``), averaging the scene over
+        several configurations ``qs`` (m, 7) seen during one exposure (motion blur)."""
+        canvas, visible = self._clean(qs[0], contacts, occluder)
+        if len(qs) > 1:
+            vis = [visible]
+            for q in qs[1:]:
+                c, v = self._clean(q, contacts, occluder)
+                canvas += c
+                vis.append(v)
+            canvas /= len(qs)
+            visible = float(np.mean(vis))
         eff = self.opt.effects
-        canvas, visible = self._clean(q, contacts, occluder)
-        cv2 = self._cv
         img = canvas * self._light[..., None]
         if eff.blur > 0:
-            img = cv2.GaussianBlur(img, (0, 0), eff.blur)
+            img = self._cv.GaussianBlur(img, (0, 0), eff.blur)
         if self._noise_bank is not None:
             img += self._noise()
         np.clip(img, 0.0, 255.0, out=img)
@@ -361,28 +385,6 @@ class Renderer:
         dy = int(self.rng.integers(0, self._noise_bank.shape[1] - h + 1))
         dx = int(self.rng.integers(0, self._noise_bank.shape[2] - w + 1))
         return self._noise_bank[b, dy:dy + h, dx:dx + w]
-
-    def draw_blurred(self, qs: np.ndarray, contacts: tuple[bool, bool],
-                     occluder: np.ndarray | None) -> tuple[np.ndarray, float]:
-        """Like :meth:`draw`, averaging several configurations (motion blur)."""
-        if len(qs) == 1:
-            return self.draw(qs[0], contacts, occluder=occluder)
-        acc = None
-        vis = []
-        for q in qs:
-            c, v = self._clean(q, contacts, occluder)
-            acc = c if acc is None else acc + c
-            vis.append(v)
-        canvas = acc / len(qs)
-        eff = self.opt.effects
-        cv2 = self._cv
-        img = canvas * self._light[..., None]
-        if eff.blur > 0:
-            img = cv2.GaussianBlur(img, (0, 0), eff.blur)
-        if self._noise_bank is not None:
-            img += self._noise()
-        np.clip(img, 0.0, 255.0, out=img)
-        return img.astype(np.uint8), float(np.mean(vis))
 
     def _clean(self, q: np.ndarray, contacts: tuple[bool, bool],
                occluder: np.ndarray | None) -> tuple[np.ndarray, float]:
@@ -494,6 +496,15 @@ def render_frames(traj: Trajectory, calibration: Calibration,
                   options: RenderOptions = RenderOptions()
                   ) -> Iterator[tuple[int, float, np.ndarray, tuple]]:
     """Frames of the trajectory seen by the camera, one at a time.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        What to show.
+    calibration : Calibration
+        The camera (with an image size).
+    options : RenderOptions
+        Frame rate, marker, effects, placement.
 
     Yields
     ------

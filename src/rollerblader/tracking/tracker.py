@@ -4,6 +4,8 @@ Every frame goes through :class:`~.marker.MarkerDetector`; frames where the mark
 found, partly hidden, or ambiguous are reported (frame, time, reason) and left out. The
 detections are then checked as a whole:
 
+0. *Size*: a square whose fitted side differs from the run's median by more than
+   ``side_consistency`` (4%) has an edge hidden or cut, and is reported as ``occluded``.
 1. *Jumps*: consecutive detections farther apart than ``max_speed`` allows split the
    track into pieces; the longest piece is trusted first and other pieces are kept only
    if they join it at a plausible speed. Rejected detections (something else orange while
@@ -228,7 +230,8 @@ class TrackResult:
         m = self.options.marker
         meta = {
             "source": self.source,
-            "frame_rate": f"{self.fps:.6g}",
+            "frame_rate": f"{self.fps:.6g}" if math.isfinite(self.fps) else
+                          f"{_measured_rate(self.records):.6g} (measured from the clock)",
             "frames_total": str(len(self.records)),
             "frames_tracked": str(len(self.tracked)),
             "frames_lost": str(sum(lost.values())) + (
@@ -255,11 +258,12 @@ class TrackResult:
                            "residual_px": np.array([r.fit.residual for r in rs])})
 
     def write(self, path: str | os.PathLike) -> None:
-        """Write the experiment CSV (atomic)."""
+        """Write the experiment CSV to ``path`` (atomic)."""
         write_experiment(path, self.to_experiment())
 
     def write_lost(self, path: str | os.PathLike) -> None:
-        """Write the left-out frames as CSV: frame, t, status, reason (atomic)."""
+        """Write the left-out frames to ``path`` as CSV: frame, t, status, reason
+        (atomic)."""
         import csv
         import io
 
@@ -270,6 +274,12 @@ class TrackResult:
         for r in self.lost:
             w.writerow([r.frame, f"{r.t:.6f}", r.status, r.reason])
         write_text_atomic(path, buf.getvalue())
+
+
+def _measured_rate(records: tuple[FrameRecord, ...]) -> float:
+    if len(records) < 2 or records[-1].t <= records[0].t:
+        return math.nan
+    return (len(records) - 1) / (records[-1].t - records[0].t)
 
 
 def _hint(res: TrackResult) -> str:
@@ -308,7 +318,8 @@ class Tracker:
         self._last_theta: float | None = None
 
     def update(self, image: np.ndarray, t: float, frame: int | None = None) -> FrameRecord:
-        """Detect the marker in one frame taken at time ``t`` [s].
+        """Detect the marker in one BGR ``image`` taken at time ``t`` [s] (``frame``: its
+        index, by default the count so far).
 
         The returned record's ``theta`` is a provisional (online) heading, the nearest
         branch to the previous frame's; :meth:`result` settles it using the whole run.
@@ -327,7 +338,11 @@ class Tracker:
 
     def result(self, *, source: str = "", fps: float = math.nan, seconds: float = 0.0,
                meta: dict[str, str] | None = None) -> TrackResult:
-        """Settle jumps and headings over all frames fed so far."""
+        """Settle jumps and headings over all frames fed so far.
+
+        ``source``, ``fps`` [1/s], ``seconds`` (processing time) and ``meta`` are recorded
+        in the result for its metadata.
+        """
         recs = resolve(self._records, self.options)
         return TrackResult(tuple(recs), self.calibration, self.options, fps, source, seconds,
                            dict(meta or {}))

@@ -130,6 +130,7 @@ class VideoSource:
             k += 1
 
     def close(self) -> None:
+        """Release the file or camera."""
         self._cap.release()
 
     def __enter__(self) -> VideoSource:
