@@ -6,8 +6,10 @@ only when it is complete, so an error (or Ctrl-C) part-way leaves nothing half-w
 
 from __future__ import annotations
 
+import json
+import math
 import os
-import tempfile
+import secrets
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -30,9 +32,14 @@ def atomic_output(path: str | Path, what: str = "output") -> Iterator[Path]:
     folder = p.parent if str(p.parent) else Path(".")
     if not folder.is_dir():
         raise RollerbladerError(f"{what} {str(p)!r}: folder {str(folder)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=p.suffix or ".tmp", dir=folder)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    # created like any new file (mode 0666 less the umask), unlike mkstemp's 0600
+    while True:
+        tmp_path = folder / f".{p.stem}.{secrets.token_hex(4)}{p.suffix or '.tmp'}"
+        try:
+            os.close(os.open(tmp_path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+            break
+        except FileExistsError:  # pragma: no cover - 32 random bits
+            continue
     try:
         yield tmp_path
         os.replace(tmp_path, p)
@@ -52,3 +59,33 @@ def atomic_write(path: str | Path, write: Callable[[IO[str]], None], what: str =
 def write_text_atomic(path: str | Path, text: str, what: str = "output") -> Path:
     """Write ``text`` to ``path``, whole or not at all."""
     return atomic_write(path, lambda fh: fh.write(text), what)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if hasattr(v, "item"):  # numpy scalars
+        return _toml_value(v.item())
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def dumps_toml(data: dict) -> str:
+    """TOML text for a table of scalars, lists and (one level of) sub-tables, which is all
+    the package's files need (gaits, robots, calibrations); ``tomllib`` reads it back."""
+    top = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    for k, v in data.items():
+        if isinstance(v, dict):
+            top += ["", f"[{k}]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in v.items()]
+    return "\n".join(top) + "\n"

@@ -1,7 +1,7 @@
 """A trajectory of the robot: what a simulation produces and what plots, hardware and
 comparisons consume.
 
-CSV layout (the first eleven columns are fixed; scripts depend on them)::
+CSV layout (these seventeen columns come first, in this order; scripts depend on them)::
 
     t,x,y,theta,gamma1,d1,gamma2,d2,xdot,ydot,thetadot,gamma1dot,d1dot,gamma2dot,d2dot,
     contact1,contact2[,more columns]

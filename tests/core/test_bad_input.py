@@ -125,3 +125,25 @@ def test_equations_prints_the_constraints_of_the_mode(capsys):
     out = capsys.readouterr().out
     assert "b*thetadot*sin(gamma2) + d2dot + xdot*sin(gamma2 + theta) - ydot*cos(gamma2 + theta) = 0" in out
     assert "p2 =" in out and "dp2/dt =" in out
+
+
+def test_save_gait_round_trips_every_builtin(tmp_path):
+    from rollerblader.gaits import BUILTIN, save_gait
+
+    for name, make in BUILTIN.items():
+        g = make()
+        p = tmp_path / f"{name}.toml"
+        save_gait(g, p)
+        back = load_gait(p)
+        assert back.left == g.left and back.right == g.right and back.period == g.period
+
+
+def test_sinusoids_in_a_file_take_the_gaits_period_by_default(tmp_path):
+    p = tmp_path / "g.toml"
+    p.write_text(GOOD.replace("period = 1.0", "period = 2.0"))
+    assert load_gait(p).path.periods == (2.0, 2.0, 2.0, 2.0)
+
+
+def test_a_robot_without_rotational_inertia_is_refused():
+    with pytest.raises(ParameterError, match=r"robot\.Ic"):
+        Robot(Ic=0.0, Ip=0.0, m=0.0)

@@ -167,3 +167,12 @@ def test_summary_reports_touchdown_losses_and_periodicity(runs):
     assert s["energy"]["touchdown_loss_per_cycle"] > 0
     assert "settled" in s["periodic"]
     assert len(s["events"]) == len(runs["gait2", "reduced"].events)
+
+
+def test_shape_rates_just_before_a_switch_are_the_left_limit():
+    g = get_gait("gait1")
+    # leg 2 lands at t = 0.5 at the end of its RETURN: d2 at rest, from the left
+    left = g.path.before(0.5)
+    assert abs(left.rdot[3]) < 1e-12 and abs(left.r[3] - 0.27) < 1e-12
+    # at t = 0.25 leg 1 goes from PUSH (d1'' < 0 at its end) to COAST (d1'' = 0)
+    assert g.path.before(0.25).rddot[1] < -1.0 and g.shape(0.25).rddot[1] == 0.0

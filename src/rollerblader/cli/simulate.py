@@ -31,8 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rtol", type=float, default=None, help="integrator relative tolerance")
     p.add_argument("--out", metavar="CSV", help="write the samples as CSV")
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
-    p.add_argument("--plot", metavar="PNG|SVG", help="write the overview figure")
-    p.add_argument("--gait-plot", metavar="PNG|SVG", help="write the gait's timing diagram "
+    p.add_argument("--plot", metavar="PNG|SVG|PDF", help="write the overview figure")
+    p.add_argument("--gait-plot", metavar="PNG|SVG|PDF", help="write the gait's timing diagram "
                    "and blade paths relative to the body (as the paper's Fig. 5a-b)")
     p.add_argument("--animate", metavar="GIF|MP4", help="write an animation")
     p.add_argument("--quiet", action="store_true", help="print no summary")
@@ -82,7 +82,11 @@ def cmd_simulate(args) -> int:
     robot = Robot.from_toml(args.robot) if args.robot else Robot()
     gait = load_gait(args.gait)
     xi0 = _parse_velocity(args.initial_velocity) if args.initial_velocity else None
-    tol = {"rtol": args.rtol} if args.rtol is not None else {}
+    tol = {}
+    if args.rtol is not None:
+        from .._validation import finite
+
+        tol["rtol"] = finite("--rtol", args.rtol, low=1e-14, high=1e-2)
     res = simulate(robot, gait, cycles=args.cycles, formulation=args.formulation,
                    rate=args.rate, initial_velocity=xi0,
                    progress=sys.stderr.isatty(), **tol)

@@ -100,7 +100,8 @@ class ReducedDynamics:
         Rp = np.vstack([np.zeros((len(rows), self.dim)), np.eye(self.dim)])
         if np.linalg.cond(S) > 1e12:
             raise RollerbladerError(
-                f"connection of mode {self.mode} is singular at r = {tuple(r)}: both axle "
+                f"connection of mode {self.mode} is singular at r = "
+                f"({', '.join(f'{v:.6g}' for v in r)}): both axle "
                 "lines coincide (gamma1 = gamma2 = 0); the velocity there is a limit along "
                 "the path, which simulate() evaluates")
         return np.linalg.solve(S, Rr), np.linalg.solve(S, Rp)

@@ -1,7 +1,7 @@
 """Gaits: prescribed shape paths r(t) with their contact schedules."""
 
 from .gait import Gait, Leg
-from .library import BUILTIN, gait_from_dict, gait_names, get_gait, load_gait
+from .library import BUILTIN, gait_from_dict, gait_names, get_gait, load_gait, save_gait
 from .path import ContactEvent, ContactSchedule, Segment, ShapePath, ShapeSample
 from .sinusoidal import Sinusoid, SinusoidalLeg
 from .stroke import Phase, StrokeLeg
@@ -9,5 +9,5 @@ from .stroke import Phase, StrokeLeg
 __all__ = [
     "BUILTIN", "ContactEvent", "ContactSchedule", "Gait", "Leg", "Segment", "ShapePath",
     "Phase", "ShapeSample", "Sinusoid", "SinusoidalLeg", "StrokeLeg", "gait_from_dict", "gait_names", "get_gait",
-    "load_gait",
+    "load_gait", "save_gait",
 ]

@@ -25,7 +25,8 @@ from .path import ContactEvent, ContactSchedule, Segment, ShapePath, ShapeSample
 
 
 class Leg(ABC):
-    """One leg's part of a gait. Subclasses are frozen dataclasses that validate on build.
+    """One leg's part of a gait. Subclasses are frozen dataclasses, checked (``check``)
+    when a :class:`Gait` is built from them.
 
     To write a new leg family, implement
 
@@ -125,12 +126,14 @@ class Gait:
 
     @property
     def duty_factors(self) -> tuple[float, float]:
-        """Fraction of the cycle each blade spends on the ground (computed, not typed)."""
+        """Fraction of the cycle each blade spends on the ground, from the schedule."""
+        T = self.period
         out = []
         for blade in (0, 1):
-            times = np.linspace(0.0, self.period, 20001)[:-1]
-            down = [self.schedule.state(float(t))[blade] for t in times]
-            out.append(float(np.mean(down)))
+            edges = sorted({0.0, T, *(s % T for s in self.schedule.switches[blade])})
+            down = sum(b - a for a, b in zip(edges, edges[1:], strict=False)
+                       if self.schedule.state(0.5 * (a + b))[blade])
+            out.append(down / T)
         return out[0], out[1]
 
     def mirrored(self) -> Gait:

@@ -6,6 +6,7 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
+from .._io import dumps_toml, write_text_atomic
 from .._validation import ParameterError, RollerbladerError, check_keys, finite, read_toml
 from .gait import Gait, Leg
 from .sinusoidal import Sinusoid, SinusoidalLeg
@@ -94,7 +95,7 @@ BUILTIN: dict[str, Callable[[], Gait]] = {
 }
 
 # Leg readers by the ``type`` key of a gait file's [left]/[right] table.
-LEG_READERS: dict[str, Callable[[dict, str], Leg]] = {
+LEG_READERS: dict[str, Callable[[dict, str, float], Leg]] = {
     "sinusoidal": SinusoidalLeg.from_dict,
     "stroke": StrokeLeg.from_dict,
 }
@@ -126,6 +127,7 @@ def gait_from_dict(data: dict, where: str = "gait") -> Gait:
     """
     check_keys(where, data, {"name", "description", "period", "left", "right"},
                {"left", "right"})
+    period = finite(where + ".period", data.get("period", 1.0), low=0.0, low_open=True)
     legs = []
     for side in ("left", "right"):
         table = data[side]
@@ -135,13 +137,25 @@ def gait_from_dict(data: dict, where: str = "gait") -> Gait:
         kind = table.get("type", "sinusoidal")
         if kind not in LEG_READERS:
             raise ParameterError(w + ".type", kind, f"one of {sorted(LEG_READERS)}")
-        legs.append(LEG_READERS[kind](table, w))
+        legs.append(LEG_READERS[kind](table, w, period))
     name = data.get("name", "custom")
     if not isinstance(name, str) or not name:
         raise ParameterError(where + ".name", name, "a non-empty string")
     desc = data.get("description", "")
-    period = finite(where + ".period", data.get("period", 1.0), low=0.0, low_open=True)
     return Gait(name, legs[0], legs[1], period, str(desc), family="file")
+
+
+def save_gait(gait: Gait, path: str | Path) -> None:
+    """Write ``gait`` as a TOML gait file that :func:`load_gait` reads back.
+
+    Parameters
+    ----------
+    gait : Gait
+        Any gait whose legs can be written (sinusoidal and stroke legs).
+    path : str or Path
+        The ``.toml`` file to write (whole or not at all).
+    """
+    write_text_atomic(path, dumps_toml(gait.to_dict()), "gait file")
 
 
 def load_gait(name_or_path: str | Path) -> Gait:

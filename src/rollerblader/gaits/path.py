@@ -48,6 +48,16 @@ class Segment:
         return [self.start, self.end, self.tau0, *self.poly, self.amplitude, self.omega,
                 self.phase]
 
+    def evaluate(self, tt: float) -> tuple[float, float, float]:
+        """Value and first two derivatives at ``tt`` (t modulo the period)."""
+        tau = tt - self.tau0
+        c0, c1, c2, c3 = self.poly
+        a, w, ph = self.amplitude, self.omega, self.phase
+        s, c = math.sin(w * tau + ph), math.cos(w * tau + ph)
+        return (c0 + tau * (c1 + tau * (c2 + tau * c3)) + a * s,
+                c1 + tau * (2 * c2 + 3 * c3 * tau) + a * w * c,
+                2 * c2 + 6 * c3 * tau - a * w * w * s)
+
     def shifted(self, dt: float, period: float) -> list[Segment]:
         """This piece moved later by ``dt`` and wrapped into ``[0, period)``."""
         start, end, tau0 = self.start + dt, self.end + dt, self.tau0 + dt
@@ -97,6 +107,18 @@ class ShapePath:
             first.append(len(rows))
         return (np.array(rows, dtype=np.float64), np.array(first, dtype=np.int64),
                 np.array(self.periods, dtype=np.float64))
+
+    def before(self, t: float) -> ShapeSample:
+        """The left limit r(t-), r'(t-), r''(t-) at time ``t`` > 0: the piece that ends at
+        ``t`` rather than the one that starts there (shape rates just before an event)."""
+        out = np.zeros((3, 4))
+        for k, (p, segs) in enumerate(zip(self.periods, self.segments, strict=True)):
+            tt = t - p * math.floor(t / p) if math.isfinite(p) else t
+            if tt == 0.0 and t > 0.0 and math.isfinite(p):
+                tt = p
+            seg = next((s for s in segs if s.start < tt <= s.end), segs[0])
+            out[:, k] = seg.evaluate(tt)
+        return ShapeSample(out[0], out[1], out[2])
 
     def __call__(self, t: float | np.ndarray) -> ShapeSample:
         """Evaluate r, r' and r'' at time(s) ``t`` [s]; arrays have shape (..., 4)."""

@@ -63,14 +63,16 @@ class Sinusoid:
                 "phase": self.phase}
 
     @classmethod
-    def from_dict(cls, table, where: str) -> Sinusoid:
+    def from_dict(cls, table, where: str, period: float = 1.0) -> Sinusoid:
+        """Read a sinusoid from a number (held fixed) or a table; a table without a
+        ``period`` takes ``period`` (the gait's) [s]."""
         if isinstance(table, (int, float)) and not isinstance(table, bool):
-            return cls(offset=finite(where, table))  # a bare number holds the value fixed
+            return cls(offset=finite(where, table), period=period)  # held fixed
         if not isinstance(table, dict):
             raise ParameterError(where, table, "a number or a table with offset, amplitude,"
                                  " period, phase")
         check_keys(where, table, {"offset", "amplitude", "period", "phase"}, {"offset"})
-        s = cls(**table)
+        s = cls(**{"period": period, **table})
         s.check(where)
         return s
 
@@ -129,10 +131,10 @@ class SinusoidalLeg(Leg):
                 "d": self.d.to_dict()}
 
     @classmethod
-    def from_dict(cls, table: dict, where: str) -> SinusoidalLeg:
+    def from_dict(cls, table: dict, where: str, period: float = 1.0) -> SinusoidalLeg:
         check_keys(where, table, {"type", "down", "gamma", "d"}, {"gamma", "d"})
         down = table.get("down", True)
         if not isinstance(down, bool):
             raise ParameterError(f"{where}.down", down, "true or false")
-        return cls(Sinusoid.from_dict(table["gamma"], where + ".gamma"),
-                   Sinusoid.from_dict(table["d"], where + ".d"), down)
+        return cls(Sinusoid.from_dict(table["gamma"], where + ".gamma", period),
+                   Sinusoid.from_dict(table["d"], where + ".d", period), down)

@@ -171,7 +171,7 @@ class StrokeLeg(Leg):
                 "phases": [{"kind": p.kind, "duration": p.duration} for p in self.phases]}
 
     @classmethod
-    def from_dict(cls, table: dict, where: str) -> StrokeLeg:
+    def from_dict(cls, table: dict, where: str, period: float = 1.0) -> StrokeLeg:
         check_keys(where, table, {"type", "gamma", "d_start", "d_end", "offset", "phases"},
                    {"gamma", "phases"})
         phases = table["phases"]

@@ -78,7 +78,20 @@ def render(mode: str, fmt: str = "text") -> str:
     eq = mode_equations(mode)
     s = S.symbols()
     if fmt == "latex":
-        L = sp.latex
+        names = {}
+        for sym, tex in zip(s.q, (r"x", r"y", r"\theta", r"\gamma_1", r"d_1", r"\gamma_2",
+                                  r"d_2"), strict=True):
+            names[sym] = tex
+        for sym, tex in zip(s.qd, (r"\dot x", r"\dot y", r"\dot\theta", r"\dot\gamma_1",
+                                   r"\dot d_1", r"\dot\gamma_2", r"\dot d_2"), strict=True):
+            names[sym] = tex
+        for sym, tex in zip(s.xi, (r"\xi_x", r"\xi_y", r"\xi_\theta"), strict=True):
+            names[sym] = tex
+        names.update({s.params[0]: "M", s.params[1]: "I_c", s.params[2]: "I_p",
+                      s.params[3]: "m", s.params[4]: "b"})
+
+        def L(e):
+            return sp.latex(e, symbol_names=names)
 
         def block(title, body):
             return f"% {title}\n\\begin{{equation}}\n{body}\n\\end{{equation}}\n"

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_keys, finite, read_toml
+from .._validation import ParameterError, check_keys, finite, read_toml
 
 
 @dataclass(frozen=True)
@@ -43,8 +43,8 @@ class Robot:
             checked = finite(f"robot.{f.name}", value, low=0.0, low_open=low_open)
             object.__setattr__(self, f.name, checked)
         if self.Ic + 2 * self.Ip + 2 * self.m * self.b**2 <= 0.0:
-            raise ValueError("robot: the platform has no rotational inertia at all "
-                             "(Ic, Ip and m are all zero); set Ic > 0")
+            raise ParameterError("robot.Ic", self.Ic, "Ic > 0 when Ip and m are zero (the "
+                                 "platform needs some rotational inertia)")
 
     @property
     def params(self) -> np.ndarray:

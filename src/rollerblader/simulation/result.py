@@ -55,6 +55,12 @@ class ContactChange:
     singular: bool = False
 
     @property
+    def impulsive(self) -> bool:
+        """Whether the kinetic energy jumps (beyond round-off: 1e-12 J + 1e-9 relative)."""
+        scale = max(abs(self.energy_before), abs(self.energy_after))
+        return abs(self.energy_change) > 1e-12 + 1e-9 * scale
+
+    @property
     def energy_change(self) -> float:
         """energy_after - energy_before [J] (negative: lost)."""
         return self.energy_after - self.energy_before
@@ -201,7 +207,7 @@ class SimResult:
             return {"settled": False, "after_cycles": None, "displacement_per_cycle": None,
                     "reason": f"cycles still differ after {K} cycles"}
         d = rel[-1]
-        return {"settled": True, "after_cycles": settled_from,
+        return {"settled": True, "after_cycles": settled_from, "reason": None,
                 "displacement_per_cycle": {"x": float(d[0]), "y": float(d[1]),
                                            "theta": float(d[2]),
                                            "distance": float(math.hypot(d[0], d[1]))}}
@@ -213,7 +219,7 @@ class SimResult:
         x0, y0, th0 = (float(v) for v in self.q[0, :3])
         n = self.cycles if self.cycles > 0 else 1.0
         touch = [e for e in self.events if e.kind == "touchdown"]
-        lost = -sum(e.energy_change for e in touch)
+        lost = -float(sum(e.energy_change for e in touch))
         start = self.start
         per_cycle = {"x": (x - x0) / n, "y": (y - y0) / n, "theta": (th - th0) / n,
                      "distance": math.hypot(x - x0, y - y0) / n}
@@ -230,7 +236,7 @@ class SimResult:
             "energy": {
                 "start_before": start.energy_before,
                 "start_after": start.energy_after,
-                "impulsive_start": bool(start.energy_after != start.energy_before),
+                "impulsive_start": start.impulsive,
                 "final": float(self.energy[-1]),
                 "min": float(np.min(self.energy)),
                 "max": float(np.max(self.energy)),

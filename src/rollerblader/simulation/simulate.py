@@ -26,6 +26,9 @@ from .result import ContactChange, SimResult
 from .singular import SingularConfigurationError, SingularInstants
 
 FORMULATIONS = ("reduced", "full")
+# Largest sideways slip [m/s] (per unit of the largest velocity component) tolerated in a
+# user's initial velocity: what nine typed digits can reach, far below any physical slip.
+VELOCITY_TOL = 1e-7
 
 
 class SimulationError(RollerbladerError):
@@ -315,7 +318,7 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
             new_contacts[ev.blade] = ev.kind == "touchdown"
             new_mode = mode_index(tuple(new_contacts))
             qd_b, obs_b = run.velocities(mode, ta, y, sing, prev[0], prev[1])
-            rd_minus = gait.shape(ta - 1e-9 * max(1.0, ta)).rdot
+            rd_minus = gait.path.before(ta).rdot
             if ev.kind == "touchdown":
                 qd_b[3:] = rd_minus
             run.sign = 1.0
@@ -397,17 +400,23 @@ def _check_initial_velocity(robot: Robot, sample, contacts, xi) -> None:
     Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
     body_terms(sample.r, robot.params, Mb, Ab)
     v = np.concatenate([xi, sample.rdot])
-    for blade in (0, 1):
-        if contacts[blade]:
-            slip = float(Ab[blade] @ v)
-            if abs(slip) > 1e-9 * max(1.0, float(np.abs(v).max())):
-                name = ("left", "right")[blade]
-                raise ParameterError(
-                    "initial_velocity", tuple(float(a) for a in xi),
-                    f"a body velocity the {name} blade can roll with (it would slide "
-                    f"sideways at {slip:+.4g} m/s; the constraint is "
-                    f"{Ab[blade, 0]:+.4g} xi_x {Ab[blade, 1]:+.4g} xi_y "
-                    f"{Ab[blade, 2]:+.4g} xi_theta + d{blade + 1}dot = 0)")
+    rows = [b for b in (0, 1) if contacts[b]]
+    if not rows:
+        return
+    A = Ab[rows]
+    # nearest velocity the blades accept (least squares), to tell the user
+    nearest = xi - np.linalg.pinv(A[:, :3]) @ (A @ v)
+    for blade in rows:
+        slip = float(Ab[blade] @ v)
+        if abs(slip) > VELOCITY_TOL * max(1.0, float(np.abs(v).max())):
+            name = ("left", "right")[blade]
+            raise ParameterError(
+                "initial_velocity", tuple(float(a) for a in xi),
+                f"a body velocity the {name} blade can roll with (it would slide "
+                f"sideways at {slip:+.4g} m/s; the constraint is "
+                f"{Ab[blade, 0]:+.4g} xi_x {Ab[blade, 1]:+.4g} xi_y "
+                f"{Ab[blade, 2]:+.4g} xi_theta + d{blade + 1}dot = 0; the nearest "
+                f"velocity it accepts is {','.join(f'{c:.9g}' for c in nearest)})")
 
 
 __all__ = ["FORMULATIONS", "SimulationError", "SingularConfigurationError", "SolverOptions",

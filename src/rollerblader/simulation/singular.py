@@ -121,8 +121,9 @@ def _check_compatible(path: ShapePath, ts: float, P: np.ndarray, gait_name: str)
         rd = sample.rdot
         raise SingularConfigurationError(
             f"{gait_name}: at t = {ts:.6g} s the configuration is singular (gamma1 = "
-            f"{g1:.3g}, gamma2 = {g2:.3g} rad: both axle lines lie on the body y axis) and "
-            f"the shape velocities (d1dot = {rd[1]:.4g}, d2dot = {rd[3]:.4g} m/s) ask the "
-            f"blades to move apart along that axis at {abs(demand):.4g} m/s; the blades "
-            "cannot accept that without sliding. Make d1dot + d2dot = 0 there (or avoid "
+            f"{g1:.3g}, gamma2 = {g2:.3g} rad: both axle lines lie on the body y axis, so "
+            "both blades constrain the same velocity of the platform) and the shape "
+            f"velocities disagree about it: d1dot = {rd[1]:.4g} m/s, d2dot = {rd[3]:.4g} "
+            f"m/s, d1dot + d2dot = {rd[1] + rd[3]:.4g} m/s where it must be 0; the blades "
+            "cannot follow without sliding. Make d1dot + d2dot = 0 there (or avoid "
             "gamma1 = gamma2 = 0 with both blades down)")

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import write_text_atomic
+from .._io import dumps_toml, write_text_atomic
 from .._validation import ParameterError, RollerbladerError, check_keys, finite, read_toml
 
 FORMAT = "rollerblader.calibration"
@@ -471,7 +471,7 @@ class Calibration:
         """Write the calibration to ``path`` atomically: JSON, or TOML if the name ends in
         ``.toml``."""
         path = Path(path)
-        text = _to_toml(self.to_dict()) if path.suffix.lower() == ".toml" else \
+        text = dumps_toml(self.to_dict()) if path.suffix.lower() == ".toml" else \
             json.dumps(self.to_dict(), indent=2) + "\n"
         write_text_atomic(path, text)
 
@@ -517,13 +517,6 @@ def leave_one_out(floor_points: Any, image_points: Any, **lens: Any) -> np.ndarr
             continue
         out[i] = cal.residual_px
     return out
-
-
-def _to_toml(d: dict[str, Any]) -> str:
-    lines = []
-    for k, v in d.items():
-        lines.append(f"{k} = {json.dumps(v)}")
-    return "\n".join(lines) + "\n"
 
 
 def _check_spread(field_name: str, pts: np.ndarray, unit: str) -> None:
