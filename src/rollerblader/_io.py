@@ -18,6 +18,29 @@ from typing import IO
 from ._validation import RollerbladerError
 
 
+def reserve_temp(path: str | Path, what: str = "output") -> Path:
+    """Create an empty temporary file beside ``path`` (same suffix, hidden name) and
+    return its path. It is created like any new file (mode 0666 less the umask, unlike
+    ``tempfile.mkstemp``'s 0600), so the renamed output has the usual permissions.
+
+    Raises
+    ------
+    RollerbladerError
+        If the destination folder does not exist.
+    """
+    p = Path(path)
+    folder = p.parent if str(p.parent) else Path(".")
+    if not folder.is_dir():
+        raise RollerbladerError(f"{what} {str(p)!r}: folder {str(folder)!r} does not exist")
+    while True:
+        tmp = folder / f".{p.stem}.{secrets.token_hex(4)}{p.suffix or '.tmp'}"
+        try:
+            os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+            return tmp
+        except FileExistsError:  # pragma: no cover - 32 random bits
+            continue
+
+
 @contextmanager
 def atomic_output(path: str | Path, what: str = "output") -> Iterator[Path]:
     """A temporary path beside ``path`` (same suffix) for writers that take a file name;
@@ -29,17 +52,7 @@ def atomic_output(path: str | Path, what: str = "output") -> Iterator[Path]:
         If the destination folder does not exist.
     """
     p = Path(path)
-    folder = p.parent if str(p.parent) else Path(".")
-    if not folder.is_dir():
-        raise RollerbladerError(f"{what} {str(p)!r}: folder {str(folder)!r} does not exist")
-    # created like any new file (mode 0666 less the umask), unlike mkstemp's 0600
-    while True:
-        tmp_path = folder / f".{p.stem}.{secrets.token_hex(4)}{p.suffix or '.tmp'}"
-        try:
-            os.close(os.open(tmp_path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
-            break
-        except FileExistsError:  # pragma: no cover - 32 random bits
-            continue
+    tmp_path = reserve_temp(p, what)
     try:
         yield tmp_path
         os.replace(tmp_path, p)

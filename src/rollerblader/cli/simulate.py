@@ -82,10 +82,12 @@ def cmd_simulate(args) -> int:
     robot = Robot.from_toml(args.robot) if args.robot else Robot()
     gait = load_gait(args.gait)
     xi0 = _parse_velocity(args.initial_velocity) if args.initial_velocity else None
+    from .._validation import finite
+
+    finite("--cycles", args.cycles, low=0.0, low_open=True, high=1e5)
+    finite("--rate", args.rate, low=0.0, low_open=True, high=1e5)
     tol = {}
     if args.rtol is not None:
-        from .._validation import finite
-
         tol["rtol"] = finite("--rtol", args.rtol, low=1e-14, high=1e-2)
     res = simulate(robot, gait, cycles=args.cycles, formulation=args.formulation,
                    rate=args.rate, initial_velocity=xi0,

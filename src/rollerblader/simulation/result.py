@@ -188,8 +188,8 @@ class SimResult:
         times, poses, vel = self.cycle_states()
         K = len(times) - 1
         if K < 2:
-            return {"settled": False, "after_cycles": None, "displacement_per_cycle": None,
-                    "reason": "fewer than two whole cycles"}
+            return {"settled": False, "after_cycles": None, "reason": "fewer than two whole "
+                    "cycles", "displacement_per_cycle": None}
         rel = []
         for k in range(K):
             dx, dy = poses[k + 1, :2] - poses[k, :2]
@@ -204,8 +204,9 @@ class SimResult:
                 settled_from = k
                 break
         if settled_from is None:
-            return {"settled": False, "after_cycles": None, "displacement_per_cycle": None,
-                    "reason": f"cycles still differ after {K} cycles"}
+            return {"settled": False, "after_cycles": None,
+                    "reason": f"cycles still differ after {K} cycles",
+                    "displacement_per_cycle": None}
         d = rel[-1]
         return {"settled": True, "after_cycles": settled_from, "reason": None,
                 "displacement_per_cycle": {"x": float(d[0]), "y": float(d[1]),
@@ -219,7 +220,7 @@ class SimResult:
         x0, y0, th0 = (float(v) for v in self.q[0, :3])
         n = self.cycles if self.cycles > 0 else 1.0
         touch = [e for e in self.events if e.kind == "touchdown"]
-        lost = -float(sum(e.energy_change for e in touch))
+        lost = 0.0 - float(sum(e.energy_change for e in touch))  # +0.0 when none
         start = self.start
         per_cycle = {"x": (x - x0) / n, "y": (y - y0) / n, "theta": (th - th0) / n,
                      "distance": math.hypot(x - x0, y - y0) / n}

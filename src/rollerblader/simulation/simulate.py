@@ -414,8 +414,8 @@ def _check_initial_velocity(robot: Robot, sample, contacts, xi) -> None:
                 "initial_velocity", tuple(float(a) for a in xi),
                 f"a body velocity the {name} blade can roll with (it would slide "
                 f"sideways at {slip:+.4g} m/s; the constraint is "
-                f"{Ab[blade, 0]:+.4g} xi_x {Ab[blade, 1]:+.4g} xi_y "
-                f"{Ab[blade, 2]:+.4g} xi_theta + d{blade + 1}dot = 0; the nearest "
+                f"{Ab[blade, 0] + 0.0:+.4g} xi_x {Ab[blade, 1] + 0.0:+.4g} xi_y "
+                f"{Ab[blade, 2] + 0.0:+.4g} xi_theta + d{blade + 1}dot = 0; the nearest "
                 f"velocity it accepts is {','.join(f'{c:.9g}' for c in nearest)})")
 
 

@@ -10,7 +10,6 @@ produces its file only when it is closed without error (it writes a temporary fi
 from __future__ import annotations
 
 import os
-import tempfile
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -18,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import reserve_temp
 from .._validation import ParameterError, RollerbladerError, finite
 from ._optional import cv2 as _cv2
 from ._optional import imageio_ffmpeg as _imageio_ffmpeg
@@ -165,13 +165,7 @@ class VideoWriter:
         if ext not in WRITE_FORMATS:
             raise ParameterError("video file", str(self.path),
                                  f"a name ending in one of {list(WRITE_FORMATS)}")
-        parent = self.path.parent if str(self.path.parent) else Path(".")
-        if not parent.is_dir():
-            raise RollerbladerError(f"cannot write {str(self.path)!r}: no directory "
-                                    f"{str(parent)!r}")
-        fd, tmp = tempfile.mkstemp(dir=parent, prefix=".tmp-", suffix=ext)
-        os.close(fd)
-        self._tmp = Path(tmp)
+        self._tmp = reserve_temp(self.path, "video file")
         self._ffmpeg = None
         self._cv = None
         self.codec = ""
