@@ -107,9 +107,10 @@ def generate() -> str:
     h = Mqd.jacobian(qv) * qdv - sp.Matrix([sp.diff(T, qi) for qi in s.q])
     Omd = (Om * qdv).jacobian(qv) * qdv
     h = h.applyfunc(sp.expand)
-    parts.append(_emit("world_terms", ["q", "qd", "P", "Mw", "hw", "Omw", "Omdw"],
-                       [("Mw", M), ("hw", h), ("Omw", Om), ("Omdw", Omd)],
-                       {**q_bind, **qd_bind, **P}))
+    parts.append(_emit("world_mass", ["q", "P", "Mw", "Omw"], [("Mw", M), ("Omw", Om)],
+                       {**q_bind, **P}))
+    parts.append(_emit("world_bias", ["q", "qd", "P", "hw", "Omdw"],
+                       [("hw", h), ("Omdw", Omd)], {**q_bind, **qd_bind, **P}))
 
     # Blade positions (world), for outputs and checks.
     B1, B2 = S.geometry()["blades"]

@@ -11,7 +11,10 @@ import math
 import numpy as np
 from numba import njit
 
+from .._numba_cache import ensure_consistent
 from . import _generated as G
+
+ensure_consistent()  # before any kernel is loaded from Numba's cache
 
 _jit = njit(cache=True, nogil=True, fastmath=False)
 
@@ -19,8 +22,17 @@ body_terms = _jit(G.body_terms)
 fibre_both = _jit(G.fibre_both)
 fibre_left = _jit(G.fibre_left)
 fibre_right = _jit(G.fibre_right)
-world_terms = _jit(G.world_terms)
+world_mass = _jit(G.world_mass)
+world_bias = _jit(G.world_bias)
 blade_points = _jit(G.blade_points)
+
+@_jit
+def world_terms(q, qd, P, M, h, Om, Omd):
+    """World-frame mass matrix M (7, 7), bias h = Mdot qdot - dT/dq (7,), constraint rows
+    Om (2, 7) and their rate times qdot, Omd (2,)."""
+    world_mass(q, P, M, Om)
+    world_bias(q, qd, P, h, Omd)
+
 
 MODE_INDEX = {"both": 0, "left": 1, "right": 2, "none": 3}
 MODE_DOWN = ((True, True), (True, False), (False, True), (False, False))
