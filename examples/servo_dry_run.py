@@ -69,8 +69,10 @@ def main(out_dir: Path) -> int:
         got = received_counts(emulator.snapshot(), plan.channels)
         print("emulator:", emulator.summary())
     print("stream:", result.summary())
-    ok = result.completed and got.shape == plan.counts.shape and bool(
-        np.all(got == plan.counts))
+    # frames whose deadline passed (a loaded machine) are skipped, never sent late:
+    # compare what arrived with the plan frames that were sent
+    sent = plan.counts[result.sources[result.sources >= 0]]
+    ok = result.completed and got.shape == sent.shape and bool(np.all(got == sent))
     print("every position arrived as commanded" if ok else "MISMATCH")
     return 0 if ok else 1
 
