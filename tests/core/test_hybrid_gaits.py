@@ -110,14 +110,28 @@ def test_frozen_shape_on_one_blade_is_a_chaplygin_sleigh():
     assert np.ptp(dirs) < 1e-3
 
 
+class _HeldDown(StrokeLeg):
+    """A stroke leg whose blade is never lifted (its RETURN drags on the ground)."""
+
+    def switches(self, period):
+        return True, ()
+
+
 def test_a_schedule_that_never_lifts_a_leg_matches_the_type2_run():
-    """A stroke gait's shape path with both blades held down equals the same path run as
-    a Type II gait: here the asymmetric gait expressed through the general interface."""
-    g = get_gait("asymmetric")
-    as_file = gait_from_dict(g.to_dict())
-    a = simulate(ROBOT, g, cycles=2)
-    b = simulate(ROBOT, as_file, cycles=2)
-    assert np.abs(a.q - b.q).max() == 0.0
+    """The Type I stroke shape path with a schedule that keeps both blades down runs
+    exactly as the same path given as Type II (sinusoidal) legs."""
+    push = (Phase("PUSH", 0.5), Phase("RETURN", 0.5))
+    d = Sinusoid(0.345, 0.075, 1.0, 1.5 * np.pi)  # = 0.345 - 0.075 cos(2 pi t)
+    held = Gait("held", _HeldDown(0.4, push, 0.27, 0.42),
+                _HeldDown(-0.2, push, 0.27, 0.42, offset=0.5))
+    smooth = Gait("smooth", SinusoidalLeg(Sinusoid(0.4), d),
+                  SinusoidalLeg(Sinusoid(-0.2), Sinusoid(0.345, 0.075, 1.0, 0.5 * np.pi)))
+    assert held.schedule.always
+    a = simulate(ROBOT, held, cycles=3)
+    b = simulate(ROBOT, smooth, cycles=3)
+    assert len(a.events) == 1
+    assert np.abs(a.q - b.q).max() <= 1e-9
+    assert abs(a.q[-1, 0]) > 1e-3  # it does move
 
 
 def test_type1_leg_held_down_equals_a_type2_leg_with_the_same_path():
