@@ -5,7 +5,7 @@ import pytest
 
 from rollerblader import ParameterError, Robot, get_gait
 from rollerblader.dynamics.connection import ReducedDynamics
-from rollerblader.gaits import Gait, Phase, Sinusoid, SinusoidalLeg, StrokeLeg, gait_from_dict
+from rollerblader.gaits import Gait, Phase, Sinusoid, SinusoidalLeg, StrokeLeg
 from rollerblader.model.kernels import world_terms
 from rollerblader.simulation import simulate
 
