@@ -246,8 +246,11 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     elif tolerances:
         options = SolverOptions(**{**asdict(options), **tolerances})
     if initial_velocity is not None:
-        iv = list(np.asarray(initial_velocity, dtype=float).reshape(-1)) \
-            if not isinstance(initial_velocity, str) else None
+        try:
+            iv = None if isinstance(initial_velocity, str) else \
+                list(np.asarray(initial_velocity, dtype=float).reshape(-1))
+        except (TypeError, ValueError):
+            iv = None
         if iv is None or len(iv) != 3:
             raise ParameterError("initial_velocity", initial_velocity,
                                  "three numbers xi_x, xi_y, xi_theta")
@@ -274,18 +277,15 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     # -- the start: from rest, or from a given body velocity ------------------------------
     sing = run.singular(mode, 0.0, cuts[1])
     singular_start = bool(len(sing.times) and sing.times[0] == 0.0)
+    # both are a "touchdown" onto the constraints at t = 0+ (from rest: from zero velocity)
     if initial_velocity is None:
-        gd0 = np.zeros(3)
-        rd_before = np.zeros(4)
-        impulsive = True
-        e_before = 0.0
+        gd0, rd_before, e_before = np.zeros(3), np.zeros(4), 0.0
     else:
         _check_initial_velocity(robot, sample0, contacts, initial_velocity)
         gd0 = tr.world_velocity(0.0, initial_velocity)
         rd_before = sample0.rdot
-        impulsive = True
         e_before = _energy(robot, sample0.r, initial_velocity, sample0.rdot)
-    y = run.state_after(mode, 0.0, g, gd0, rd_before, impulsive, singular_start)
+    y = run.state_after(mode, 0.0, g, gd0, rd_before, True, singular_start)
     qd_after, obs_after = run.velocities(mode, 0.0, y, sing, 0.0, cuts[1])
     start = ContactChange(0.0, "start", None, MODE_NAMES[mode], MODE_NAMES[mode], e_before,
                           float(obs_after[6]), tuple(np.concatenate([gd0, rd_before])),
