@@ -92,6 +92,20 @@ def _pinv_sym(S, k, out):
 
 
 @_jit
+def _gauss_step(X, Sp, k, v, out):
+    """out = X S^+ v: the group-velocity (or acceleration) change that removes the
+    constraint residual v (k,) in the metric of the mass matrix."""
+    for c in range(3):
+        acc = 0.0
+        for i in range(k):
+            w = 0.0
+            for j in range(k):
+                w += Sp[i, j] * v[j]
+            acc += X[c, i] * w
+        out[c] = acc
+
+
+@_jit
 def full_rhs(mode, q, qd_state, rdd, P, dy, xi):
     """Time derivative of y = (x, y, theta, xdot, ydot, thetadot); q, qd full (7,)."""
     M = np.empty((7, 7))
@@ -131,23 +145,16 @@ def full_rhs(mode, q, qd_state, rdd, P, dy, xi):
     # 1. project the group velocity onto the constraints of this instant
     qd = qd_state.copy()
     viol = np.empty(2)
-    lam = np.empty(2)
+    corr = np.empty(3)
     for _ in range(2):  # a second pass removes what round-off left
         for i in range(k):
             acc = 0.0
             for c in range(7):
                 acc += Om[rows[i], c] * qd[c]
             viol[i] = acc
-        for i in range(k):
-            acc = 0.0
-            for j in range(k):
-                acc += Sp[i, j] * viol[j]
-            lam[i] = acc
+        _gauss_step(X, Sp, k, viol, corr)
         for c in range(3):
-            acc = 0.0
-            for j in range(k):
-                acc += X[c, j] * lam[j]
-            qd[c] -= acc
+            qd[c] -= corr[c]
     # 2. Gauss's principle: gddot = a + X S^+ (b - A a)
     h = np.empty(7)
     Omd = np.empty(2)
@@ -168,16 +175,9 @@ def full_rhs(mode, q, qd_state, rdd, P, dy, xi):
         for c in range(3):
             acc -= Om[rows[i], c] * a[c]
         res[i] = acc
-    for i in range(k):
-        acc = 0.0
-        for j in range(k):
-            acc += Sp[i, j] * res[j]
-        lam[i] = acc
+    _gauss_step(X, Sp, k, res, corr)
     for c in range(3):
-        acc = a[c]
-        for j in range(k):
-            acc += X[c, j] * lam[j]
-        dy[3 + c] = acc
+        dy[3 + c] = a[c] + corr[c]
     dy[0], dy[1], dy[2] = qd[0], qd[1], qd[2]
     cth, sth = math.cos(q[2]), math.sin(q[2])
     xi[0] = cth * qd[0] + sth * qd[1]
