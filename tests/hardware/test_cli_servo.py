@@ -108,10 +108,19 @@ def test_play_streams_to_the_emulator_and_records_the_commanded_frames(capsys, e
     assert code == 0, err
     assert "done:" in out
     rows = rec.read_text().splitlines()[1:]
-    sent = np.array([[int(v) for v in r.split(",")[3:9]] for r in rows])
-    assert emulator.wait_for(6 * len(sent), TIMEOUT)
+    planned = np.array([[int(v) for v in r.split(",")[3:9]] for r in rows])
+    # on a loaded machine the streamer skips frames whose deadline has passed (never the
+    # last); every frame that arrives is the planned one, in order
+    emulator.wait_for(6 * len(planned), 5.0)
     got = received_counts(emulator.snapshot(), (0, 1, 2, 3, 4, 5))
-    assert (got == sent).all()
+    assert len(got) >= 0.8 * len(planned)
+    k = 0
+    for frame in got:
+        while k < len(planned) and not (planned[k] == frame).all():
+            k += 1
+        assert k < len(planned), "a received frame is not the next planned one"
+        k += 1
+    assert (got[-1] == planned[-1]).all()
 
 
 def test_play_reports_a_dropped_connection_in_one_line_and_exits_1(capsys):

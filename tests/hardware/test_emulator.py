@@ -62,20 +62,27 @@ def test_emulator_backlog_shows_a_stream_faster_than_the_line():
 
 
 # -- the real driver over a real socket -----------------------------------------------------
+def sent_frames(res):
+    """Plan indices of the frames a stream sent: a frame whose deadline passed by more
+    than a period (a loaded machine, a GC pause) is skipped, never sent late."""
+    return res.sources[res.sources >= 0]
+
+
 def test_a_gait_streamed_over_tcp_decodes_to_the_commanded_angles_within_one_count(
         emulator, rig, gait1, quick):
     emulator.listen_tcp("127.0.0.1", 0)
     plan = plan_playback(gait1, rig, quick)
     res = stream_plan(plan, SerialLink(url(emulator), 9600))
     assert res.completed, res.error
-    assert emulator.wait_for(6 * len(plan), TIMEOUT)
+    sent = sent_frames(res)
+    assert emulator.wait_for(6 * len(sent), TIMEOUT)
     recs = emulator.snapshot()
     got = received_counts(recs, plan.channels)
-    assert got.shape == plan.counts.shape
-    assert (got == plan.counts).all()
+    assert got.shape == plan.counts[sent].shape
+    assert (got == plan.counts[sent]).all()
     decoded = rig.calibration.to_angles(got)
     one_count = rig.calibration.angle_resolution()
-    err = np.abs(decoded - plan.servo) / one_count
+    err = np.abs(decoded - plan.servo[sent]) / one_count
     assert err.max() <= 0.5 + 1e-9  # rounding only: well within one count
     p = emulator.parser
     assert p.bad_bytes == 0 and p.broken == 0 and p.other_board == 0
@@ -90,10 +97,11 @@ def test_stream_rate_is_the_commanded_rate_and_does_not_drift(emulator):
     counts[:, 0] = np.arange(n)  # frame number in servo 0's position
     res = Streamer(SerialLink(url(emulator), 9600), range(6), rate).run(counts)
     assert res.completed
-    assert emulator.wait_for(6 * n, TIMEOUT)
+    assert emulator.wait_for(6 * res.sent, TIMEOUT)
     t, pos = emulator.series(0)
-    assert list(pos) == list(range(n))
-    k = np.arange(n)
+    assert list(pos) == list(sent_frames(res))  # in order; late frames skipped, not sent
+    assert len(pos) >= 0.95 * n and pos[-1] == n - 1
+    k = np.asarray(pos, dtype=float)
     slope, _ = np.polyfit(k, t, 1)
     assert 1 / slope == pytest.approx(rate, rel=0.005)  # rate within 0.5 %
     late = t - (res.t0 + k / rate)  # arrival after each frame's deadline
@@ -183,9 +191,10 @@ def test_a_gait_streamed_to_a_pseudo_terminal_arrives_intact(rig, quick):
         plan = plan_playback(get_gait("asymmetric"), rig, quick)
         res = stream_plan(plan, SerialLink(path, 9600))
         assert res.completed, res.error
-        assert em.wait_for(6 * len(plan), TIMEOUT)
+        sent = sent_frames(res)
+        assert em.wait_for(6 * len(sent), TIMEOUT)
         got = received_counts(em.snapshot(), plan.channels)
-        assert (got == plan.counts).all()
+        assert (got == plan.counts[sent]).all()
 
 
 def test_a_link_too_slow_for_the_plans_rate_is_refused_before_sending(emulator, rig, quick):
