@@ -210,16 +210,19 @@ class VideoWriter:
             self._cv.write(frame)
         self.frames += 1
 
+    def _finish_encoder(self) -> None:
+        if self._ffmpeg is not None:
+            self._ffmpeg.close()
+        elif self._cv is not None:
+            self._cv.release()
+
     def close(self) -> None:
         """Finish the file and move it into place."""
         if self._closed:
             return
         self._closed = True
         try:
-            if self._ffmpeg is not None:
-                self._ffmpeg.close()
-            else:
-                self._cv.release()
+            self._finish_encoder()
             if self.frames == 0:
                 raise RollerbladerError(f"{str(self.path)!r}: no frames to write")
             os.replace(self._tmp, self.path)
@@ -232,10 +235,7 @@ class VideoWriter:
             return
         self._closed = True
         try:
-            if self._ffmpeg is not None:
-                self._ffmpeg.close()
-            elif self._cv is not None:
-                self._cv.release()
+            self._finish_encoder()
         except Exception:  # pragma: no cover - best effort
             pass
         self._tmp.unlink(missing_ok=True)
