@@ -1,0 +1,304 @@
+"""The parallel engine: the one place in the package that talks to Dask.
+
+:func:`map_chunks` applies a module-level function to many items on a Dask cluster: a
+``distributed.LocalCluster`` of worker processes started for the call (one single-threaded
+worker per core by default), or an existing cluster given by its scheduler address, or an
+existing ``distributed.Client``. The same code path serves all three. Items travel in
+chunks (one Dask task per chunk) so that the scheduler's per-task overhead (about a
+millisecond) stays small against the work, and results come back to the calling process
+chunk by chunk, where ``on_chunk`` can write them as they arrive.
+
+Dask, not this module, keeps the work safe: a worker process that dies mid-chunk (killed
+by a signal, out of memory) is restarted by its nanny and the scheduler sends its tasks
+elsewhere, so the only cost is recomputing the chunks it held.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import re
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager, suppress
+from dataclasses import dataclass
+from typing import Any
+
+from .._validation import ParameterError, RollerbladerError
+
+# chunks per worker the default chunk size aims at (load balance at the end of a sweep)
+_CHUNKS_PER_WORKER = 16
+# the largest default chunk [items]: bounds the work lost with one worker
+_MAX_DEFAULT_CHUNK = 64
+_SCHEDULER_RE = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+# how long to wait for an existing scheduler to answer [s]
+CONNECT_TIMEOUT = 10.0
+
+
+@dataclass(frozen=True)
+class EngineOptions:
+    """Where and how :func:`map_chunks` runs its work.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Address ``tcp://HOST:PORT`` of an existing Dask scheduler. Default: start a
+        ``LocalCluster`` of worker processes for the call and close it at the end.
+    workers : int, optional
+        Worker processes of the ``LocalCluster`` (>= 1), one thread each; default: the
+        number of cores. Not used with ``scheduler`` or ``client``.
+    chunk_size : int, optional
+        Items per task (>= 1); default: enough chunks for about 16 per worker, at most
+        64 items each.
+    progress : bool
+        Show a progress bar on stderr (runs done, failed, time left).
+    client : distributed.Client, optional
+        An existing client to reuse (benchmarks, notebooks); it is left open.
+    """
+
+    scheduler: str | None = None
+    workers: int | None = None
+    chunk_size: int | None = None
+    progress: bool = False
+    client: object | None = None
+
+    def __post_init__(self) -> None:
+        if self.scheduler is not None:
+            m = (_SCHEDULER_RE.match(self.scheduler) if isinstance(self.scheduler, str)
+                 else None)
+            if m is None or not 1 <= int(m.group(2)) <= 65535:
+                raise ParameterError("scheduler", self.scheduler,
+                                     "an address tcp://HOST:PORT with PORT in 1..65535")
+        for name in ("workers", "chunk_size"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+                raise ParameterError(name, v, "a whole number >= 1")
+        if self.workers is not None and self.workers > 1024:
+            raise ParameterError("workers", self.workers, "a whole number in 1..1024")
+        if not isinstance(self.progress, bool):
+            raise ParameterError("progress", self.progress, "true or false")
+        if self.client is not None and self.scheduler is not None:
+            raise ParameterError("scheduler", self.scheduler,
+                                 "no scheduler address when a client is given")
+
+
+def default_chunk_size(n_items: int, n_workers: int) -> int:
+    """Items per task when none is given: about 16 chunks per worker (so the last chunks
+    balance out), at most 64 items each (so a lost worker costs little), at least 1.
+
+    Parameters
+    ----------
+    n_items : int
+        Number of items to process.
+    n_workers : int
+        Number of worker threads in the cluster.
+    """
+    want = math.ceil(n_items / (_CHUNKS_PER_WORKER * max(1, n_workers)))
+    return max(1, min(_MAX_DEFAULT_CHUNK, want))
+
+
+def _run_chunk(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
+    """The Dask task: ``fn`` over one chunk, in the worker."""
+    return [fn(item) for item in items]
+
+
+def _dashboard_available() -> bool:
+    try:
+        import bokeh  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+@contextmanager
+def _quiet_dask() -> Iterator[None]:
+    """Silence the cluster's start-up and shut-down chatter (warnings and errors still
+    reach the log handlers of the caller)."""
+    names = ("distributed", "distributed.nanny", "distributed.scheduler",
+             "distributed.worker", "distributed.core", "distributed.comm",
+             "distributed.batched", "tornado", "asyncio")
+    loggers = [logging.getLogger(n) for n in names]
+    saved = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, saved, strict=True):
+            lg.setLevel(level)
+
+
+@contextmanager
+def connect(options: EngineOptions = EngineOptions()) -> Iterator[Any]:
+    """A ``distributed.Client`` for ``options``: the given client, one connected to the
+    given scheduler, or one on a new ``LocalCluster`` (closed when the block ends, also on
+    Ctrl-C). Prints the dashboard address on stderr when it starts a cluster.
+
+    Parameters
+    ----------
+    options : EngineOptions
+        Where to run.
+
+    Raises
+    ------
+    RollerbladerError
+        If the scheduler does not answer within 10 s.
+    """
+    if options.client is not None:
+        yield options.client
+        return
+    with _quiet_dask():
+        from distributed import Client, LocalCluster
+
+        if options.scheduler is not None:
+            try:
+                client = Client(options.scheduler, timeout=CONNECT_TIMEOUT,
+                                set_as_default=False)
+            except (OSError, TimeoutError) as exc:
+                raise RollerbladerError(
+                    f"scheduler {options.scheduler!r}: cannot connect ({exc})") from None
+            try:
+                link = client.dashboard_link
+                print(f"dask scheduler {options.scheduler}, dashboard {link}",
+                      file=sys.stderr)
+            except Exception:  # noqa: BLE001 - a link is a courtesy
+                print(f"dask scheduler {options.scheduler}", file=sys.stderr)
+            try:
+                yield client
+            finally:
+                with suppress(Exception):
+                    client.close()
+            return
+        workers = options.workers or os.cpu_count() or 1
+        dash = _dashboard_available()
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=":0" if dash else None,
+                               silence_logs=logging.CRITICAL)
+        try:
+            client = Client(cluster, set_as_default=False)
+            if dash:
+                print(f"dask LocalCluster of {workers} worker(s), dashboard "
+                      f"{client.dashboard_link}", file=sys.stderr)
+            else:
+                print(f"dask LocalCluster of {workers} worker(s) (no dashboard: install "
+                      "bokeh for one)", file=sys.stderr)
+            try:
+                yield client
+            finally:
+                with suppress(Exception):
+                    client.close()
+        finally:
+            with suppress(Exception):
+                cluster.close()
+
+
+def _n_threads(client) -> int:
+    """Worker threads the client's cluster has now (at least 1)."""
+    try:
+        info = client.scheduler_info()
+        workers = info.get("workers", {})
+        return max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
+    except Exception:  # noqa: BLE001 - only used to size chunks
+        return 1
+
+
+def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
+               options: EngineOptions = EngineOptions(),
+               on_chunk: Callable[[list[int], list[Any]], None] | None = None,
+               failed: Callable[[Any], bool] | None = None, desc: str = "runs") -> list[Any]:
+    """``fn(item)`` for every item, in parallel on Dask; results in the order of ``items``.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (or a ``functools.partial`` of one) taking one item; it
+        is pickled and sent to the workers, so it must be importable there.
+    items : sequence
+        The items (small, picklable).
+    options : EngineOptions
+        Where and how to run (local cluster, scheduler address, client; chunk size,
+        progress bar).
+    on_chunk : callable, optional
+        ``on_chunk(indices, results)`` is called in this process as each chunk completes,
+        with the item indices of the chunk and their results (to write results as they
+        arrive). An exception it raises stops the map (and is raised).
+    failed : callable, optional
+        ``failed(result) -> bool``: which results count as failures on the progress bar.
+    desc : str
+        Label of the progress bar.
+
+    Returns
+    -------
+    list
+        ``[fn(item) for item in items]``.
+
+    Notes
+    -----
+    A worker killed mid-chunk costs only the recomputation of the chunks it held: Dask
+    reschedules them (a chunk that kills three workers in turn is given up, and
+    ``distributed.KilledWorker`` is raised). On Ctrl-C the pending chunks are cancelled,
+    the cluster (if this call started it) is closed and ``KeyboardInterrupt`` is raised;
+    every ``on_chunk`` call that returned stands.
+    """
+    items = list(items)
+    n = len(items)
+    results: list[Any] = [None] * n
+    if n == 0:
+        return results
+    bar = None
+    with connect(options) as client:
+        from distributed import as_completed
+
+        size = options.chunk_size or default_chunk_size(n, _n_threads(client))
+        chunks = [list(range(i, min(i + size, n))) for i in range(0, n, size)]
+        pending: dict[str, tuple[Any, list[int]]] = {}
+        try:
+            for idx in chunks:
+                fut = client.submit(_run_chunk, fn, [items[i] for i in idx], pure=False)
+                pending[fut.key] = (fut, idx)
+            if options.progress:
+                from tqdm import tqdm
+
+                bar = tqdm(total=n, unit="run", desc=desc, file=sys.stderr,
+                           dynamic_ncols=True, smoothing=0.1)
+            n_failed = 0
+            for fut in as_completed([f for f, _ in pending.values()], loop=client.loop):
+                idx = pending[fut.key][1]
+                chunk_results = fut.result()
+                del pending[fut.key]
+                fut.release()
+                for i, r in zip(idx, chunk_results, strict=True):
+                    results[i] = r
+                if on_chunk is not None:
+                    on_chunk(idx, chunk_results)
+                if bar is not None:
+                    if failed is not None:
+                        n_failed += sum(1 for r in chunk_results if failed(r))
+                        bar.set_postfix(failed=n_failed, refresh=False)
+                    bar.update(len(idx))
+        except BaseException:
+            with suppress(Exception):
+                client.cancel([f for f, _ in pending.values()], force=True)
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
+    return results
+
+
+def warm_up(client, fn: Callable[[], Any]) -> float:
+    """Run ``fn()`` once on every worker of ``client`` (e.g. to load compiled kernels
+    before timing); returns the wall time it took [s].
+
+    Parameters
+    ----------
+    client : distributed.Client
+        The cluster's client.
+    fn : callable
+        A module-level function of no arguments.
+    """
+    t0 = time.perf_counter()
+    client.run(fn, wait=True)
+    return time.perf_counter() - t0
