@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_write
-from ._validation import RollerbladerError
+from ._validation import RollerbladerError, read_text, show
 
 Q_NAMES = ("x", "y", "theta", "gamma1", "d1", "gamma2", "d2")
 QDOT_NAMES = ("xdot", "ydot", "thetadot", "gamma1dot", "d1dot", "gamma2dot", "d2dot")
@@ -102,25 +102,49 @@ class Trajectory:
         filled with NaN (velocities) or zeros (shape) and ``contacts`` with True.
         """
         path = Path(path)
-        if not path.is_file():
-            raise RollerbladerError(f"trajectory file {str(path)!r}: no such file")
-        with path.open(newline="") as fh:
-            lines = [ln for ln in fh if not ln.startswith("#") and ln.strip()]
+        name = f"trajectory file {str(path)!r}"
+        text = read_text(path, "trajectory", "CSV text with a header line naming t,x,y,theta")
+        lines = [(no, ln) for no, ln in enumerate(text.splitlines(), start=1)
+                 if ln.strip() and not ln.lstrip().startswith("#")]
         if not lines:
-            raise RollerbladerError(f"trajectory file {str(path)!r}: empty")
-        header = next(csv.reader([lines[0]]))
-        header = [h.strip() for h in header]
+            raise RollerbladerError(f"{name}: empty (expected a header line t,x,y,theta,... "
+                                    "and rows of numbers)")
+        header = [h.strip() for h in next(csv.reader([lines[0][1]]))]
         for need in ("t", "x", "y", "theta"):
             if need not in header:
-                raise RollerbladerError(
-                    f"trajectory file {str(path)!r}: no column {need!r} (header: {header})")
-        try:
-            data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
-        except ValueError as exc:
-            raise RollerbladerError(f"trajectory file {str(path)!r}: {exc}") from None
-        if data.shape[1] != len(header):
-            raise RollerbladerError(f"trajectory file {str(path)!r}: rows have "
-                                    f"{data.shape[1]} values, header has {len(header)}")
+                raise RollerbladerError(f"{name}: the header (line {lines[0][0]}) has no column "
+                                        f"{need!r}; it is {','.join(header)[:200]!r}")
+        dup = sorted({h for h in header if header.count(h) > 1})
+        if dup:
+            raise RollerbladerError(f"{name}: column {dup[0]!r} appears twice in the header")
+        if len(lines) < 2:
+            raise RollerbladerError(f"{name}: a header but no rows of numbers")
+        try:  # the fast path; the slow one below only to say what is wrong
+            data = np.loadtxt([ln for _, ln in lines[1:]], delimiter=",", ndmin=2,
+                              dtype=float)
+        except ValueError:
+            data = None
+        if data is None or data.shape[1] != len(header):
+            for no, ln in lines[1:]:
+                vals = ln.split(",")
+                if len(vals) != len(header):
+                    raise RollerbladerError(f"{name}: line {no} has {len(vals)} values, the "
+                                            f"header {len(header)}")
+                for v in vals:
+                    if not _is_number(v):
+                        raise RollerbladerError(f"{name}: line {no}: {v.strip()[:40]!r} is not "
+                                                "a number")
+            raise RollerbladerError(f"{name}: not a table of numbers")  # pragma: no cover
+        t = data[:, header.index("t")]
+        if not np.all(np.isfinite(t)):
+            k = int(np.flatnonzero(~np.isfinite(t))[0])
+            raise RollerbladerError(f"{name}: line {lines[k + 1][0]}: time {show(t[k])} is not "
+                                    "a finite number")
+        if np.any(np.diff(t) < 0):
+            k = int(np.flatnonzero(np.diff(t) < 0)[0]) + 1
+            raise RollerbladerError(f"{name}: line {lines[k + 1][0]}: time {show(t[k])} is "
+                                    f"before the previous one, {show(t[k - 1])} (times must "
+                                    "not decrease)")
         col = {h: data[:, i] for i, h in enumerate(header)}
         n = data.shape[0]
         q = np.column_stack([col.get(k, np.zeros(n)) for k in Q_NAMES])
@@ -128,3 +152,11 @@ class Trajectory:
         contacts = np.column_stack([col.get(k, np.ones(n)) > 0.5 for k in CONTACT_NAMES])
         extra = {h: col[h] for h in header if h not in CSV_HEADER}
         return cls(col["t"], q, qdot, contacts, extra)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

@@ -7,7 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from .._io import dumps_toml, write_text_atomic
-from .._validation import ParameterError, RollerbladerError, check_keys, finite, read_toml
+from .._validation import ParameterError, check_keys, finite, in_file, read_toml
 from .gait import Gait, Leg
 from .sinusoidal import Sinusoid, SinusoidalLeg
 from .stroke import Phase, StrokeLeg
@@ -169,9 +169,8 @@ def load_gait(name_or_path: str | Path) -> Gait:
     s = str(name_or_path)
     if s in BUILTIN:
         return get_gait(s)
-    if s.endswith(".toml") or Path(s).is_file():
-        try:
-            return gait_from_dict(read_toml(s, "gait"))
-        except TypeError as exc:  # e.g. wrong value types reaching a dataclass
-            raise RollerbladerError(f"gait file {s!r}: {exc}") from None
+    if s.endswith(".toml") or Path(s).exists():
+        data = read_toml(s, "gait")
+        with in_file(s, "gait"):
+            return gait_from_dict(data)
     return get_gait(s)

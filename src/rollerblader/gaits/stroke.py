@@ -17,6 +17,7 @@ ground before a RETURN ends.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .._validation import ParameterError, check_keys, finite
@@ -68,6 +69,11 @@ class StrokeLeg(Leg):
     d_end: float = 0.42
     offset: float = 0.0
 
+    def __post_init__(self) -> None:
+        # any sequence of phases (a list, a tuple, ...) is kept as a tuple
+        if isinstance(self.phases, Sequence) and not isinstance(self.phases, str):
+            object.__setattr__(self, "phases", tuple(self.phases))
+
     # -- the Leg interface -------------------------------------------------------------
     def check(self, where, period):
         finite(where + ".gamma", self.gamma, low=-GAMMA_LIMIT, high=GAMMA_LIMIT,
@@ -78,16 +84,18 @@ class StrokeLeg(Leg):
             raise ParameterError(where + ".d_end", self.d_end, "a reach different from "
                                  f"d_start = {self.d_start} (a PUSH has to move the leg)")
         finite(where + ".offset", self.offset, low=0.0, high=1.0, high_open=True)
-        if not isinstance(self.phases, tuple) or not self.phases:
-            raise ParameterError(where + ".phases", self.phases, "a non-empty list of phases")
+        if not isinstance(self.phases, tuple):
+            raise ParameterError(where + ".phases", self.phases, "a sequence of phases")
+        if not self.phases:
+            raise ParameterError(where + ".phases", self.phases, "at least one phase")
         for i, ph in enumerate(self.phases):
             if not isinstance(ph, Phase):
                 raise ParameterError(f"{where}.phases[{i}]", ph, "a Phase")
             ph.check(f"{where}.phases[{i}]")
         total = sum(ph.duration for ph in self.phases)
         if abs(total - 1.0) > 1e-9:
-            raise ParameterError(where + ".phases", f"durations adding up to {total:.6g}",
-                                 "durations that add up to 1 (one cycle)")
+            raise ParameterError(where + ".phases", [ph.duration for ph in self.phases],
+                                 f"durations that add up to 1 (one cycle), not {total:.6g}")
         # the reach must be continuous around the cycle: PUSH from d_start, RETURN from d_end
         at_start = True  # where the leg is at the beginning of its cycle (d_start)
         kinds = [ph.kind for ph in self.phases]

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import ParameterError, check_keys, finite, read_toml
+from .._validation import ParameterError, check_keys, finite, in_file, read_toml
 
 
 @dataclass(frozen=True)
@@ -58,10 +58,20 @@ class Robot:
                        Ip=self.Ip * factor, m=self.m * factor)
 
     def to_dict(self) -> dict[str, float]:
+        """The parameters by name [kg, kg m^2, m], as a robot file's ``[robot]`` table."""
         return asdict(self)
 
     @classmethod
     def from_dict(cls, table: dict, where: str = "robot") -> Robot:
+        """A robot from a table of parameters (missing ones take their defaults).
+
+        Parameters
+        ----------
+        table : dict
+            Any of ``M``, ``Ic``, ``Ip``, ``m``, ``b`` [kg, kg m^2, m].
+        where : str
+            The table's name in error messages (``robot`` gives ``robot.M``).
+        """
         names = {f.name for f in fields(cls)}
         check_keys(where, table, names)
         return cls(**table)
@@ -70,9 +80,37 @@ class Robot:
     def from_toml(cls, path: str | Path) -> Robot:
         """Read a robot from a TOML file.
 
-        The parameters may stand at the top level or in a ``[robot]`` table; missing ones
-        take their defaults, unknown ones are an error.
+        The parameters stand either all at the top level or all in a ``[robot]`` table;
+        missing ones take their defaults. Anything else (an unknown key or table, or
+        parameters both at the top level and in ``[robot]``) is refused, naming it, so
+        that no setting is silently dropped.
+
+        Parameters
+        ----------
+        path : str or Path
+            The robot file.
+
+        Raises
+        ------
+        RollerbladerError
+            The file cannot be read, is not TOML, or holds an unknown or misplaced key.
         """
         data = read_toml(path, "robot")
-        table = data.get("robot", data)
-        return cls.from_dict(table)
+        names = [f.name for f in fields(cls)]
+        with in_file(path, "robot"):
+            if "robot" not in data:
+                for key, value in data.items():
+                    if key not in names:
+                        raise ParameterError(key, value, "one of the parameters "
+                                             f"{', '.join(names)} or a [robot] table")
+                return cls(**data)
+            for key, value in data.items():
+                if key == "robot":
+                    continue
+                if key in names:
+                    raise ParameterError(key, value, "it inside the [robot] table: this file "
+                                         "has one, so top-level parameters would be ignored")
+                raise ParameterError(key, value, "only the [robot] table")
+            if not isinstance(data["robot"], dict):
+                raise ParameterError("robot", data["robot"], "a table of parameters")
+            return cls.from_dict(data["robot"], "robot")
