@@ -59,7 +59,9 @@ class CompareOptions:
         Length of the start used by ``align="start"`` [s].
     period : float, optional
         Gait cycle period T [s] for the per-cycle measures; by default the simulation
-        file's ``# period:`` metadata, else 1 s.
+        file's ``# period:`` metadata, else the ``period`` of its JSON summary
+        (``NAME.json`` beside ``NAME.csv``), else the period of the built-in gait its
+        ``# gait:`` metadata names, else 1 s.
     length_scale : float
         Weight of headings against positions in the pose fit and the velocity match [m].
     max_gap : float
@@ -170,7 +172,10 @@ class Comparison:
     sim_cycle, exp_cycle : CycleStats or None
         Per-cycle motion of each run (None without a whole cycle).
     notes : tuple of str
-        Things a reader should know (weak correlation, gaps, dropped rows).
+        Things a reader should know (weak correlation, an ambiguous offset, gaps, dropped
+        rows).
+    offset : OffsetEstimate or None
+        How the offset was found and how sure it is (None when it was given).
     sim, aligned : Experiment
         The simulation as read, and the experiment moved into its time and frame (for
         plots).
@@ -197,6 +202,7 @@ class Comparison:
     sim_cycle: CycleStats | None
     exp_cycle: CycleStats | None
     notes: tuple[str, ...] = ()
+    offset: OffsetEstimate | None = None
     sim: Experiment | None = field(default=None, repr=False)
     aligned: Experiment | None = field(default=None, repr=False)
 
@@ -214,6 +220,12 @@ class Comparison:
             "time_offset_s": self.time_offset,
             "time_offset_estimated": self.time_offset_estimated,
             "velocity_correlation": self.correlation,
+            "time_offset_confidence": None if self.offset is None else {
+                "margin": self.offset.margin, "ambiguous": self.offset.ambiguous,
+                "resolved_by": self.offset.resolved_by,
+                "candidates_s": [c[0] for c in self.offset.candidates],
+                "candidate_correlations": [c[1] for c in self.offset.candidates],
+                "start_of_motion_offset_s": self.offset.onset},
             "branch_offset_rad": self.branch_offset,
             "transform_floor_to_sim": {"x_m": self.transform[0], "y_m": self.transform[1],
                                        "phi_rad": self.transform[2]},
@@ -238,13 +250,23 @@ class Comparison:
             "notes": list(self.notes),
         }
 
+    def _offset_words(self) -> str:
+        if not self.time_offset_estimated:
+            return "given"
+        s = f"estimated, velocity correlation {self.correlation:.2f}"
+        o = self.offset
+        if o is None:
+            return s
+        if not o.ambiguous:
+            return s + f", {o.margin:.2f} above any other offset"
+        return s + f"; AMBIGUOUS: {len(o.candidates)} near-equal peaks, chose {o.resolved_by}"
+
     def summary(self) -> str:
         """A table for a person."""
         deg = math.degrees
         x0, y0, th0 = self.start_pose
         lines = [
-            f"time offset      {self.time_offset:+.3f} s "
-            f"({'estimated, velocity correlation ' + format(self.correlation, '.2f') if self.time_offset_estimated else 'given'})"
+            f"time offset      {self.time_offset:+.3f} s ({self._offset_words()})"
             "  [experiment time + offset = simulation time]",
             f"experiment start ({x0:+.3f}, {y0:+.3f}) m, heading {deg(th0):+.1f} deg on the "
             f"floor (align: {self.align})",
@@ -376,15 +398,111 @@ class _VelocityMatch:
         return k, float(scores[k])
 
 
-def estimate_time_offset(sim: Experiment, exp: Experiment,
-                         options: CompareOptions = CompareOptions()
-                         ) -> tuple[float, float, int]:
-    """Estimate tau (experiment time + tau = simulation time) and the 90-degree branch.
+@dataclass(frozen=True)
+class OffsetEstimate:
+    """A time offset found from the motion, and how sure it is.
+
+    Attributes
+    ----------
+    tau : float
+        The offset chosen [s] (experiment time + tau = simulation time).
+    correlation : float
+        Correlation of the body velocities at ``tau`` (1 = same motion).
+    branch : int
+        Quarter turns k: the experiment's heading must be turned by -k * 90 degrees.
+    candidates : tuple of (float, float)
+        Every peak of the correlation within :data:`NEAR_PEAK` of the highest, as
+        (offset [s], correlation), by offset. A periodic gait makes the correlation
+        periodic, so a whole (or half) period off correlates nearly as well.
+    margin : float
+        Correlation at ``tau`` minus the best peak away from it (1 when there is no
+        other peak): the estimate's confidence in correlation units.
+    ambiguous : bool
+        Whether another peak is within :data:`NEAR_PEAK` of the chosen one.
+    resolved_by : str
+        How the peak was chosen: ``"the highest correlation"`` (not ambiguous),
+        ``"the start of motion"`` or ``"the smallest offset"``.
+    onset : float or None
+        Offset that lines up the two runs' starts of motion [s], when the experiment
+        shows the robot at rest before it moves.
+    """
+
+    tau: float
+    correlation: float
+    branch: int
+    candidates: tuple[tuple[float, float], ...]
+    margin: float
+    ambiguous: bool
+    resolved_by: str
+    onset: float | None = None
+
+
+NEAR_PEAK = 0.05       # peaks this close to the best correlation are "near-equal"
+ONSET_FRACTION = 0.2   # moving: speed above this fraction of the run's typical speed
+ONSET_REST = 0.2       # the experiment must be at rest this long [s] to show its start
+
+
+def _onset(speed: np.ndarray, t: np.ndarray, rest: float) -> float | None:
+    """First time ``speed`` exceeds ONSET_FRACTION of its 90th percentile, if it is
+    below that for at least ``rest`` seconds of valid samples first; else None."""
+    ok = np.isfinite(speed)
+    if ok.sum() < 3:
+        return None
+    ref = float(np.percentile(speed[ok], 90))
+    if ref <= 0:
+        return None
+    moving = ok & (speed > ONSET_FRACTION * ref)
+    if not moving.any():
+        return None
+    i = int(np.argmax(moving))
+    still = ok[:i]
+    if still.sum() == 0 or t[i] - t[int(np.argmax(ok))] < rest:
+        return None
+    return float(t[i])
+
+
+def _peaks(curve: np.ndarray, min_distance: int) -> np.ndarray:
+    """Indices of the local maxima of ``curve`` (-inf where undefined), at least
+    ``min_distance`` samples apart."""
+    from scipy.signal import find_peaks
+    c = np.where(np.isfinite(curve), curve, -2.0)
+    padded = np.concatenate([[-3.0], c, [-3.0]])  # a maximum at either end counts
+    idx, _ = find_peaks(padded, distance=max(1, min_distance))
+    return idx - 1
+
+
+def find_time_offset(sim: Experiment, exp: Experiment,
+                     options: CompareOptions = CompareOptions(),
+                     period: float | None = None) -> OffsetEstimate:
+    """Estimate tau (experiment time + tau = simulation time), the 90-degree branch, and
+    how sure the estimate is.
+
+    The body velocities are correlated over every offset allowed; on a periodic gait the
+    correlation has near-equal peaks a period (or half a period) apart. The chosen peak is
+    then, in this order: the highest, if no other comes within :data:`NEAR_PEAK` of it;
+    the one nearest the offset that lines up the runs' starts of motion, if the experiment
+    shows the robot at rest for :data:`ONSET_REST` s before it moves (the simulation is at
+    rest before it starts); else the one with the smallest offset (runs that were started
+    together).
+
+    Parameters
+    ----------
+    sim, exp : Experiment
+        The simulation and the experiment.
+    options : CompareOptions
+        ``max_offset``, ``min_overlap``, ``branch``, ``length_scale`` and ``max_gap``
+        are used.
+    period : float, optional
+        The gait period [s], used only to keep apart the peaks (at least a tenth of it).
 
     Returns
     -------
-    (tau [s], peak correlation, k): the experiment's heading must be turned by
-    -k * 90 degrees to match the simulation's body axes
+    OffsetEstimate
+
+    Raises
+    ------
+    RollerbladerError
+        If either run does not move, or no offset gives the overlap asked for.
     """
     match = _VelocityMatch(sim, exp, options)
     h = match.h
@@ -403,33 +521,71 @@ def estimate_time_offset(sim: Experiment, exp: Experiment,
     # coarse: whole grid lags, the simulation's velocity computed once on a long grid
     L0, L1 = int(math.floor(lo / h)), int(math.ceil(hi / h))
     n = len(match.grid)
-    s_sig = match.signal(match.sim_velocity(exp.t[0] + np.arange(L0, L1 + n + 1) * h))
+    s_vel = match.sim_velocity(exp.t[0] + np.arange(L0, L1 + n + 1) * h)
+    s_sig = match.signal(s_vel)
     vs = np.all(np.isfinite(s_sig), axis=1)
     if np.sum(np.where(vs[:, None], s_sig, 0.0) ** 2) < 1e-12:
         raise RollerbladerError("compare: the simulation does not move, so the time offset "
                                 "cannot be found from the motion; give --time-offset")
     ve = match.valid
-    best = (-math.inf, 0, 0)
+    lags = (L0 + np.arange(L1 - L0 + 1)) * h
+    curves = np.full((4, len(lags)), -np.inf)
     for k in range(4) if options.branch else range(1):
         e_sig = match.signal(match.base, k)
-        for j in range(L1 - L0 + 1):               # lag L0 + j
+        for j in range(len(lags)):
             m = ve & vs[j:j + n]
             if m.sum() < max(3, 0.25 * n):
                 continue
-            c = _pearson(e_sig[m], s_sig[j:j + n][m])
-            if c > best[0]:
-                best = (c, j, k)
-    peak, j, k = best
-    if not math.isfinite(peak):
+            curves[k, j] = _pearson(e_sig[m], s_sig[j:j + n][m])
+    if not np.isfinite(curves).any():
         raise RollerbladerError("compare: no time offset gives enough overlap; give "
                                 "--time-offset")
+    k = int(np.argmax(curves.max(axis=1)))
+    curve = curves[k]
+    best = float(curve.max())
+    sep = int(round(0.1 * period / h)) if period else int(round(0.1 / h))
+    peaks = _peaks(curve, sep)
+    near = [int(j) for j in peaks if curve[j] >= best - NEAR_PEAK]
+    # where the two runs start to move (the simulation is at rest before it starts)
+    t_sim = np.arange(sim.t[0] - 1.0, sim.t[-1], h)
+    sim_on = _onset(np.linalg.norm(match.signal(match.sim_velocity(t_sim)), axis=1), t_sim,
+                    0.0)
+    exp_on = _onset(np.where(ve, np.linalg.norm(match.signal(match.base, k), axis=1),
+                             np.nan), match.grid, ONSET_REST)
+    onset = sim_on - exp_on if sim_on is not None and exp_on is not None else None
+    if len(near) == 1:
+        j, how = near[0], "the highest correlation"
+    elif onset is not None:
+        j = min(near, key=lambda i: abs(lags[i] - onset))
+        how = "the start of motion"
+    else:
+        j = min(near, key=lambda i: (abs(lags[i]), -curve[i]))
+        how = "the smallest offset"
     # refine: the simulation is dense, so the correlation is a smooth function of a
     # continuous tau; maximise it between the neighbouring grid lags
     from scipy.optimize import minimize_scalar
-    tau0 = (L0 + j) * h
-    res = minimize_scalar(lambda tau: -match.score(tau, k), bounds=(tau0 - h, tau0 + h),
+    res = minimize_scalar(lambda tau: -match.score(tau, k), bounds=(lags[j] - h, lags[j] + h),
                           method="bounded", options={"xatol": 1e-4})
-    return float(res.x), -float(res.fun), int(k)
+    tau, corr = float(res.x), -float(res.fun)
+    others = [float(curve[i]) for i in peaks if i != j and np.isfinite(curve[i])]
+    margin = corr - max(others) if others else 1.0
+    return OffsetEstimate(tau, corr, k, tuple((float(lags[i]), float(curve[i])) for i in near),
+                          float(margin), len(near) > 1, how, onset)
+
+
+def estimate_time_offset(sim: Experiment, exp: Experiment,
+                         options: CompareOptions = CompareOptions()
+                         ) -> tuple[float, float, int]:
+    """Estimate tau (experiment time + tau = simulation time) and the 90-degree branch
+    (:func:`find_time_offset` without the confidence).
+
+    Returns
+    -------
+    (tau [s], correlation at tau, k): the experiment's heading must be turned by
+    -k * 90 degrees to match the simulation's body axes
+    """
+    est = find_time_offset(sim, exp, options, _period(sim, options)[0])
+    return est.tau, est.correlation, est.branch
 
 
 def fit_se2(p_from: np.ndarray, th_from: np.ndarray, p_to: np.ndarray, th_to: np.ndarray,
@@ -464,11 +620,17 @@ def fit_se2(p_from: np.ndarray, th_from: np.ndarray, p_to: np.ndarray, th_to: np
     return float(d[0]), float(d[1]), phi
 
 
+CYCLE_SLACK = 0.02   # a common time this fraction of a period short of n cycles holds n
+
+
 def _cycles(poses_at: Any, t0: float, t1: float, period: float) -> CycleStats | None:
-    n = int(math.floor((t1 - t0) / period + 1e-9))
+    """Per-cycle motion over the whole cycles in [t0, t1]. A common time a sample short
+    of n periods (an estimated offset a hair from zero) still counts n cycles: the last
+    cycle then ends at t1, at most CYCLE_SLACK of a period early."""
+    n = int(math.floor((t1 - t0) / period + CYCLE_SLACK))
     if n < 1:
         return None
-    times = t0 + period * np.arange(n + 1)
+    times = np.minimum(t0 + period * np.arange(n + 1), t1)
     P = poses_at(times)
     d = np.diff(P[:, :2], axis=0)
     dth = np.diff(P[:, 2])
@@ -489,6 +651,23 @@ def _cycles(poses_at: Any, t0: float, t1: float, period: float) -> CycleStats | 
                       float(np.mean(fwd[ok])), float(np.mean(dth[ok])))
 
 
+def _summary_period(source: str) -> tuple[float, str] | None:
+    """The ``period`` of the simulation's JSON summary ``NAME.json`` beside ``NAME.csv``
+    (``simulate --out NAME.csv --json NAME.json``), if there is one."""
+    if not source or not source.lower().endswith(".csv"):
+        return None
+    p = Path(source).with_suffix(".json")
+    try:
+        import json
+        data = json.loads(p.read_text())
+        v = float(data["period"])
+    except (OSError, ValueError, KeyError, TypeError, UnicodeDecodeError):
+        return None
+    if not (v > 0 and math.isfinite(v)):
+        return None
+    return v, f"the simulation's summary {p.name}"
+
+
 def _period(sim: Experiment, options: CompareOptions) -> tuple[float, str]:
     if options.period is not None:
         return options.period, "the options"
@@ -500,6 +679,9 @@ def _period(sim: Experiment, options: CompareOptions) -> tuple[float, str]:
                 continue
             if v > 0 and math.isfinite(v):
                 return v, f"the simulation's '{key}' metadata"
+    summary = _summary_period(sim.source)
+    if summary is not None:
+        return summary
     if "gait" in sim.meta:
         try:
             from ..gaits import get_gait
@@ -529,12 +711,24 @@ def compare(sim: Experiment, exp: Experiment,
     Comparison
     """
     notes: list[str] = []
+    period, period_src = _period(sim, options)
+    est = None
     if options.time_offset is None:
-        tau, corr, k = estimate_time_offset(sim, exp, options)
+        est = find_time_offset(sim, exp, options, period)
+        tau, corr, k = est.tau, est.correlation, est.branch
         estimated = True
         if corr < 0.5:
             notes.append(f"the velocities correlate weakly ({corr:.2f}); the time offset "
                          "may be wrong; give it with --time-offset if you know it")
+        if est.ambiguous:
+            peaks = ", ".join(f"{c[0]:+.2f}" for c in est.candidates)
+            spacing = np.diff([c[0] for c in est.candidates])
+            why = (f" (about {float(np.median(spacing)):.2f} s apart; the gait period is "
+                   f"{period:g} s)" if len(spacing) else "")
+            notes.append(f"the time offset is ambiguous: the velocity correlation has "
+                         f"near-equal peaks at {peaks} s{why}; chose {est.resolved_by}"
+                         f"{'' if est.onset is None else f' ({est.onset:+.2f} s)'}; give "
+                         "--time-offset if the runs did not start that way")
     else:
         tau, estimated = options.time_offset, False
         k, corr = 0, math.nan
@@ -551,11 +745,14 @@ def compare(sim: Experiment, exp: Experiment,
         raise RollerbladerError(f"compare: with a time offset of {tau:+.3f} s the runs do "
                                 "not overlap")
     # pose alignment
+    # (a sample a hundredth of a sample interval past an end, as an estimated offset a
+    # hair from zero puts one, still counts, against the simulation's end pose)
+    slack = max(1e-9, 0.01 * exp.sample_interval)
     if options.align == "none":
         g = (0.0, 0.0, 0.0)
     else:
         if options.align == "start":
-            sel = (e.t >= sim.t[0] - 1.0) & (e.t <= sim.t[0] + options.align_window)
+            sel = (e.t >= sim.t[0] - 1.0) & (e.t <= sim.t[0] + options.align_window + slack)
             if not np.any(sel):
                 sel = (e.t >= t_lo) & (e.t <= t_lo + max(options.align_window, 1e-9))
                 notes.append(f"the experiment starts {t_lo - sim.t[0]:.2f} s into the "
@@ -575,20 +772,19 @@ def compare(sim: Experiment, exp: Experiment,
     p0 = Rinv @ (s0[:2] - np.array(g[:2]))
     start_pose = (float(p0[0]), float(p0[1]), _wrap(s0[2] - g[2]))
     # measures at the experiment's samples in the common time
-    common = (aligned.t >= t_lo - 1e-9) & (aligned.t <= t_hi + 1e-9)
+    common = (aligned.t >= t_lo - slack) & (aligned.t <= t_hi + slack)
     if common.sum() < 2:
         raise RollerbladerError("compare: fewer than 2 experiment samples in the common time")
     te = aligned.t[common]
     pe = np.column_stack([aligned.x[common], aligned.y[common]])
     the = aligned.theta[common]
-    ps = _sim_at(sim, te)
+    ps = _sim_at(sim, np.minimum(te, sim.t[-1]))
     gap = pe - ps[:, :2]
     dist = np.hypot(gap[:, 0], gap[:, 1])
     dth = the - ps[:, 2]
     A = np.column_stack([te - te.mean(), np.ones_like(te)])
     drift = float(np.linalg.lstsq(A, dth, rcond=None)[0][0])
     shape = _distance_to_path(pe, sim)
-    period, period_src = _period(sim, options)
     sim_c = _cycles(lambda t: _sim_at(sim, t), t_lo, t_hi, period)
     exp_c = _cycles(lambda t: aligned.at(t, max_gap=options.max_gap), t_lo, t_hi, period)
     if sim_c is None or exp_c is None:
@@ -611,7 +807,8 @@ def compare(sim: Experiment, exp: Experiment,
         final_gap_heading=float(dth[-1]), rms_path_gap=float(np.sqrt(np.mean(dist**2))),
         rms_shape_gap=float(np.sqrt(np.mean(shape**2))), max_shape_gap=float(shape.max()),
         heading_drift_rate=drift, period=float(period), period_source=period_src,
-        sim_cycle=sim_c, exp_cycle=exp_c, notes=tuple(notes), sim=sim, aligned=aligned)
+        sim_cycle=sim_c, exp_cycle=exp_c, notes=tuple(notes), offset=est, sim=sim,
+        aligned=aligned)
 
 
 def _distance_to_path(p: np.ndarray, sim: Experiment) -> np.ndarray:
