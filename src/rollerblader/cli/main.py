@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "rollerblader.cli.simulate",
     "rollerblader.cli.servo",
     "rollerblader.cli.tracking",
+    "rollerblader.cli.studio",
 )
 
 
