@@ -38,7 +38,7 @@ d = {offset = 0.345, amplitude = 0.075, phase = 4.71238898038469}
 @pytest.mark.parametrize("text, match", [
     (GOOD.replace("[right]", "[rightt]"), r"gait\.rightt: got .*one of the known fields"),
     (GOOD.replace("gamma = {offset = 0.0, amplitude = -0.3}\n", ""),
-     r"gait\.right\.gamma: got None, expected this field to be present"),
+     r"gait\.right\.gamma: missing, expected this field to be present"),
     (GOOD.replace("amplitude = 0.3", "amplitud = 0.3"),
      r"gait\.left\.gamma\.amplitud: got 0\.3, expected one of the known fields"),
     (GOOD.replace("amplitude = 0.3", "amplitude = nan"),

@@ -3,32 +3,62 @@
 Each group of subcommands lives in its own module with a ``register(subparsers)`` function
 that adds its parsers and sets ``func`` on them; ``func(args)`` returns the exit code.
 Errors of bad input (:class:`~rollerblader._validation.RollerbladerError`) print one line
-on stderr and exit with status 2.
+on stderr and exit with status 2; Ctrl-C exits with status 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import importlib
 import re
 import sys
 
 from .._validation import RollerbladerError
 
-# Subcommand modules, imported in this order; each adds its own subcommands.
-COMMAND_MODULES = (
-    "rollerblader.cli.simulate",
-    "rollerblader.cli.servo",
-    "rollerblader.cli.tracking",
-    "rollerblader.cli.studio",
-)
+PROG = "rollerblader"
+
+# Subcommand modules, imported in this order; each adds its own subcommands. For a module
+# that needs an optional extra: the commands it adds and the extra, so that the commands
+# still exist (and say what to install) when a third-party package of the extra is missing.
+COMMAND_MODULES: dict[str, tuple[tuple[str, ...], str | None]] = {
+    "rollerblader.cli.simulate": (("simulate", "gaits", "equations"), None),
+    "rollerblader.cli.servo": (("servo",), "hardware"),
+    "rollerblader.cli.tracking": (("calibrate", "track", "render", "compare"), "tracking"),
+    "rollerblader.cli.studio": (("studio",), "studio"),
+}
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (the usage is one ``-h`` away)."""
+    """argparse with one-line errors, no abbreviated options, and unknown options
+    reported by the subcommand that got them (with its usage)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs["allow_abbrev"] = False
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} -h)\n")
+
+    def parse_known_args(self, args=None, namespace=None):
+        ns, extras = super().parse_known_args(args, namespace)
+        if extras and self.prog != PROG and not self._subparsers:
+            self._unrecognized(extras)
+        return ns, extras
+
+    def _unrecognized(self, extras: list[str]):
+        known = [s for a in self._actions for s in a.option_strings]
+        first = extras[0]
+        if first.startswith("-"):
+            extras = [first]
+        hint = ""
+        if first.startswith("-"):
+            close = difflib.get_close_matches(first.split("=")[0], known, n=1, cutoff=0.6)
+            if close:
+                hint = f"; did you mean {close[0]}?"
+        what = "unknown option" if first.startswith("-") else "unexpected argument"
+        self.exit(2, f"{self.format_usage()}{self.prog}: error: {what} "
+                     f"{' '.join(extras)}{hint} (see {self.prog} -h)\n")
 
 
 # "-0.5,0.1,2" after an option is a value (a list of numbers), not an option
@@ -50,40 +80,90 @@ def _join_negative_lists(argv: list[str]) -> list[str]:
     return out
 
 
+def _missing_extra(sub, names: tuple[str, ...], extra: str, missing: str) -> None:
+    """Commands whose module needs a third-party package that is not installed: they
+    exist, and say which extra to install."""
+    text = (f"needs the optional '{extra}' extra (the Python package {missing!r} is not "
+            f"installed): pip install 'rollerblader[{extra}]'")
+
+    def run(args):
+        raise RollerbladerError(text)
+
+    for name in names:
+        p = sub.add_parser(name, help=f"(not installed: {text})", description=text,
+                           add_help=True)
+        p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+        p.set_defaults(func=run)
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The ``rollerblader`` argument parser with every command group.
+
+    Raises
+    ------
+    ImportError
+        A module of the package itself fails to import (a bug, never hidden); only a
+        missing third-party package of an optional extra is tolerated, and the commands
+        that need it then say which extra to install.
+    """
+    from .. import __version__
+
     parser = _Parser(
-        prog="rollerblader",
-        description="Model, simulate, drive and track the ROLLERBLADER robot.")
+        prog=PROG,
+        description="Model, simulate, drive and track the ROLLERBLADER robot "
+                    "(Chitta, Heger and Kumar, ICRA 2004).")
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}",
+                        help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMAND_MODULES:
+    for name, (commands, extra) in COMMAND_MODULES.items():
         try:
             module = importlib.import_module(name)
         except ModuleNotFoundError as exc:
-            if exc.name and exc.name.startswith("rollerblader"):
-                continue  # that part of the package is not there (yet)
-            raise
+            if extra is None or not exc.name or exc.name.split(".")[0] == "rollerblader":
+                raise
+            _missing_extra(sub, commands, extra, exc.name)
+            continue
         module.register(sub)
     return parser
 
 
+def _interrupted(command: str) -> int:
+    print(f"{PROG} {command}: interrupted", file=sys.stderr)
+    return 130
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    """Run the ``rollerblader`` command with ``argv`` (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a failure the command reports (e.g. a lost link),
+        2 bad input, 130 interrupted (Ctrl-C).
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
-    args = parser.parse_args(_join_negative_lists(argv))
+    try:
+        parser = build_parser()
+        args = parser.parse_args(_join_negative_lists(argv))
+    except KeyboardInterrupt:
+        return _interrupted(argv[0] if argv else "")
     try:
         return int(args.func(args) or 0)
     except RollerbladerError as exc:
-        print(f"rollerblader {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{PROG} {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"rollerblader {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return _interrupted(args.command)
     except SystemError as exc:  # Ctrl-C while compiled code was loading
         if isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
-            print(f"rollerblader {args.command}: interrupted", file=sys.stderr)
-            return 130
+            return _interrupted(args.command)
         raise
+    except BrokenPipeError:  # the reader of standard output (head, less) has gone
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
