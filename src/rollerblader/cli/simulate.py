@@ -4,68 +4,93 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from .._validation import ParameterError, RollerbladerError
+from .._io import Outputs
+from .._validation import ParameterError, user_names
 
+CSV_EXT = (".csv",)
+JSON_EXT = (".json",)
 PLOT_EXT = (".png", ".svg", ".pdf")
 ANIM_EXT = (".gif", ".mp4")
 
+# The API's names of simulate()'s inputs -> the flags that set them: the API checks the
+# values (one set of limits, in one place) and the CLI only renames its errors.
+SIMULATE_FLAGS = {
+    "cycles": "--cycles",
+    "rate": "--rate",
+    "formulation": "--formulation",
+    "initial_velocity": "--initial-velocity",
+    "initial_velocity.xi_x": "--initial-velocity",
+    "initial_velocity.xi_y": "--initial-velocity",
+    "initial_velocity.xi_theta": "--initial-velocity",
+    "options.rtol": "--rtol",
+}
+
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("simulate", help="simulate a gait and write its trajectory, summary "
-                       "and plots", description="Simulate a built-in gait (see `rollerblader "
-                       "gaits`) or a gait TOML file, from rest unless --initial-velocity.")
+    """Add ``simulate``, ``gaits`` and ``equations`` to the ``rollerblader`` command."""
+    p = sub.add_parser(
+        "simulate", help="simulate a gait and write its trajectory, summary and plots",
+        description="Simulate a built-in gait (see `rollerblader gaits`) or a gait TOML "
+                    "file on the robot, from rest at the origin unless --initial-velocity. "
+                    "Prints a summary; every output file is checked before the run and "
+                    "all of them are written at the end, or none if anything fails. "
+                    "--out - or --json - writes that file to standard output (the summary "
+                    "then goes to standard error).")
     p.add_argument("gait", metavar="GAIT_OR_FILE", help="built-in gait name or .toml file")
     p.add_argument("--cycles", type=float, default=1.0, metavar="N",
-                   help="number of gait cycles (default 1)")
-    p.add_argument("--robot", metavar="FILE", help="robot parameters (TOML); default: the "
-                   "reference robot")
+                   help="number of gait cycles, a number in (0, 100000] (default 1)")
+    p.add_argument("--robot", metavar="FILE", help="robot parameters (TOML; see "
+                   "docs/conventions.md) (default: the reference robot)")
     p.add_argument("--formulation", choices=("reduced", "full"), default="reduced",
                    help="reduced (momenta on S_q, the paper's way) or full "
-                   "(Lagrange-d'Alembert with multipliers)")
+                   "(Lagrange-d'Alembert with multipliers) (default reduced)")
     p.add_argument("--rate", type=float, default=100.0, metavar="HZ",
-                   help="output sampling rate in Hz (default 100)")
+                   help="output sampling rate in Hz, in (0, 100000] (default 100)")
     p.add_argument("--initial-velocity", metavar="XI_X,XI_Y,XI_THETA",
-                   help="initial body velocity at O, body frame [m/s, m/s, rad/s]")
-    p.add_argument("--rtol", type=float, default=None, help="integrator relative tolerance")
-    p.add_argument("--out", metavar="CSV", help="write the samples as CSV")
-    p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
-    p.add_argument("--plot", metavar="PNG|SVG|PDF", help="write the overview figure")
-    p.add_argument("--gait-plot", metavar="PNG|SVG|PDF", help="write the gait's timing diagram "
-                   "and blade paths relative to the body (as the paper's Fig. 5a-b)")
-    p.add_argument("--animate", metavar="GIF|MP4", help="write an animation")
-    p.add_argument("--quiet", action="store_true", help="print no summary")
+                   help="initial body velocity at O, body frame [m/s, m/s, rad/s], three "
+                   "finite numbers (default: from rest)")
+    p.add_argument("--rtol", type=float, default=None, metavar="TOL",
+                   help="integrator relative tolerance, in [1e-14, 1e-2] (default 1e-10)")
+    p.add_argument("--out", metavar="CSV", help="write the samples as CSV (.csv, or - for "
+                   "standard output) (default: none)")
+    p.add_argument("--json", metavar="FILE", help="write the summary as JSON (.json, or - "
+                   "for standard output) (default: none)")
+    p.add_argument("--plot", metavar="PNG|SVG|PDF", help="write the overview figure "
+                   "(default: none)")
+    p.add_argument("--gait-plot", metavar="PNG|SVG|PDF", help="write the gait's timing "
+                   "diagram and blade paths relative to the body, as the paper's Fig. 5a-b "
+                   "(default: none)")
+    p.add_argument("--animate", metavar="GIF|MP4", help="write an animation (default: none)")
+    p.add_argument("--quiet", action="store_true", help="print no summary (default: off)")
     p.set_defaults(func=cmd_simulate)
 
-    g = sub.add_parser("gaits", help="list the built-in gaits, one line each")
+    g = sub.add_parser("gaits", help="list the built-in gaits, one line each",
+                       description="List the built-in gaits: name and one line each. Any "
+                                   "of them can be given to simulate, servo play, ...")
     g.set_defaults(func=cmd_gaits)
 
-    e = sub.add_parser("equations", help="print the reduced equations of a contact mode")
-    e.add_argument("--mode", choices=("both", "left", "right", "none"), default="both")
-    e.add_argument("--format", choices=("text", "latex"), default="text")
+    e = sub.add_parser("equations", help="print the reduced equations of a contact mode",
+                       description="Print the reduced equations of one contact mode, "
+                                   "derived by SymPy from the geometry: Lagrangian, "
+                                   "constraints, basis of S_q, momenta, connection, momentum "
+                                   "equation. The derivation is cached in the user cache "
+                                   "folder, so only the first run for a mode takes long.")
+    e.add_argument("--mode", choices=("both", "left", "right", "none"), default="both",
+                   help="which blades are down (default both)")
+    e.add_argument("--format", choices=("text", "latex"), default="text",
+                   help="plain text or LaTeX (default text)")
     e.set_defaults(func=cmd_equations)
 
 
-def _parse_velocity(text: str):
+def _parse_velocity(text: str) -> tuple[float, float, float]:
     parts = text.split(",")
-    if len(parts) != 3:
-        raise ParameterError("--initial-velocity", text, "three numbers XI_X,XI_Y,XI_THETA")
     try:
-        return tuple(float(v) for v in parts)
+        if len(parts) == 3:
+            return tuple(float(v) for v in parts)  # type: ignore[return-value]
     except ValueError:
-        raise ParameterError("--initial-velocity", text,
-                             "three numbers XI_X,XI_Y,XI_THETA") from None
-
-
-def _check_output(flag: str, path: str | None, extensions=None) -> None:
-    if path is None:
-        return
-    p = Path(path)
-    if extensions and p.suffix.lower() not in extensions:
-        raise ParameterError(flag, path, f"a file ending in {' or '.join(extensions)}")
-    if not p.parent.exists() and str(p.parent) not in ("", "."):
-        raise ParameterError(flag, path, "a path in an existing folder")
+        pass
+    raise ParameterError("--initial-velocity", text, "three numbers XI_X,XI_Y,XI_THETA")
 
 
 def cmd_simulate(args) -> int:
@@ -73,44 +98,53 @@ def cmd_simulate(args) -> int:
     from ..model.robot import Robot
     from ..simulation import simulate
 
-    # Everything is checked before anything runs or is written.
-    _check_output("--out", args.out)
-    _check_output("--json", args.json)
-    _check_output("--plot", args.plot, PLOT_EXT)
-    _check_output("--gait-plot", args.gait_plot, PLOT_EXT)
-    _check_output("--animate", args.animate, ANIM_EXT)
-    robot = Robot.from_toml(args.robot) if args.robot else Robot()
-    gait = load_gait(args.gait)
-    xi0 = _parse_velocity(args.initial_velocity) if args.initial_velocity else None
-    from .._validation import finite
+    # Every output is checked (and its temporary file reserved) before anything runs;
+    # all are renamed into place when the block ends, none are left if it raises.
+    # A streamed CSV is one more member: write it to outs.path("--out") as it is made.
+    with Outputs() as outs:
+        inputs = [args.robot, args.gait]
+        out = outs.add("--out", args.out, CSV_EXT, stdout=True, inputs=inputs)
+        jsn = outs.add("--json", args.json, JSON_EXT, stdout=True, inputs=inputs)
+        plot = outs.add("--plot", args.plot, PLOT_EXT, inputs=inputs)
+        gait_plot = outs.add("--gait-plot", args.gait_plot, PLOT_EXT, inputs=inputs)
+        anim = outs.add("--animate", args.animate, ANIM_EXT, inputs=inputs)
+        robot = Robot.from_toml(args.robot) if args.robot else Robot()
+        gait = load_gait(args.gait)
+        xi0 = _parse_velocity(args.initial_velocity) if args.initial_velocity else None
+        tol = {} if args.rtol is None else {"rtol": args.rtol}
+        with user_names(SIMULATE_FLAGS):
+            res = simulate(robot, gait, cycles=args.cycles, formulation=args.formulation,
+                           rate=args.rate, initial_velocity=xi0,
+                           progress=sys.stderr.isatty(), **tol)
+        if out:
+            _method(res, "to_csv", "save_csv")(out)
+        if jsn:
+            _method(res, "to_json", "save_json")(jsn)
+        if plot:
+            res.plot(plot)
+        if gait_plot:
+            from ..analysis.plots import plot_gait_diagram
 
-    finite("--cycles", args.cycles, low=0.0, low_open=True, high=1e5)
-    finite("--rate", args.rate, low=0.0, low_open=True, high=1e5)
-    tol = {}
-    if args.rtol is not None:
-        tol["rtol"] = finite("--rtol", args.rtol, low=1e-14, high=1e-2)
-    res = simulate(robot, gait, cycles=args.cycles, formulation=args.formulation,
-                   rate=args.rate, initial_velocity=xi0,
-                   progress=sys.stderr.isatty(), **tol)
-    if args.out:
-        res.save_csv(args.out)
-    if args.json:
-        res.save_json(args.json)
-    if args.plot:
-        res.plot(args.plot)
-    if args.gait_plot:
-        from ..analysis.plots import plot_gait_diagram
-
-        plot_gait_diagram(res, args.gait_plot)
-    if args.animate:
-        res.animate(args.animate)
+            plot_gait_diagram(res, gait_plot)
+        if anim:
+            res.animate(anim)
     if not args.quiet:
-        print(res.text_summary())
-        for flag, path in (("csv", args.out), ("json", args.json), ("plot", args.plot),
-                           ("gait plot", args.gait_plot), ("animation", args.animate)):
-            if path:
-                print(f"wrote {flag:<9} {path}")
+        # standard output carries a file: the summary goes to standard error
+        text = _method(res, "report", "text_summary")()
+        report = outs.report({"--out": "csv", "--json": "json", "--plot": "plot",
+                              "--gait-plot": "gait plot", "--animate": "animation"})
+        print(text + ("\n" + report if report else ""),
+              file=sys.stderr if outs.uses_stdout else sys.stdout)
     return 0
+
+
+def _method(obj, *names):
+    """The first of ``names`` that ``obj`` has (the result's writers are being renamed
+    to to_csv/to_json/report; either spelling works meanwhile)."""
+    for name in names:
+        if hasattr(obj, name):
+            return getattr(obj, name)
+    raise AttributeError(names[0])
 
 
 def cmd_gaits(args) -> int:
@@ -124,12 +158,10 @@ def cmd_gaits(args) -> int:
 
 
 def cmd_equations(args) -> int:
-    from ..model.equations import render
+    from ..model.equations import is_cached, render
 
-    if sys.stderr.isatty():
-        print("deriving the equations (SymPy, up to half a minute)...", file=sys.stderr)
-    try:
-        print(render(args.mode, args.format))
-    except ValueError as exc:
-        raise RollerbladerError(str(exc)) from None
+    if not is_cached(args.mode, args.format):
+        print("deriving the equations (SymPy, up to half a minute; cached after that)...",
+              file=sys.stderr, flush=True)
+    print(render(args.mode, args.format))
     return 0

@@ -5,16 +5,27 @@ Every formula is computed here from :mod:`rollerblader.model.symbolic`; nothing 
 The connection is printed as the linear system that defines it (with its determinant,
 which vanishes exactly at the singular configurations) rather than as the expanded
 inverse, whose entries run to pages.
+
+Deriving a mode takes SymPy up to half a minute, so :func:`render`'s text is cached on
+disk, in the user cache folder (``$ROLLERBLADER_CACHE_DIR``, else
+``$XDG_CACHE_HOME/rollerblader``, else ``~/.cache/rollerblader``), under a key that hashes
+the deriving sources and SymPy's version: any edit to them derives afresh.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 from dataclasses import dataclass
 from functools import cache
+from pathlib import Path
 
 import sympy as sp
 
 from . import symbolic as S
+
+# The modules whose text determines the equations (the cache key hashes them).
+DERIVING_SOURCES = (Path(S.__file__), Path(__file__))
 
 
 @dataclass(frozen=True)
@@ -71,10 +82,86 @@ def mode_equations(mode: str) -> ModeEquations:
     return ModeEquations(mode, lag, cons, Z, p, Smat, R, det, mu, sp.Matrix(rates))
 
 
-def render(mode: str, fmt: str = "text") -> str:
-    """All equations of ``mode`` as one document, ``fmt`` = "text" or "latex"."""
+def cache_dir() -> Path:
+    """The folder of the on-disk derivation cache (see the module's docstring)."""
+    env = os.environ.get("ROLLERBLADER_CACHE_DIR")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "rollerblader"
+
+
+def derivation_key(sources: tuple[Path, ...] = DERIVING_SOURCES) -> str:
+    """A hash of the deriving ``sources`` and SymPy's version (16 hex digits)."""
+    h = hashlib.sha256(sp.__version__.encode())
+    for src in sources:
+        h.update(src.name.encode())
+        h.update(src.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _check(mode: str, fmt: str) -> None:
+    from .._validation import ParameterError
+
+    if mode not in S.MODES:
+        raise ParameterError("mode", mode, f"one of {', '.join(S.MODES)}")
     if fmt not in ("text", "latex"):
-        raise ValueError(f"format: got {fmt!r}, expected 'text' or 'latex'")
+        raise ParameterError("format", fmt, "'text' or 'latex'")
+
+
+def _cache_file(mode: str, fmt: str) -> Path:
+    return cache_dir() / f"equations-{derivation_key()}-{mode}.{'tex' if fmt == 'latex' else 'txt'}"
+
+
+def is_cached(mode: str, fmt: str = "text") -> bool:
+    """Whether :func:`render` ``(mode, fmt)`` will come from the on-disk cache."""
+    _check(mode, fmt)
+    try:
+        return _cache_file(mode, fmt).is_file()
+    except OSError:
+        return False
+
+
+def render(mode: str, fmt: str = "text") -> str:
+    """All equations of ``mode`` as one document.
+
+    Parameters
+    ----------
+    mode : str
+        The contact mode: "both", "left", "right" or "none" (the blades down).
+    fmt : str
+        "text" or "latex".
+
+    Returns
+    -------
+    str
+        The document (from the on-disk cache when the deriving sources are unchanged).
+
+    Raises
+    ------
+    ParameterError
+        An unknown mode or format.
+    """
+    _check(mode, fmt)
+    try:
+        cached = _cache_file(mode, fmt)
+        if cached.is_file():
+            return cached.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        cached = None
+    text = _render(mode, fmt)
+    if cached is not None:
+        try:
+            from .._io import write_text_atomic
+
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            write_text_atomic(cached, text, "equations cache")
+        except (OSError, ValueError):  # a read-only home: no cache, no harm
+            pass
+    return text
+
+
+def _render(mode: str, fmt: str) -> str:
     eq = mode_equations(mode)
     s = S.symbols()
     if fmt == "latex":
