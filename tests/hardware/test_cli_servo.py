@@ -100,15 +100,13 @@ def test_dry_run_prints_every_frame_and_opens_no_port(capsys, rig):
     assert "nothing is sent" in out and "would go to socket://127.0.0.1:1" in out
 
 
-def test_play_streams_to_the_emulator_and_records_the_commanded_frames(capsys, emulator,
-                                                                      tmp_path):
-    rec = tmp_path / "cmd.csv"
-    code, out, err = run(["servo", "play", "asymmetric", "--port", port(emulator),
-                          "--record", str(rec)] + QUICK, capsys)
+def test_play_streams_the_planned_frames_to_the_emulator(capsys, emulator, rig):
+    code, out, err = run(["servo", "play", "asymmetric", "--port", port(emulator)] + QUICK,
+                         capsys)
     assert code == 0, err
     assert "done:" in out
-    rows = rec.read_text().splitlines()[1:]
-    planned = np.array([[int(v) for v in r.split(",")[3:9]] for r in rows])
+    planned = plan_playback(get_gait("asymmetric"), rig,
+                            PlaybackOptions(settle=0.1, safe_speed=np.radians(200.0))).counts
     # on a loaded machine the streamer skips frames whose deadline has passed (never the
     # last); every frame that arrives is the planned one, in order
     emulator.wait_for(6 * len(planned), 5.0)

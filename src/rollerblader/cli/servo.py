@@ -9,12 +9,14 @@ the servos (``check``); 2 bad input or a refusal (reach, limits, speed, link cap
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 import time
 
 import numpy as np
 
+from .._io import Outputs
 from .._validation import ParameterError, RollerbladerError, finite
 
 HELP_PLAY = """Play a gait on the robot: hold the safe pose, ramp to the gait's start at the
@@ -76,7 +78,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="fastest servo speed during ramps [deg/s] (default 60)")
     p.add_argument("--settle", type=float, default=1.0, metavar="S",
                    help="time the safe pose is held before ramping in [s] (default 1)")
-    p.add_argument("--record", metavar="CSV", help="write the commanded frames as CSV")
+    p.add_argument("--record", metavar="CSV",
+                   help="write the frames actually sent, as they are sent, with their send "
+                        "times (the abort ramp after Ctrl-C included; no file if nothing "
+                        "was sent)")
     p.set_defaults(func=cmd_play)
 
     p = sub.add_parser("pose", help="show a named pose, or move the robot to it",
@@ -170,14 +175,31 @@ def _err(msg: str) -> None:
 
 # -- play -----------------------------------------------------------------------------------
 def cmd_play(args: argparse.Namespace) -> int:
+    if not args.dry_run and not args.port:
+        raise RollerbladerError("servo play needs --port URL (or --dry-run)")
+    if args.record and args.dry_run:
+        raise ParameterError("--record", args.record, "no --dry-run with it: a dry run sends "
+                             "nothing, so there is nothing to record (it prints every frame)")
+    _positive_int("--cycles", args.cycles, 100_000)
+    outs = Outputs()
+    record = outs.add("--record", args.record, (".csv",))  # checked before any work
+    try:
+        return _play(args, record)
+    finally:
+        if record is not None and record.stat().st_size > 0:
+            outs.commit()
+            print(f"wrote {args.record} (the frames as sent)", flush=True)
+        else:
+            outs.discard()
+
+
+def _play(args: argparse.Namespace, record) -> int:
     from ..gaits import load_gait
     from ..hardware.minissc import DryRunLink, SerialLink, describe_link
     from ..hardware.playback import PlaybackOptions, plan_playback, stream_plan
+    from ..hardware.record import SentLog
     from ..hardware.streamer import Stop, VirtualClock, stop_on_signals
 
-    if not args.dry_run and not args.port:
-        raise RollerbladerError("servo play needs --port URL (or --dry-run)")
-    _positive_int("--cycles", args.cycles, 100_000)
     baud, rate, _ = _rate(args)
     rig = _rig(args)
     gait = load_gait(args.gait)
@@ -193,8 +215,6 @@ def cmd_play(args: argparse.Namespace) -> int:
           f"{math.degrees(w.speed):.0f} deg/s = {100 * w.ratio:.0f}% of the "
           f"{plan.check.speeds.model.name}'s {math.degrees(w.allowed):.0f} deg/s at "
           f"{args.voltage:g} V")
-    if args.record:
-        plan.write_csv(args.record)
     if args.dry_run:
         try:
             print(f"dry run: nothing is sent; these {len(plan)} frames "
@@ -209,11 +229,11 @@ def cmd_play(args: argparse.Namespace) -> int:
             _quiet_stdout()
         return 0
     stop = Stop()
-    with stop_on_signals(stop):
+    with stop_on_signals(stop), SentLog(record, plan) if record else _no_log() as log:
         link = SerialLink(args.port, baud)
         print(f"streaming to {args.port}; Ctrl-C ramps to pose {args.safe_pose!r} and "
               f"stops", flush=True)
-        res = stream_plan(plan, link, stop)
+        res = stream_plan(plan, link, stop, record=log)
     if res.error is not None:
         k = int(res.sources[res.sources >= 0][-1]) if (res.sources >= 0).any() else 0
         _err(f"rollerblader servo play: connection lost after {res.sent} frames, at "
@@ -230,6 +250,11 @@ def cmd_play(args: argparse.Namespace) -> int:
         return 130
     print(f"done: {res.summary()}")
     return 0
+
+
+@contextlib.contextmanager
+def _no_log():
+    yield None
 
 
 # -- pose -----------------------------------------------------------------------------------

@@ -10,6 +10,7 @@ Modules, one job each:
 * :mod:`.playback` -- gait -> servo series, safe ramps, the checked frame plan;
 * :mod:`.minissc` -- protocol bytes, link capacity, the pyserial link, dry runs;
 * :mod:`.streamer` -- fixed-rate absolute-deadline streaming, stop and abort;
+* :mod:`.record` -- the CSV of the frames actually sent, written as they are sent;
 * :mod:`.emulator` -- a MiniSSC II emulator on TCP or a pseudo-terminal;
 * :mod:`.plots` -- 3D blade paths, servo angles and speeds (matplotlib).
 
@@ -33,13 +34,14 @@ from .playback import (
     stream_plan,
 )
 from .poses import Pose
+from .record import SentLog
 from .servos import HS805BB, ServoModel, SpeedError, SpeedReport
 from .streamer import Stop, Streamer, StreamResult, VirtualClock, stop_on_signals
 
 __all__ = [
     "GEAR", "HS805BB", "LEGS", "SERVO_NAMES", "Calibration", "GaitCheck", "LegGeometry",
     "LiftProfile", "LimitError", "LinkError", "Plan", "PlaybackOptions", "Pose",
-    "ReachError", "Rig", "SerialLink", "ServoCalibration", "ServoModel", "ServoSeries",
+    "ReachError", "Rig", "SentLog", "SerialLink", "ServoCalibration", "ServoModel", "ServoSeries",
     "SpeedError", "SpeedReport", "Stop", "StreamResult", "Streamer", "VirtualClock",
     "blade_heights", "check_gait", "check_link", "frame", "gait_series", "packet",
     "plan_playback", "ramp", "stop_on_signals", "stream_plan",

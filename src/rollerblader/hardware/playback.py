@@ -639,7 +639,9 @@ def pose_servo(rig: Rig, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray
 def stream_plan(plan: Plan, link: Link, stop: Stop | None = None,
                 clock: Callable[[], float] | None = None,
                 sleep: Callable[[float], object] | None = None,
-                on_frame: Callable[[int, int], None] | None = None) -> StreamResult:
+                on_frame: Callable[[int, int], None] | None = None,
+                record: Callable[[float, float, int, np.ndarray], None] | None = None
+                ) -> StreamResult:
     """Stream a plan's frames on ``link`` at its rate; on a stop request, ramp from the
     last pose sent to the safe pose (:meth:`Plan.ramp_to_safe`). The link is closed at
     the end in every case; a dropped link is in :attr:`StreamResult.error`.
@@ -656,6 +658,9 @@ def stream_plan(plan: Plan, link: Link, stop: Stop | None = None,
         Time source [s] and sleep function (injectable for tests; default: monotonic).
     on_frame : callable, optional
         Called as ``on_frame(i, n)`` after each frame.
+    record : callable, optional
+        Called as each frame is sent (send time, deadline, plan index or -1, counts); a
+        :class:`~rollerblader.hardware.record.SentLog` writes them to a CSV as they go.
 
     Raises
     ------
@@ -670,5 +675,5 @@ def stream_plan(plan: Plan, link: Link, stop: Stop | None = None,
         except ParameterError:
             link.close(flush=False)
             raise
-    streamer = Streamer(link, plan.channels, plan.rate, stop, clock, sleep, on_frame)
+    streamer = Streamer(link, plan.channels, plan.rate, stop, clock, sleep, on_frame, record)
     return streamer.run(plan.counts, plan.ramp_to_safe)

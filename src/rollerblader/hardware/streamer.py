@@ -174,12 +174,17 @@ class Streamer:
         it at once.
     on_frame : callable, optional
         Called after each frame is sent with (number of frames sent, plan index or -1).
+    record : callable, optional
+        Called after each frame is written, before the next one, as ``record(send_time,
+        deadline, source, counts)``: clock times [s], plan index or -1 for an abort-ramp
+        frame, and the counts sent (see :class:`~rollerblader.hardware.record.SentLog`).
     """
 
     def __init__(self, link: Link, channels: Sequence[int], rate: float,
                  stop: Stop | None = None, clock: Callable[[], float] | None = None,
                  sleep: Callable[[float], object] | None = None,
-                 on_frame: Callable[[int, int], None] | None = None):
+                 on_frame: Callable[[int, int], None] | None = None,
+                 record: Callable[[float, float, int, np.ndarray], None] | None = None):
         self.link = link
         self.channels = tuple(int(c) for c in channels)
         self.rate = finite("rate", rate, low=0.0, low_open=True)
@@ -187,6 +192,7 @@ class Streamer:
         self.clock = clock or time.monotonic
         self.sleep = sleep or self.stop.event.wait
         self.on_frame = on_frame
+        self.record = record
 
     def run(self, counts: np.ndarray,
             abort: Callable[[int], np.ndarray] | None = None) -> StreamResult:
@@ -249,6 +255,8 @@ class Streamer:
                 self.link.write(frames_bytes[qi])
                 src = -1 if aborting else qi
                 sources.append(src)
+                if self.record is not None:
+                    self.record(now, deadline, src, queue[qi])
                 res.sent += 1
                 if aborting:
                     res.abort_frames += 1
