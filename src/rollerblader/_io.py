@@ -164,11 +164,18 @@ class Outputs:
 
     def __init__(self) -> None:
         self._items: list[_Output] = []
+        self._later: list[str] = []
         self.written: list[tuple[str, str]] = []
+
+    def later(self, message: str) -> None:
+        """Print ``message`` (e.g. "wrote x.csv (...)") once the outputs are in place, on
+        standard output, or on standard error when an output goes to standard output."""
+        self._later.append(message)
 
     # -- building the set -------------------------------------------------------------
     def add(self, flag: str, path: str | Path | None, extensions: Sequence[str] = (), *,
-            stdout: bool = False, inputs: Sequence[str | Path] = ()) -> Path | None:
+            stdout: bool = False, inputs: Sequence[str | Path] = (),
+            kind: str = "file") -> Path | None:
         """Check one output and reserve its temporary file.
 
         Parameters
@@ -183,6 +190,9 @@ class Outputs:
             Whether ``-`` (standard output) is allowed for this output.
         inputs : sequence of str or Path
             Files the command reads, which an output must not overwrite.
+        kind : str
+            What the output is, for messages ("video file": "a video file name ending
+            in .mp4 or ...").
 
         Returns
         -------
@@ -214,7 +224,7 @@ class Outputs:
             raise ParameterError(flag, text, "a file name")
         p = Path(text).expanduser()
         if exts and p.suffix.lower() not in exts:
-            raise ParameterError(flag, text, f"a file name ending in {' or '.join(exts)}"
+            raise ParameterError(flag, text, f"a {kind} name ending in {', '.join(exts)}"
                                  + (" (or - for standard output)" if stdout else ""))
         resolved = p.resolve()
         for tree in _SYSTEM_TREES:
@@ -302,9 +312,13 @@ class Outputs:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is None:
+            stream = sys.stderr if self.uses_stdout else sys.stdout
             self.commit()
+            for message in self._later:
+                print(message, file=stream)
         else:
             self.discard()
+        self._later = []
 
     def report(self, labels: dict[str, str] | None = None) -> str:
         """``wrote <label> <path>`` lines of what was written (labels by flag)."""

@@ -14,8 +14,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .._io import atomic_output
+from .._io import Outputs, atomic_output
 from .._validation import ParameterError, RollerbladerError
+
+FIGURE_EXT = (".png", ".pdf", ".svg")
+CALIBRATION_EXT = (".json", ".toml")
 
 # -- argument parsing helpers ------------------------------------------------------------
 
@@ -42,14 +45,6 @@ def _size(text: str) -> tuple[int, int]:
     if w < 8 or h < 8:
         raise ParameterError("--size", text, "at least 8x8 pixels")
     return w, h
-
-
-def _out_path(path: str, what: str) -> Path:
-    p = Path(path)
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise RollerbladerError(f"{what} {path!r}: no directory {str(parent)!r}")
-    return p
 
 
 def _say(text: str) -> None:
@@ -110,18 +105,21 @@ def _first_frame(path: str) -> Any:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
+    with Outputs() as outs:  # every output checked first; all written, or none
+        return _calibrate(args, outs)
+
+
+def _calibrate(args: argparse.Namespace, outs: Outputs) -> int:
     import numpy as np
 
     from ..tracking.calibration import Calibration, draw_calibration, leave_one_out
-    out = _out_path(args.out, "calibration file")
+    out = outs.add("--out", args.out, CALIBRATION_EXT, inputs=[args.points])
     size = _size(args.image_size) if args.image_size else None
     if bool(args.check_image) != bool(args.overlay):
         raise RollerbladerError("calibrate: --check-image IMAGE and --overlay OUT.png go "
                                 "together")
-    if args.overlay:
-        ov = _out_path(args.overlay, "overlay image")
-        if ov.suffix.lower() not in (".png", ".jpg", ".jpeg"):
-            raise ParameterError("--overlay", args.overlay, "a .png or .jpg file name")
+    ov = outs.add("--overlay", args.overlay, (".png", ".jpg", ".jpeg"),
+                  inputs=[args.check_image, args.points])
     modes = sum(bool(v) for v in (args.points, args.point, args.scale is not None))
     if modes != 1:
         raise RollerbladerError("calibrate: give exactly one of --points FILE, --point "
@@ -182,7 +180,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
                 "check them (with more points, spread out, the wrong one can be named)")
     cal.save(out)
     _say(f"calibration: {cal.describe()}")
-    _say(f"wrote {out}")
+    outs.later(f"wrote {args.out}")
     if args.check_image:
         from ..tracking._optional import cv2 as _cv2
         img = _first_frame(args.check_image)
@@ -193,7 +191,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         with atomic_output(ov, "overlay image") as tmp:
             if not _cv2().imwrite(str(tmp), drawn):
                 raise RollerbladerError(f"cannot write {args.overlay!r}")
-        _say(f"wrote {ov} (floor grid every {args.grid:g} m drawn on the image)")
+        outs.later(f"wrote {args.overlay} (floor grid every {args.grid:g} m drawn on the "
+                   "image)")
     return 0
 
 
@@ -223,13 +222,21 @@ def _marker_from_args(args: argparse.Namespace) -> Any:
 
 
 def cmd_track(args: argparse.Namespace) -> int:
+    with Outputs() as outs:  # every output checked first; all written, or none
+        return _track(args, outs)
+
+
+def _track(args: argparse.Namespace, outs: Outputs) -> int:
     from ..tracking.marker import DetectorOptions
     from ..tracking.plots import save_figure, track_figure
     from ..tracking.tracker import TrackerOptions, track_video
-    out = _out_path(args.out, "output")
-    for opt in ("preview", "plot", "lost"):
-        if getattr(args, opt):
-            _out_path(getattr(args, opt), f"--{opt}")
+    from ..tracking.video import WRITE_FORMATS
+    inputs = [args.video, args.calibration]
+    out = outs.add("--out", args.out, (".csv",), inputs=inputs)
+    preview = outs.add("--preview", args.preview, WRITE_FORMATS, inputs=inputs,
+                       kind="video file")
+    plot = outs.add("--plot", args.plot, FIGURE_EXT, inputs=inputs)
+    lost_csv = outs.add("--lost", args.lost, (".csv",), inputs=inputs)
     cal, cal_label = _calibration_from_args(args)
     detector = DetectorOptions(min_visible=args.min_visible, max_residual=args.max_residual)
     options = TrackerOptions(marker=_marker_from_args(args), detector=detector,
@@ -237,12 +244,12 @@ def cmd_track(args: argparse.Namespace) -> int:
                              max_speed=args.max_speed, heading_gaps=args.heading_gaps)
     res = track_video(args.video, cal, options, fps=args.fps, timestamps=args.timestamps,
                       max_frames=args.max_frames, duration=args.duration,
-                      progress=not args.no_progress, preview=args.preview,
+                      progress=not args.no_progress, preview=preview,
                       meta={"calibration_file": cal_label})
     exp = res.to_experiment()
     exp.to_csv(out)
     _say(res.summary())
-    _say(f"wrote {out} ({len(exp)} samples, {exp.duration:.2f} s)")
+    outs.later(f"wrote {args.out} ({len(exp)} samples, {exp.duration:.2f} s)")
     lost = res.lost
     if lost:
         shown = ", ".join(f"{r.frame} ({r.status})" for r in lost[:8])
@@ -253,16 +260,16 @@ def cmd_track(args: argparse.Namespace) -> int:
             _note(f"warning: {100 * len(lost) / len(res.records):.0f}% of the frames were "
                   "left out")
     if args.lost:
-        res.write_lost(args.lost)
-        _say(f"wrote {args.lost} ({len(lost)} frames left out, with reasons)")
+        res.write_lost(lost_csv)
+        outs.later(f"wrote {args.lost} ({len(lost)} frames left out, with reasons)")
     if args.preview:
-        _say(f"wrote {args.preview}")
+        outs.later(f"wrote {args.preview}")
     if args.plot:
         import numpy as np
         fig = track_figure(exp, title=f"tracked: {Path(str(args.video)).name}",
                            lost_times=np.array([r.t for r in lost]))
-        save_figure(fig, args.plot)
-        _say(f"wrote {args.plot}")
+        save_figure(fig, plot)
+        outs.later(f"wrote {args.plot}")
     return 0
 
 
@@ -270,16 +277,23 @@ def cmd_track(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from ..tracking.video import WRITE_FORMATS
+    with Outputs() as outs:  # every output checked first; all written, or none
+        return _render(args, outs, WRITE_FORMATS)
+
+
+def _render(args: argparse.Namespace, outs: Outputs, video_ext: tuple[str, ...]) -> int:
     from ..tracking.calibration import Calibration
     from ..tracking.marker import MarkerSpec
     from ..tracking.render import CameraEffects, RenderOptions, auto_camera, render_video
     from ..tracking.synthetic import KINDS, demo_trajectory
     from ..trajectory import Trajectory
-    out = _out_path(args.out, "output video")
-    cal_out = _out_path(args.calibration_out, "--calibration-out") if args.calibration_out \
-        else out.with_name(out.stem + ".calibration.json")
-    if args.truth:
-        _out_path(args.truth, "--truth")
+    inputs = [args.sim, args.calibration]
+    out = outs.add("--out", args.out, video_ext, inputs=inputs, kind="video file")
+    cal_name = args.calibration_out or str(Path(args.out).with_name(
+        Path(args.out).stem + ".calibration.json"))
+    cal_out = outs.add("--calibration-out", cal_name, CALIBRATION_EXT, inputs=inputs)
+    truth = outs.add("--truth", args.truth, (".csv",), inputs=inputs)
     if args.sim.startswith("demo:"):
         kind = args.sim[5:]
         if kind not in KINDS:
@@ -321,15 +335,16 @@ def cmd_render(args: argparse.Namespace) -> int:
     res = render_video(traj, out, cal, options, progress=not args.no_progress,
                        quality=args.quality)
     cal.save(cal_out)
-    _say(f"wrote {out} ({len(res.truth.t)} frames at {args.fps:g} fps, {res.codec}; camera: "
-         f"{cal.describe()})")
-    _say(f"wrote {cal_out} (the camera's calibration: use it with 'rollerblader track "
-         f"--calibration')")
+    outs.later(f"wrote {args.out} ({len(res.truth.t)} frames at {args.fps:g} fps, "
+               f"{res.codec}; camera: {cal.describe()})")
+    outs.later(f"wrote {cal_name} (the camera's calibration: use it with 'rollerblader "
+               "track --calibration')")
     if args.truth:
-        res.truth.to_experiment({"source": str(out), "what": "ground truth of the rendered "
-                                 "video (t is video time, t_source the trajectory's)",
-                                 "frame_rate": f"{args.fps:g}"}).to_csv(args.truth)
-        _say(f"wrote {args.truth} (ground truth per frame)")
+        res.truth.to_experiment({"source": str(args.out), "what": "ground truth of the "
+                                 "rendered video (t is video time, t_source the "
+                                 "trajectory's)",
+                                 "frame_rate": f"{args.fps:g}"}).to_csv(truth)
+        outs.later(f"wrote {args.truth} (ground truth per frame)")
     return 0
 
 
@@ -341,9 +356,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from ..tracking.compare import CompareOptions, compare
     from ..tracking.experiment import read_experiment
     from ..tracking.plots import comparison_figure, save_figure
-    for opt in ("plot", "json", "aligned"):
-        if getattr(args, opt):
-            _out_path(getattr(args, opt), f"--{opt}")
+    with Outputs() as outs:  # every output checked first; all written, or none
+        return _compare(args, outs, compare, CompareOptions, read_experiment,
+                        comparison_figure, save_figure, write_text_atomic)
+
+
+def _compare(args, outs, compare, CompareOptions, read_experiment, comparison_figure,
+             save_figure, write_text_atomic) -> int:
+    inputs = [args.sim, args.exp]
+    plot = outs.add("--plot", args.plot, FIGURE_EXT, inputs=inputs)
+    jsn = outs.add("--json", args.json, (".json",), inputs=inputs)
+    aligned = outs.add("--aligned", args.aligned, (".csv",), inputs=inputs)
     sim = read_experiment(args.sim)
     exp = read_experiment(args.exp, angle_unit=args.angle_unit, length_unit=args.length_unit)
     options = CompareOptions(time_offset=args.time_offset, max_offset=args.max_offset,
@@ -354,22 +377,23 @@ def cmd_compare(args: argparse.Namespace) -> int:
     _say(f"experiment  {args.exp}  ({len(exp)} samples, {exp.duration:.2f} s)")
     _say(cmp.summary())
     if args.json:
-        write_text_atomic(args.json, json.dumps(cmp.to_dict(), indent=2) + "\n")
-        _say(f"wrote {args.json}")
+        write_text_atomic(jsn, json.dumps(cmp.to_dict(), indent=2) + "\n")
+        outs.later(f"wrote {args.json}")
     if args.aligned:
         a = cmp.aligned
         meta = dict(a.meta, aligned_to=str(args.sim),
                     time_offset=f"{cmp.time_offset:.6f}",
                     transform=f"x0={cmp.transform[0]:.6f} y0={cmp.transform[1]:.6f} "
                               f"phi={cmp.transform[2]:.6f}")
-        type(a)(a.t, a.x, a.y, a.theta, meta, dict(a.extra)).to_csv(args.aligned)
-        _say(f"wrote {args.aligned} (the experiment in the simulation's time and frame)")
+        type(a)(a.t, a.x, a.y, a.theta, meta, dict(a.extra)).to_csv(aligned)
+        outs.later(f"wrote {args.aligned} (the experiment in the simulation's time and "
+                   "frame)")
     if args.plot:
         fig = comparison_figure(cmp, title=args.title or
                                 f"{Path(args.sim).name} vs {Path(args.exp).name}",
                                 layout=args.layout)
-        save_figure(fig, args.plot)
-        _say(f"wrote {args.plot}")
+        save_figure(fig, plot)
+        outs.later(f"wrote {args.plot}")
     return 0
 
 
@@ -498,8 +522,8 @@ def register(subparsers: Any) -> None:
         formatter_class=fmt)
     p.add_argument("sim", metavar="SIM.csv", help="trajectory CSV (t,x,y,theta[,gamma1,"
                    "d1,gamma2,d2,...]) or demo:undulate|circle|spin|wander")
-    p.add_argument("--out", required=True, metavar="MP4", help="video to write (.mp4 "
-                   "H.264, .avi Motion-JPEG)")
+    p.add_argument("--out", required=True, metavar="MP4", help="video to write (.mp4, "
+                   ".mov or .mkv: H.264 in that container; .avi: Motion-JPEG)")
     p.add_argument("--fps", type=float, default=10.0, help="frame rate [1/s]")
     p.add_argument("--size", default="640x480", metavar="WxH", help="image size [px]")
     g = p.add_argument_group("camera")
