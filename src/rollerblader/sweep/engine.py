@@ -26,6 +26,7 @@ from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from typing import Any
 
+from .._progress import progress_bar
 from .._validation import ParameterError, RollerbladerError
 
 # chunks per worker the default chunk size aims at (load balance at the end of a sweep)
@@ -53,7 +54,8 @@ class EngineOptions:
         Items per task (>= 1); default: enough chunks for about 16 per worker, at most
         64 items each.
     progress : bool
-        Show a progress bar on stderr (runs done, failed, time left).
+        Show a progress bar on stderr (runs done, failed, time left) once the work has
+        taken half a second.
     client : distributed.Client, optional
         An existing client to reuse (benchmarks, notebooks); it is left open.
     """
@@ -258,11 +260,7 @@ def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
             for idx in chunks:
                 fut = client.submit(_run_chunk, fn, [items[i] for i in idx], pure=False)
                 pending[fut.key] = (fut, idx)
-            if options.progress:
-                from tqdm import tqdm
-
-                bar = tqdm(total=n, unit="run", desc=desc, file=sys.stderr,
-                           dynamic_ncols=True, smoothing=0.1)
+            bar = progress_bar(n, desc, "run", show=options.progress)
             n_failed = 0
             for fut in as_completed([f for f, _ in pending.values()], loop=client.loop):
                 idx = pending[fut.key][1]
@@ -273,11 +271,10 @@ def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
                     results[i] = r
                 if on_chunk is not None:
                     on_chunk(idx, chunk_results)
-                if bar is not None:
-                    if failed is not None:
-                        n_failed += sum(1 for r in chunk_results if failed(r))
-                        bar.set_postfix(failed=n_failed, refresh=False)
-                    bar.update(len(idx))
+                if failed is not None:
+                    n_failed += sum(1 for r in chunk_results if failed(r))
+                    bar.set_postfix_str(f"failed {n_failed}")
+                bar.update(len(idx))
         except BaseException:
             with suppress(Exception):
                 client.cancel([f for f, _ in pending.values()], force=True)

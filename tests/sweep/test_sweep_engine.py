@@ -1,0 +1,81 @@
+"""The Dask engine: results in order, chunks delivered once each, options checked, and a
+worker killed by a signal mid-map costing only a recomputation."""
+
+import os
+
+import pytest
+from sweep_helpers import slow_square, square, square_or_die
+
+from rollerblader import ParameterError
+from rollerblader.sweep.engine import EngineOptions, default_chunk_size, map_chunks
+
+
+def test_results_come_back_in_item_order_and_each_chunk_once(client):
+    seen = []
+    out = map_chunks(square, range(101), options=EngineOptions(client=client, chunk_size=7),
+                     on_chunk=lambda idx, res: seen.append((list(idx), [r[0] for r in res])))
+    assert [r[0] for r in out] == [x * x for x in range(101)]
+    indices = sorted(i for idx, _ in seen for i in idx)
+    assert indices == list(range(101))                      # every item once
+    assert all(len(idx) <= 7 for idx, _ in seen)
+    assert len(seen) == 15                                  # ceil(101 / 7) chunks
+    for idx, res in seen:                                   # results match their indices
+        assert res == [i * i for i in idx]
+
+
+def test_work_is_spread_over_both_worker_processes(client):
+    out = map_chunks(slow_square, range(40), options=EngineOptions(client=client,
+                                                                   chunk_size=2))
+    pids = {pid for _, pid in out}
+    assert len(pids) == 2 and os.getpid() not in pids
+
+
+def test_empty_input_needs_no_cluster():
+    assert map_chunks(square, [], options=EngineOptions(scheduler="tcp://127.0.0.1:1")) == []
+
+
+def test_a_worker_killed_mid_map_costs_only_a_recomputation(client, tmp_path):
+    marker = tmp_path / "killed"
+    pids_before = set(client.run(os.getpid).values())
+    calls = []
+    out = map_chunks(square_or_die, [(x, str(marker)) for x in range(100)],
+                     options=EngineOptions(client=client, chunk_size=5),
+                     on_chunk=lambda idx, res: calls.append(list(idx)))
+    assert marker.exists()                                  # a worker did die (SIGKILL)
+    killed = int(marker.read_text())
+    assert killed in pids_before
+    assert [r[0] for r in out] == [x * x for x in range(100)]
+    assert sorted(i for idx in calls for i in idx) == list(range(100))   # each once
+    client.wait_for_workers(2, timeout=60)                  # the nanny restarted it
+    assert killed not in set(client.run(os.getpid).values())
+
+
+def test_default_chunks_are_small_and_balance_the_workers():
+    assert default_chunk_size(1000, 2) == 32                # 32 chunks: 16 per worker
+    assert default_chunk_size(10, 2) == 1
+    assert default_chunk_size(10**6, 2) == 64               # capped
+    assert default_chunk_size(1, 64) == 1
+
+
+@pytest.mark.parametrize("field, value, match", [
+    ("workers", 0, r"workers: got 0, expected a whole number >= 1"),
+    ("workers", 2.5, r"workers: got 2.5"),
+    ("chunk_size", 0, r"chunk_size: got 0, expected a whole number >= 1"),
+    ("scheduler", "localhost:8786", r"scheduler: got 'localhost:8786', expected an address "
+                                    r"tcp://HOST:PORT"),
+    ("scheduler", "tcp://localhost:99999", r"PORT in 1..65535"),
+    ("progress", "yes", r"progress: got 'yes', expected true or false"),
+])
+def test_bad_engine_options_name_the_field(field, value, match):
+    with pytest.raises(ParameterError, match=match):
+        EngineOptions(**{field: value})
+
+
+def test_an_unreachable_scheduler_is_one_clear_error(monkeypatch):
+    from rollerblader import RollerbladerError
+    from rollerblader.sweep import engine
+
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT", 2.0)
+    with pytest.raises(RollerbladerError, match=r"scheduler 'tcp://127.0.0.1:9': cannot "
+                                                r"connect"):
+        map_chunks(square, [1], options=EngineOptions(scheduler="tcp://127.0.0.1:9"))
