@@ -26,6 +26,7 @@ COMMAND_MODULES: dict[str, tuple[tuple[str, ...], str | None]] = {
     "rollerblader.cli.servo": (("servo",), "hardware"),
     "rollerblader.cli.tracking": (("calibrate", "track", "render", "compare"), "tracking"),
     "rollerblader.cli.studio": (("studio",), "studio"),
+    "rollerblader.cli.sweep": (("sweep", "sweep-plot"), "sweep"),
 }
 
 
