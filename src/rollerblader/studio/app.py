@@ -199,10 +199,10 @@ class _Session:
                              "'drive_reset', 'ping']"})
             return
         old = self.pending.get(slot)
+        self.pending[slot] = req  # before any await: the worker never sees the old one
+        self.wake.set()
         if old is not None:
             await self.send({"type": "skipped", "id": old.get("id")})
-        self.pending[slot] = req
-        self.wake.set()
 
     async def work(self) -> None:
         while True:
