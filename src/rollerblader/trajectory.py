@@ -26,6 +26,12 @@ CONTACT_NAMES = ("contact1", "contact2")
 CSV_HEADER = ("t",) + Q_NAMES + QDOT_NAMES + CONTACT_NAMES
 
 
+def write_csv_rows(fh, data: np.ndarray) -> None:
+    """Write the rows of ``data`` as CSV lines (12 significant digits), the one number
+    format of every trajectory file the package writes."""
+    np.savetxt(fh, data, delimiter=",", fmt="%.12g")
+
+
 @dataclass
 class Trajectory:
     """Sampled motion of the robot.
@@ -90,7 +96,7 @@ class Trajectory:
             for k, v in (meta or {}).items():
                 fh.write(f"# {k}: {v}\n")
             fh.write(",".join(self.columns) + "\n")
-            np.savetxt(fh, data, delimiter=",", fmt="%.12g")
+            write_csv_rows(fh, data)
 
         atomic_write(path, write, "trajectory CSV", newline="")
 

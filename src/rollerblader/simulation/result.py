@@ -74,6 +74,72 @@ class ContactChange:
         return d
 
 
+_KINDS = ("start", "touchdown", "liftoff")
+_MODES = ("both", "left", "right", "none")
+# Columns of one event in the log: t, kind, blade (-1 none), mode before, mode after,
+# energy before, energy after, singular, qdot before (7), qdot after (7), momenta before
+# (3, NaN past the mode's dimension), momenta after (3).
+_EV_COLS = 8 + 14 + 6
+# Events listed one by one in the JSON summary; past this only their totals are given.
+SUMMARY_EVENTS = 10_000
+
+
+class EventLog:
+    """The start and every contact change of a run, stored compactly (one row of floats
+    per event, so that a run of 100,000 cycles keeps its 400,000 events in ~100 MB).
+
+    Behaves as a read-only sequence of :class:`ContactChange`."""
+
+    def __init__(self) -> None:
+        self._rows = np.empty((16, _EV_COLS))
+        self._n = 0
+
+    def append(self, e: ContactChange) -> None:
+        if self._n == len(self._rows):
+            self._rows = np.concatenate([self._rows, np.empty_like(self._rows)])
+        row = self._rows[self._n]
+        row[:8] = (e.t, _KINDS.index(e.kind), -1 if e.blade is None else e.blade,
+                   _MODES.index(e.mode_before), _MODES.index(e.mode_after),
+                   e.energy_before, e.energy_after, float(e.singular))
+        row[8:15], row[15:22] = e.qdot_before, e.qdot_after
+        row[22:28] = np.nan
+        row[22:22 + len(e.momenta_before)] = e.momenta_before
+        row[25:25 + len(e.momenta_after)] = e.momenta_after
+        self._n += 1
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(self._n))]
+        if i < 0:
+            i += self._n
+        if not 0 <= i < self._n:
+            raise IndexError("event index out of range")
+        r = self._rows[i]
+        kb, ka = _MODES[int(r[3])], _MODES[int(r[4])]
+        dim = {"both": 1, "left": 2, "right": 2, "none": 3}
+        return ContactChange(
+            float(r[0]), _KINDS[int(r[1])], None if r[2] < 0 else int(r[2]), kb, ka,
+            float(r[5]), float(r[6]), tuple(float(v) for v in r[8:15]),
+            tuple(float(v) for v in r[15:22]), tuple(float(v) for v in r[22:22 + dim[kb]]),
+            tuple(float(v) for v in r[25:25 + dim[ka]]), bool(r[7]))
+
+    def __iter__(self):
+        return (self[i] for i in range(self._n))
+
+    def energy_change(self, kind: str) -> float:
+        """Sum of the energy changes of all events of ``kind`` [J]."""
+        r = self._rows[:self._n]
+        sel = r[:, 1] == _KINDS.index(kind)
+        return float(np.sum(r[sel, 6] - r[sel, 5]))
+
+    def count(self, kind: str) -> int:
+        """Number of events of ``kind``."""
+        return int(np.sum(self._rows[:self._n, 1] == _KINDS.index(kind)))
+
+
 @dataclass
 class SimResult:
     """What :func:`~rollerblader.simulation.simulate` returns.
@@ -81,9 +147,11 @@ class SimResult:
     Attributes
     ----------
     t : ndarray (n,)
-        Sample times [s]: 0, 1/rate, 2/rate, ... and the final time.
+        Sample times [s]: 0, 1/rate, 2/rate, ... and the final time (every
+        ``sample_stride``-th of them when the run kept only some, see ``max_samples``).
     q, qdot : ndarray (n, 7)
-        Configuration and its rate (x, y, theta, gamma1, d1, gamma2, d2).
+        Configuration and its rate (x, y, theta, gamma1, d1, gamma2, d2) [m, rad, m/s,
+        rad/s].
     momenta : ndarray (n, 3)
         Generalised momenta along the model's basis of S_q of the current mode (paper
         Eq. 10); NaN past the mode's dimension.
@@ -93,8 +161,15 @@ class SimResult:
         Largest constraint violation |omega_i qdot| over the blades down [m/s].
     contacts : ndarray of bool (n, 2)
         Whether each blade is down.
-    events : list of ContactChange
-        The start and every contact change, in order.
+    event_log : EventLog
+        The start and every contact change, in order (also as :attr:`events`).
+    cycle_t : ndarray (K,)
+        The cycle boundaries t = k T reached, k = 0, 1, ... [s].
+    cycle_q : ndarray (K, 3)
+        Pose (x, y, theta) at each boundary [m, rad].
+    cycle_xi : ndarray (K, 3)
+        Body velocity (xi_x, xi_y, xi_theta) just after any contact change at each
+        boundary [m/s, rad/s].
     robot, gait : Robot, Gait
         What was simulated.
     formulation : str
@@ -105,10 +180,16 @@ class SimResult:
         0 on success.
     message : str
         What happened.
-    nfev : int
-        Right-hand-side evaluations.
-    nsteps : int
-        Accepted integrator steps.
+    nfev, nsteps, nrejected : int
+        Right-hand-side evaluations, accepted and rejected integrator steps.
+    sample_stride : int
+        1 when every sample was kept, else k: every k-th (and the last) was kept.
+    n_samples : int
+        Number of samples the run made (all of them went to the run's output sinks).
+    extremes : dict
+        ``energy_min``, ``energy_max`` [J] and ``residual_max`` [m/s] over all samples.
+    options : dict
+        The solver options, output rate [Hz] and wall time [s] of the run.
     """
 
     t: np.ndarray
@@ -118,7 +199,10 @@ class SimResult:
     energy: np.ndarray
     residual: np.ndarray
     contacts: np.ndarray
-    events: list[ContactChange]
+    event_log: EventLog
+    cycle_t: np.ndarray
+    cycle_q: np.ndarray
+    cycle_xi: np.ndarray
     robot: Robot
     gait: Gait
     formulation: str
@@ -127,11 +211,21 @@ class SimResult:
     message: str = "ok"
     nfev: int = 0
     nsteps: int = 0
+    nrejected: int = 0
+    sample_stride: int = 1
+    n_samples: int = 0
+    extremes: dict[str, float] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
+        """Whether the run finished (status 0)."""
         return self.status == 0
+
+    @property
+    def events(self) -> EventLog:
+        """The start and every contact change (:class:`ContactChange`), in order."""
+        return self.event_log
 
     # -- views -----------------------------------------------------------------------------
     @property
@@ -152,7 +246,8 @@ class SimResult:
         return self.events[0]
 
     def to_pandas(self):
-        """The samples as a pandas DataFrame indexed by t (needs pandas)."""
+        """The samples as a pandas DataFrame indexed by ``t``, one column per CSV column
+        (needs pandas: the ``data`` extra)."""
         import pandas as pd
 
         tr = self.trajectory
@@ -160,21 +255,19 @@ class SimResult:
 
     # -- periodic pattern ------------------------------------------------------------------
     def cycle_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Pose and body velocity at each cycle boundary t = k T, k = 0..floor(cycles):
-        (times (K,), poses (K, 3), body velocities (K, 3)); a state at a boundary is the
-        one just after any contact change there."""
-        T = self.gait.period
-        K = int(math.floor(self.cycles + 1e-9))
-        times = np.arange(K + 1) * T
-        idx = np.searchsorted(self.t, times - 1e-9)
-        ok = (idx < len(self.t)) & (np.abs(self.t[np.minimum(idx, len(self.t) - 1)] - times)
-                                    < 1e-9)
-        xi = self.body_velocity
-        if ok.all():
-            return times, self.q[idx, :3], xi[idx]
-        poses = np.column_stack([np.interp(times, self.t, self.q[:, i]) for i in range(3)])
-        vel = np.column_stack([np.interp(times, self.t, xi[:, i]) for i in range(3)])
-        return times, poses, vel
+        """Pose and body velocity at each cycle boundary t = k T reached: (times (K,),
+        poses (K, 3), body velocities (K, 3)); a state at a boundary is the one just after
+        any contact change there."""
+        return self.cycle_t, self.cycle_q, self.cycle_xi
+
+    def cycle_displacements(self) -> np.ndarray:
+        """(dx, dy, dtheta) of each whole cycle, (x, y) in the body frame at the cycle's
+        start (x forward, y left) [m, m, rad], shape (K - 1, 3)."""
+        poses = self.cycle_q
+        d = np.diff(poses, axis=0)
+        c, s_ = np.cos(poses[:-1, 2]), np.sin(poses[:-1, 2])
+        return np.column_stack([c * d[:, 0] + s_ * d[:, 1], -s_ * d[:, 0] + c * d[:, 1],
+                                d[:, 2]])
 
     def periodicity(self, rtol: float = 1e-6) -> dict[str, Any]:
         """Whether and when the motion settled into a periodic pattern.
@@ -185,25 +278,17 @@ class SimResult:
         ``after_cycles`` (the first settled cycle) and the settled
         ``displacement_per_cycle`` (body frame of the cycle start: x forward, y left).
         """
-        times, poses, vel = self.cycle_states()
-        K = len(times) - 1
+        K = len(self.cycle_t) - 1
         if K < 2:
             return {"settled": False, "after_cycles": None, "reason": "fewer than two whole "
                     "cycles", "displacement_per_cycle": None}
-        rel = []
-        for k in range(K):
-            dx, dy = poses[k + 1, :2] - poses[k, :2]
-            c, s_ = math.cos(poses[k, 2]), math.sin(poses[k, 2])
-            rel.append([c * dx + s_ * dy, -s_ * dx + c * dy, poses[k + 1, 2] - poses[k, 2]])
-        rel = np.array(rel)
-        sig = np.hstack([vel[:K], rel])  # what must repeat, one row per cycle
+        rel = self.cycle_displacements()
+        sig = np.hstack([self.cycle_xi[:K], rel])  # what must repeat, one row per cycle
         scale = np.abs(sig).max(axis=0) + 1e-12
-        settled_from = None
-        for k in range(K - 1):
-            if np.all(np.abs(sig[k:] - sig[-1]) <= rtol * scale + 1e-9):
-                settled_from = k
-                break
-        if settled_from is None:
+        ok = np.abs(sig - sig[-1]) <= rtol * scale + 1e-9
+        bad = np.nonzero(~ok.all(axis=1))[0]
+        settled_from = 0 if len(bad) == 0 else int(bad[-1]) + 1
+        if settled_from > K - 2:
             return {"settled": False, "after_cycles": None,
                     "reason": f"cycles still differ after {K} cycles",
                     "displacement_per_cycle": None}
@@ -219,11 +304,12 @@ class SimResult:
         x, y, th = (float(v) for v in self.q[-1, :3])
         x0, y0, th0 = (float(v) for v in self.q[0, :3])
         n = self.cycles if self.cycles > 0 else 1.0
-        touch = [e for e in self.events if e.kind == "touchdown"]
-        lost = 0.0 - float(sum(e.energy_change for e in touch))  # +0.0 when none
+        log = self.event_log
+        lost = 0.0 - log.energy_change("touchdown")  # +0.0 when none
         start = self.start
         per_cycle = {"x": (x - x0) / n, "y": (y - y0) / n, "theta": (th - th0) / n,
                      "distance": math.hypot(x - x0, y - y0) / n}
+        listed = log[:SUMMARY_EVENTS]
         out: dict[str, Any] = {
             "gait": self.gait.name,
             "formulation": self.formulation,
@@ -233,28 +319,30 @@ class SimResult:
             "robot": self.robot.to_dict(),
             "final_pose": {"x": x, "y": y, "theta": th},
             "displacement_per_cycle": per_cycle,
-            "max_constraint_residual": float(np.nanmax(self.residual)),
+            "max_constraint_residual": self.extremes["residual_max"],
             "energy": {
                 "start_before": start.energy_before,
                 "start_after": start.energy_after,
                 "impulsive_start": start.impulsive,
                 "final": float(self.energy[-1]),
-                "min": float(np.min(self.energy)),
-                "max": float(np.max(self.energy)),
+                "min": self.extremes["energy_min"],
+                "max": self.extremes["energy_max"],
                 "touchdown_loss_total": lost,
                 "touchdown_loss_per_cycle": lost / n,
             },
             "periodic": self.periodicity(),
-            "events": [e.to_dict() for e in self.events],
+            "events": [e.to_dict() for e in listed],
+            "events_total": len(log),
             "status": self.status,
             "message": self.message,
             "nfev": self.nfev,
             "nsteps": self.nsteps,
+            "samples": self.n_samples,
         }
         return out
 
-    def text_summary(self) -> str:
-        """A few lines for the terminal."""
+    def report(self) -> str:
+        """A few lines for the terminal (also ``str(result)``)."""
         s = self.summary()
         fp, dp = s["final_pose"], s["displacement_per_cycle"]
         e = s["energy"]
@@ -282,16 +370,23 @@ class SimResult:
             lines.append(f"periodic        not settled ({per['reason']})")
         return "\n".join(lines)
 
+    def __str__(self) -> str:
+        return self.report()
+
     # -- files -----------------------------------------------------------------------------
-    def save_csv(self, path: str | Path) -> None:
-        """Write the samples atomically; the first line is the header
+    def to_csv(self, path: str | Path) -> None:
+        """Write the samples kept atomically; the first line is the header
         ``t,x,y,theta,gamma1,d1,gamma2,d2,xdot,ydot,thetadot,...`` (what was simulated is
         in the JSON summary)."""
         self.trajectory.to_csv(path)
 
-    def save_json(self, path: str | Path) -> None:
+    def to_json(self, path: str | Path) -> None:
         """Write :meth:`summary` as JSON atomically."""
-        write_text_atomic(path, json.dumps(self.summary(), indent=2, default=_json_default))
+        write_text_atomic(path, self.to_json_text())
+
+    def to_json_text(self) -> str:
+        """:meth:`summary` as JSON text."""
+        return json.dumps(self.summary(), indent=2, default=_json_default)
 
     def plot(self, path: str | Path | None = None, **kwargs):
         """The overview figure (path with the robot drawn, theta(t), body velocity); saved
@@ -305,6 +400,11 @@ class SimResult:
         from ..analysis.animation import animate_result
 
         animate_result(self, path, **kwargs)
+
+    # Old names (kept for scripts written against 0.1; to be removed in 0.3).
+    save_csv = to_csv
+    save_json = to_json
+    text_summary = report
 
 
 def _json_default(o):

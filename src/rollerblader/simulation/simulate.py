@@ -9,26 +9,37 @@ advances either formulation; at a contact change the transition laws of
 from __future__ import annotations
 
 import math
+import sys
 import time
+from collections import deque
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .._progress import progress_bar
 from .._validation import ParameterError, RollerbladerError, finite
 from ..dynamics import transitions as tr
-from ..dynamics.common import MODE_NAMES, N_OBS, fibre_dim, mode_index
+from ..dynamics.common import MODE_NAMES, N_OBS, fibre_dim, kinetic_energy, mode_index
 from ..gaits.gait import Gait
 from ..gaits.path import ShapePath
 from ..model.robot import Robot
-from . import integrator as ig
-from . import singular
-from .result import ContactChange, SimResult
+from . import dop853, rhs, singular
+from .result import ContactChange, EventLog, SimResult
+from .samples import Keeper, SampleChunk, SampleSink
 from .singular import SingularConfigurationError, SingularInstants
 
 FORMULATIONS = ("reduced", "full")
 # Largest sideways slip [m/s] (per unit of the largest velocity component) tolerated in a
 # user's initial velocity: what nine typed digits can reach, far below any physical slip.
 VELOCITY_TOL = 1e-7
+# Fastest shape rates a gait may ask for [rad/s, m/s]: over ten times what hobby servos of
+# the prototype's class reach (the HS-805BB: about 7.5 rad/s at 6 V). Faster gaits are
+# refused: no robot follows them, and their impulses are numerically meaningless.
+MAX_JOINT_RATE = 100.0
+MAX_REACH_RATE = 10.0
+# A run whose first cycle says it will take longer than this [s] announces its estimate.
+LONG_RUN_S = 20.0
 
 
 class SimulationError(RollerbladerError):
@@ -62,67 +73,101 @@ class SolverOptions:
         finite("options.window", self.window, low=1e-6, high=0.05)
 
 
-def _knots(path: ShapePath, t_end: float) -> list[float]:
-    """Times in (0, t_end) where some shape variable changes piece (r'' may jump)."""
+def _knots(path: ShapePath, w0: float, w1: float) -> list[float]:
+    """Times in (w0, w1) where some shape variable changes piece (r'' may jump)."""
     out: set[float] = set()
     for period, segs in zip(path.periods, path.segments, strict=True):
         if not math.isfinite(period):
-            starts = [s.start for s in segs]
-            out.update(t for t in starts if 0 < t < t_end)
+            out.update(s.start for s in segs if w0 < s.start < w1)
             continue
         smooth_wrap = (len(segs) == 1 and segs[0].poly[1:] == (0.0, 0.0, 0.0)
                        and abs(math.remainder(segs[0].omega * period, 2 * math.pi)) < 1e-12)
         if smooth_wrap:
             continue
-        k = 0
-        while k * period < t_end:
+        for k in range(math.floor(w0 / period), math.ceil(w1 / period) + 1):
             for s in segs:
                 t = k * period + s.start
-                if 0 < t < t_end:
+                if w0 < t < w1:
                     out.add(round(t, 12))
-            k += 1
     return sorted(out)
 
 
-def _sample_times(t_end: float, rate: float) -> np.ndarray:
-    n = int(math.floor(t_end * rate + 1e-9))
-    t = np.arange(n + 1) / rate
-    if t_end - t[-1] > 1e-12 * max(1.0, t_end):
-        t = np.append(t, t_end)
-    else:
-        t[-1] = min(t[-1], t_end)
-    return t
+class _SampleClock:
+    """The output times 0, 1/rate, 2/rate, ... and the final time, a window at a time."""
+
+    def __init__(self, t_end: float, rate: float):
+        self.t_end, self.rate = t_end, rate
+        self.n_grid = int(math.floor(t_end * rate + 1e-9))
+        self.extra = t_end - self.n_grid / rate > 1e-12 * max(1.0, t_end)
+        self.total = self.n_grid + 1 + int(self.extra)
+
+    def between(self, w0: float, w1: float, last: bool) -> np.ndarray:
+        """The times in [w0, w1) ([w0, t_end] for the last window)."""
+        lo = max(0, int(math.floor(w0 * self.rate)) - 1)
+        hi = min(self.n_grid, int(math.ceil(w1 * self.rate)) + 1)
+        t = np.arange(lo, hi + 1) / self.rate
+        if last:
+            if self.extra:
+                t = np.append(t, self.t_end)
+            else:
+                t[-1] = min(t[-1], self.t_end)
+        sel = (t >= w0 - 1e-12) & ((t < w1 - 1e-12) | last)
+        return t[sel]
 
 
-class _Run:
-    """State of one simulation while it runs (internal)."""
+class _HybridRun:
+    """The state of one simulation while it runs, and the steps that advance it.
+
+    The run goes window by window (one gait cycle each), so its cost is linear in the
+    number of cycles and its memory bounded by one window: within a window it is cut into
+    pieces at every contact change and every knot of the shape path; on each piece the
+    contact mode is fixed and the compiled integrator advances the chosen formulation.
+    """
 
     def __init__(self, robot: Robot, gait: Gait, formulation: str, options: SolverOptions,
-                 t_end: float):
+                 cycles: float, rate: float, initial_velocity: np.ndarray | None):
+        self.robot = robot
         self.gait = gait
-        self.form = ig.REDUCED if formulation == "reduced" else ig.FULL
+        self.initial_velocity = initial_velocity
+        self.kind = rhs.REDUCED if formulation == "reduced" else rhs.FULL
         self.opt = options
         self.P = robot.params
         self.path = gait.path
-        self.rows, self.first, self.periods = self.path.table()
-        self.nfev = 0
-        self.nsteps = 0
-        self.sign = 1.0
+        self.table = self.path.table()
+        self.t_end = t_end = cycles * gait.period
+        self.whole_cycles = abs(cycles - round(cycles)) < 1e-9
+        self.clock = _SampleClock(t_end, rate)
+        self.nfev = self.nsteps = self.nrejected = 0
         self.h_next = 0.0
-        self.sing_times, self.sing_flips = singular.scan(self.path, 0.0, t_end, self.P,
-                                                         options.window)
+        self.log = EventLog()
+        self.pending: deque = deque()
+        # the contact state and integration state, set by start()
+        self.contacts = gait.contacts(0.0)
+        self.mode = mode_index(self.contacts)
+        self.y = np.zeros(3)
+        self.sign = 1.0
+        self.sing = SingularInstants(np.empty(0), np.ones(1))
+        self.prev = (0.0, 0.0)
+        self.sing_times = np.empty(0)
+        self.sing_flips = np.empty(0)
+        self.cycle_t: list[float] = []
+        self.cycle_q: list[np.ndarray] = []
+        self.cycle_xi: list[np.ndarray] = []
 
     # -- evaluation helpers ------------------------------------------------------------
-    def velocities(self, mode: int, t: float, y: np.ndarray, sing: SingularInstants,
-                   ta: float, tb: float):
-        """(qdot (7,), obs) at (t, y) in ``mode`` on the piece [ta, tb], singular instants
-        treated."""
-        dy = np.empty(len(y))
+    def problem(self, mode: int, sing: SingularInstants, ta: float, tb: float) -> rhs.Problem:
+        rows, first, periods = self.table
+        return rhs.Problem(self.kind, mode, rows, first, periods, self.P, sing.times,
+                           sing.signs, self.opt.window, ta, tb)
+
+    def velocities(self, t: float, piece: tuple[float, float] | None = None):
+        """(qdot (7,), obs) of the current state at ``t`` on ``piece`` (default: the last
+        piece integrated), singular instants treated."""
+        ta, tb = piece or self.prev
+        dy = np.empty(len(self.y))
         obs = np.empty(N_OBS)
-        ig.evaluate(self.form, mode, t, y, self.rows, self.first, self.periods, self.P,
-                    sing.times, sing.signs, self.opt.window, ta, tb, dy, obs)
-        rd = self.path(t).rdot
-        return np.concatenate([obs[:3], rd]), obs
+        rhs.evaluate(self.problem(self.mode, self.sing, ta, tb), t, self.y, dy, obs)
+        return np.concatenate([obs[:3], self.path(t).rdot]), obs
 
     def right_limit(self, fn, t: float):
         """lim_{s -> t+} fn(s) by cubic extrapolation from t + w, ..., t + 4w."""
@@ -132,6 +177,11 @@ class _Run:
         weights = np.array([np.prod([(t - nodes[j]) / (nodes[i] - nodes[j])
                                      for j in range(4) if j != i]) for i in range(4)])
         return weights @ vals
+
+    def scan_window(self, w0: float, w1: float) -> None:
+        """Find the singular instants of [w0, w1] (and their basis flips)."""
+        self.sing_times, self.sing_flips = singular.scan(self.path, w0, w1, self.P,
+                                                         self.opt.window)
 
     def singular(self, mode: int, ta: float, tb: float) -> SingularInstants:
         """The singular instants of the piece [ta, tb] (two-blade mode only), checked, with
@@ -152,7 +202,7 @@ class _Run:
         """The integration state just after an impulsive change (start or touchdown) or a
         liftoff (``impulsive`` False: velocities continuous) into ``mode`` at time t."""
         theta = float(g[2])
-        if self.form == ig.FULL:
+        if self.kind == rhs.FULL:
             def fn(s):
                 r = self.path(s)
                 if not impulsive:
@@ -171,40 +221,154 @@ class _Run:
         u = self.right_limit(fn_u, t) if singular_start else fn_u(t)
         return np.concatenate([g, u])
 
-    def integrate(self, mode: int, y0: np.ndarray, ta: float, tb: float, t_out: np.ndarray,
-                  sing: SingularInstants, same_mode: bool):
-        """Integrate one piece; a piece that continues the previous one in the same mode
-        (no contact change between) starts with the previous piece's step size."""
-        n_out = len(t_out)
-        out_y = np.zeros((n_out, len(y0)))
-        out_obs = np.zeros((n_out, N_OBS))
-        stats = np.zeros(5)
-        A, B, C, E3, E5, D, A_extra, C_extra = ig.COEFFS
-        status, t, y = ig.integrate(
-            self.form, mode, np.ascontiguousarray(y0, dtype=np.float64), ta, tb,
-            np.ascontiguousarray(t_out, dtype=np.float64), self.opt.rtol, self.opt.atol,
-            self.opt.max_step, self.h_next if same_mode else 0.0, self.rows, self.first,
-            self.periods, self.P, sing.times, sing.signs, self.opt.window, A, B, C, E3, E5, D, A_extra, C_extra,
-            out_y, out_obs, stats)
-        self.h_next = float(stats[4]) if stats[4] > 0 else self.h_next
-        self.nfev += int(stats[0])
-        self.nsteps += int(stats[1])
-        if status != ig.STATUS_OK:
-            tf = float(stats[3])
-            r = self.path(tf).r
-            cause = {ig.STATUS_SMALL_STEP: "the step size fell below the resolution of t",
-                     ig.STATUS_SINGULAR: "the connection is singular there",
-                     }.get(status, f"status {status}")
+    def start(self, tb: float) -> None:
+        """Set the state at t = 0+ (the first piece ending at ``tb``): from rest, or from
+        the given body velocity (both are a touchdown onto the constraints from the state
+        before)."""
+        robot, initial_velocity = self.robot, self.initial_velocity
+        sample0 = self.gait.shape(0.0)
+        self.sing = self.singular(self.mode, 0.0, tb)
+        singular_start = bool(len(self.sing.times) and self.sing.times[0] == 0.0)
+        if initial_velocity is None:
+            gd0, rd_before, e_before = np.zeros(3), np.zeros(4), 0.0
+        else:
+            _check_initial_velocity(robot, sample0, self.contacts, initial_velocity)
+            gd0 = tr.world_velocity(0.0, initial_velocity)
+            rd_before = sample0.rdot
+            e_before = kinetic_energy(robot.params, sample0.r, initial_velocity,
+                                      sample0.rdot)
+        self.y = self.state_after(self.mode, 0.0, np.zeros(3), gd0, rd_before, True,
+                                  singular_start)
+        self.prev = (0.0, tb)
+        qd_after, obs_after = self.velocities(0.0)
+        self.log.append(ContactChange(
+            0.0, "start", None, MODE_NAMES[self.mode], MODE_NAMES[self.mode], e_before,
+            float(obs_after[6]), tuple(np.concatenate([gd0, rd_before])), tuple(qd_after),
+            (), _momenta(obs_after, self.mode), singular_start))
+
+    def apply_events(self, ta: float, tb: float):
+        """Apply the scheduled contact changes due at ta (liftoffs first); the next piece is
+        [ta, tb]. Returns the observation after the last one (or None)."""
+        obs_a = None
+        while self.pending and self.pending[0].t <= ta + 1e-12:
+            ev = self.pending.popleft()
+            new_contacts = list(self.contacts)
+            new_contacts[ev.blade] = ev.kind == "touchdown"
+            new_mode = mode_index(tuple(new_contacts))
+            qd_b, obs_b = self.velocities(ta)
+            rd_minus = self.path.before(ta).rdot
+            if ev.kind == "touchdown":
+                qd_b[3:] = rd_minus
+            self.sign = 1.0
+            self.sing = self.singular(new_mode, ta, tb)
+            sstart = bool(len(self.sing.times) and self.sing.times[0] == ta)
+            old_mode = self.mode
+            self.y = self.state_after(new_mode, ta, self.y[:3].copy(), qd_b[:3], rd_minus,
+                                      ev.kind == "touchdown", sstart)
+            self.mode, self.contacts = new_mode, tuple(new_contacts)
+            self.prev = (ta, tb)
+            qd_a, obs_a = self.velocities(ta)
+            self.log.append(ContactChange(
+                ta, ev.kind, ev.blade, MODE_NAMES[old_mode], MODE_NAMES[new_mode],
+                float(obs_b[6]), float(obs_a[6]), tuple(qd_b), tuple(qd_a),
+                _momenta(obs_b, old_mode), _momenta(obs_a, new_mode), sstart))
+        return obs_a
+
+    def record_boundary(self, t: float, piece: tuple[float, float] | None = None,
+                        obs=None) -> None:
+        """Keep the pose and body velocity at the cycle boundary ``t`` (after its events)
+        as evaluated on ``piece``, or as the observation ``obs`` says."""
+        if obs is None:
+            _, obs = self.velocities(t, piece)
+        self.cycle_t.append(t)
+        self.cycle_q.append(self.y[:3].copy())
+        self.cycle_xi.append(tr.body_velocity(float(self.y[2]), obs[:3]))
+
+    def integrate(self, ta: float, tb: float, t_out: np.ndarray, same_mode: bool):
+        """Integrate one piece in the current mode; a piece that continues the previous one
+        in the same mode (no contact change between) starts with its last step size.
+        Returns the states and observations at ``t_out``."""
+        ctl = dop853.StepControl(self.opt.rtol, self.opt.atol, self.opt.max_step,
+                                 self.h_next if same_mode else 0.0)
+        sol = dop853.solve(self.problem(self.mode, self.sing, ta, tb), self.y, t_out, ctl,
+                           N_OBS)
+        self.h_next = sol.last_step if sol.last_step > 0 else self.h_next
+        self.nfev += sol.nfev
+        self.nsteps += sol.nsteps
+        self.nrejected += sol.nrejected
+        if sol.status != dop853.STATUS_OK:
+            r = self.path(sol.t).r
+            cause = ("the connection is singular there" if sol.status ==
+                     dop853.STATUS_NOT_FINITE else sol.message)
             raise SimulationError(
-                f"{self.gait.name}: integration stopped at t = {tf:.6g} s in mode "
-                f"{MODE_NAMES[mode]} at shape gamma1 = {r[0]:.4g}, d1 = {r[1]:.4g}, "
+                f"{self.gait.name}: integration stopped at t = {sol.t:.6g} s in mode "
+                f"{MODE_NAMES[self.mode]} at shape gamma1 = {r[0]:.4g}, d1 = {r[1]:.4g}, "
                 f"gamma2 = {r[2]:.4g}, d2 = {r[3]:.4g}: {cause}")
-        return y, out_y, out_obs
+        self.y = sol.y
+        self.prev = (ta, tb)
+        if len(self.sing.signs):
+            self.sign = float(self.sing.signs[-1])
+        return sol.y_out, sol.obs_out
+
+    # -- one window ----------------------------------------------------------------------
+    def window(self, w0: float, w1: float, last: bool, first: bool) -> SampleChunk:
+        """Advance through [w0, w1] and return its samples."""
+        self.scan_window(w0, w1)
+        events = self.gait.contact_events(w0, w1)
+        self.pending.extend(events)
+        cuts = sorted({w0, w1, *(e.t for e in events), *_knots(self.path, w0, w1)})
+        cuts = [c for i, c in enumerate(cuts) if i == 0 or c - cuts[i - 1] > 1e-12]
+        if cuts[-1] != w1 and len(cuts) > 1:
+            cuts[-1] = w1
+        t_w = self.clock.between(w0, w1, last)
+        n = len(t_w)
+        Q, QD = np.zeros((n, 7)), np.zeros((n, 7))
+        OBS = np.zeros((n, N_OBS))
+        CON = np.zeros((n, 2), dtype=bool)
+        for ia in range(len(cuts) - 1):
+            ta, tb = cuts[ia], cuts[ia + 1]
+            n_before = len(self.log)
+            if first and ia == 0:
+                self.start(tb)
+            else:
+                self.apply_events(ta, tb)
+                self.sing = self.singular(self.mode, ta, tb)
+            same_mode = not (first and ia == 0) and len(self.log) == n_before
+            if ia == 0:
+                self.record_boundary(ta, (ta, tb))
+            end_piece = last and ia == len(cuts) - 2
+            sel = (t_w >= ta - 1e-12) & ((t_w < tb - 1e-12) | end_piece)
+            idx = np.nonzero(sel)[0]
+            out_y, out_obs = self.integrate(ta, tb, np.clip(t_w[idx], ta, tb), same_mode)
+            Q[idx, :3] = out_y[:, :3]
+            QD[idx, :3] = out_obs[:, :3]
+            OBS[idx] = out_obs
+            CON[idx] = self.contacts
+        if last:
+            # contact changes at the final instant act on the last sample (right-continuous)
+            obs_end = self.apply_events(self.t_end, self.t_end)
+            if obs_end is not None and n and abs(t_w[-1] - self.t_end) < 1e-12:
+                QD[-1, :3] = obs_end[:3]
+                OBS[-1] = obs_end
+                CON[-1] = self.contacts
+            if self.whole_cycles:
+                self.record_boundary(self.t_end, obs=obs_end)
+        bad = ~np.isfinite(OBS[:, :3])
+        if bad.any():
+            k = int(np.argmax(bad.any(axis=1)))
+            raise SimulationError(f"{self.gait.name}: velocities are not finite at t = "
+                                  f"{t_w[k]:.6g} s (a singular configuration the "
+                                  "simulator did not detect)")
+        shape = self.gait.shape(t_w)
+        Q[:, 3:] = shape.r
+        QD[:, 3:] = shape.rdot
+        return SampleChunk(t_w, Q, QD, OBS[:, 3:6], OBS[:, 6], OBS[:, 7], CON)
 
 
 def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str = "reduced",
              rate: float = 100.0, initial_velocity=None, options: SolverOptions | None = None,
-             progress: bool = False, **tolerances) -> SimResult:
+             progress: bool = False, output: SampleSink | Sequence[SampleSink] = (),
+             max_samples: int | None = None, **tolerances) -> SimResult:
     """Simulate ``gait`` on ``robot`` for ``cycles`` cycles, starting at the origin.
 
     Parameters
@@ -214,7 +378,8 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     gait : Gait
         Prescribed shape path and contact schedule.
     cycles : float
-        Duration in gait cycles (> 0); the run lasts ``cycles * gait.period`` seconds.
+        Duration in gait cycles (> 0, at most 1e5); the run lasts ``cycles * gait.period``
+        seconds.
     formulation : {"reduced", "full"}
         Lagrangian reduction (momenta on S_q, the paper's way) or the full
         Lagrange-d'Alembert equations with multipliers.
@@ -227,7 +392,14 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     options : SolverOptions, optional
         Integrator settings; ``rtol=...``, ``atol=...`` etc. may be given directly.
     progress : bool
-        Show a progress bar on stderr.
+        Show a progress bar on stderr, and say up front when the run will take long.
+    output : SampleSink or sequence of SampleSink
+        Where every sample goes as it is made, a cycle at a time (e.g.
+        :class:`~rollerblader.simulation.samples.CsvSink`): a long run can be streamed to a
+        file without holding it in memory.
+    max_samples : int, optional
+        Keep at most about this many samples in the result (every k-th, and the last);
+        default: keep all. The summary's extremes and the cycle states are exact either way.
 
     Returns
     -------
@@ -241,157 +413,109 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     rate = finite("rate", rate, low=0.0, low_open=True, high=1e5)
     if formulation not in FORMULATIONS:
         raise ParameterError("formulation", formulation, f"one of {list(FORMULATIONS)}")
+    if max_samples is not None:
+        max_samples = int(finite("max_samples", max_samples, low=2))
     if options is None:
         options = SolverOptions(**tolerances)
     elif tolerances:
         options = SolverOptions(**{**asdict(options), **tolerances})
     if initial_velocity is not None:
-        try:
-            iv = None if isinstance(initial_velocity, str) else \
-                list(np.asarray(initial_velocity, dtype=float).reshape(-1))
-        except (TypeError, ValueError):
-            iv = None
-        if iv is None or len(iv) != 3:
-            raise ParameterError("initial_velocity", initial_velocity,
-                                 "three numbers xi_x, xi_y, xi_theta")
-        for name, v in zip(("xi_x", "xi_y", "xi_theta"), iv, strict=True):
-            finite(f"initial_velocity.{name}", v)
-        initial_velocity = np.array(iv)
+        initial_velocity = _as_velocity(initial_velocity)
+    sinks = [output] if hasattr(output, "write") else list(output)
+    check_shape_rates(gait)
 
     T = gait.period
     t_end = cycles * T
-    run = _Run(robot, gait, formulation, options, t_end)
-    t_samples = _sample_times(t_end, rate)
-    events = gait.contact_events(0.0, t_end)
-    event_times = sorted({e.t for e in events})
-    cuts = sorted({0.0, t_end, *event_times, *_knots(gait.path, t_end),
-                   *[k * T for k in range(1, int(math.ceil(cycles)) + 1) if k * T < t_end]})
-    cuts = [c for i, c in enumerate(cuts) if i == 0 or c - cuts[i - 1] > 1e-12]
-
-    contacts = gait.contacts(0.0)
-    mode = mode_index(contacts)
-    g = np.zeros(3)
-    sample0 = gait.shape(0.0)
+    run = _HybridRun(robot, gait, formulation, options, cycles, rate, initial_velocity)
+    keeper = Keeper(run.clock.total, max_samples)
+    sinks.insert(0, keeper)
+    n_windows = max(1, math.ceil(cycles - 1e-9))
     wall0 = time.perf_counter()
-
-    # -- the start: from rest, or from a given body velocity ------------------------------
-    sing = run.singular(mode, 0.0, cuts[1])
-    singular_start = bool(len(sing.times) and sing.times[0] == 0.0)
-    # both are a "touchdown" onto the constraints at t = 0+ (from rest: from zero velocity)
-    if initial_velocity is None:
-        gd0, rd_before, e_before = np.zeros(3), np.zeros(4), 0.0
-    else:
-        _check_initial_velocity(robot, sample0, contacts, initial_velocity)
-        gd0 = tr.world_velocity(0.0, initial_velocity)
-        rd_before = sample0.rdot
-        e_before = _energy(robot, sample0.r, initial_velocity, sample0.rdot)
-    y = run.state_after(mode, 0.0, g, gd0, rd_before, True, singular_start)
-    qd_after, obs_after = run.velocities(mode, 0.0, y, sing, 0.0, cuts[1])
-    start = ContactChange(0.0, "start", None, MODE_NAMES[mode], MODE_NAMES[mode], e_before,
-                          float(obs_after[6]), tuple(np.concatenate([gd0, rd_before])),
-                          tuple(qd_after), (), _momenta(obs_after, mode), singular_start)
-    changes: list[ContactChange] = [start]
-
-    n = len(t_samples)
-    Q = np.zeros((n, 7))
-    QD = np.zeros((n, 7))
-    OBS = np.zeros((n, N_OBS))
-    CON = np.zeros((n, 2), dtype=bool)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=t_end, unit="s", desc=f"simulate {gait.name}", leave=False, delay=0.5,
-                   bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
-    ev_index = 0
-    prev = (0.0, cuts[1])
-
-    def apply_events(ta: float, tb: float):
-        """Apply the scheduled contact changes at ta (liftoffs first); the next piece is
-        [ta, tb]. Returns the observation after the last one (or None)."""
-        nonlocal ev_index, y, mode, contacts, sing, prev
-        obs_a = None
-        while ev_index < len(events) and events[ev_index].t <= ta + 1e-12:
-            ev = events[ev_index]
-            ev_index += 1
-            new_contacts = list(contacts)
-            new_contacts[ev.blade] = ev.kind == "touchdown"
-            new_mode = mode_index(tuple(new_contacts))
-            qd_b, obs_b = run.velocities(mode, ta, y, sing, prev[0], prev[1])
-            rd_minus = gait.path.before(ta).rdot
-            if ev.kind == "touchdown":
-                qd_b[3:] = rd_minus
-            run.sign = 1.0
-            sing = run.singular(new_mode, ta, tb)
-            sstart = bool(len(sing.times) and sing.times[0] == ta)
-            y = run.state_after(new_mode, ta, y[:3].copy(), qd_b[:3], rd_minus,
-                                ev.kind == "touchdown", sstart)
-            qd_a, obs_a = run.velocities(new_mode, ta, y, sing, ta, tb)
-            prev = (ta, tb)
-            changes.append(ContactChange(
-                ta, ev.kind, ev.blade, MODE_NAMES[mode], MODE_NAMES[new_mode],
-                float(obs_b[6]), float(obs_a[6]), tuple(qd_b), tuple(qd_a),
-                _momenta(obs_b, mode), _momenta(obs_a, new_mode), sstart))
-            contacts, mode = tuple(new_contacts), new_mode
-        return obs_a
-
+    bar = progress_bar(t_end, f"simulate {gait.name}", "s", show=progress, seconds=True)
     try:
-        for ia in range(len(cuts) - 1):
-            ta, tb = cuts[ia], cuts[ia + 1]
-            n_changes = len(changes)
-            if ia > 0:
-                apply_events(ta, tb)
-                sing = run.singular(mode, ta, tb)
-            same_mode = ia > 0 and len(changes) == n_changes
-            last = ia == len(cuts) - 2
-            sel = (t_samples >= ta - 1e-12) & ((t_samples < tb - 1e-12) | last)
-            idx = np.nonzero(sel)[0]
-            t_out = np.clip(t_samples[idx], ta, tb)
-            y, out_y, out_obs = run.integrate(mode, y, ta, tb, t_out, sing, same_mode)
-            prev = (ta, tb)
-            if len(sing.signs):
-                run.sign = float(sing.signs[-1])
-            Q[idx, :3] = out_y[:, :3]
-            QD[idx, :3] = out_obs[:, :3]
-            OBS[idx] = out_obs
-            CON[idx] = contacts
-            if bar is not None:
-                bar.update(tb - ta)
-        # contact changes at the final instant act on the last sample (right-continuous)
-        obs_end = apply_events(t_end, t_end)
-        if obs_end is not None and abs(t_samples[-1] - t_end) < 1e-12:
-            QD[-1, :3] = obs_end[:3]
-            OBS[-1] = obs_end
-            CON[-1] = contacts
+        for k in range(n_windows):
+            w0 = k * T
+            last = k == n_windows - 1
+            w1 = t_end if last else (k + 1) * T
+            chunk = run.window(w0, w1, last, k == 0)
+            for sink in sinks:
+                sink.write(chunk)
+            bar.update(w1 - w0)
+            if k == 0 and progress and n_windows > 1:
+                _announce(gait, n_windows, time.perf_counter() - wall0)
     finally:
-        if bar is not None:
-            bar.close()
-    shape = gait.shape(t_samples)
-    Q[:, 3:] = shape.r
-    QD[:, 3:] = shape.rdot
-    bad = ~np.isfinite(OBS[:, :3])
-    if bad.any():
-        k = int(np.argmax(bad.any(axis=1)))
-        raise SimulationError(f"{gait.name}: velocities are not finite at t = "
-                              f"{t_samples[k]:.6g} s (a singular configuration the "
-                              "simulator did not detect)")
+        bar.close()
     wall = time.perf_counter() - wall0
+    kept = keeper.kept()
     return SimResult(
-        t=t_samples, q=Q, qdot=QD, momenta=OBS[:, 3:6], energy=OBS[:, 6],
-        residual=OBS[:, 7], contacts=CON, events=changes, robot=robot, gait=gait,
-        formulation=formulation, cycles=cycles, status=0,
-        message="ok", nfev=run.nfev, nsteps=run.nsteps,
+        t=kept.t, q=kept.q, qdot=kept.qdot, momenta=kept.momenta, energy=kept.energy,
+        residual=kept.residual, contacts=kept.contacts, event_log=run.log,
+        cycle_t=np.array(run.cycle_t), cycle_q=np.array(run.cycle_q).reshape(-1, 3),
+        cycle_xi=np.array(run.cycle_xi).reshape(-1, 3), robot=robot, gait=gait,
+        formulation=formulation, cycles=cycles, status=0, message="ok", nfev=run.nfev,
+        nsteps=run.nsteps, nrejected=run.nrejected, sample_stride=keeper.stride,
+        n_samples=keeper.total,
+        extremes={"energy_min": keeper.energy_min, "energy_max": keeper.energy_max,
+                  "residual_max": keeper.residual_max},
         options={"solver": asdict(options), "rate": rate, "wall_time": wall})
+
+
+def _announce(gait: Gait, n_windows: int, first_wall: float) -> None:
+    """Say up front when a run will take long (from the first cycle's wall time)."""
+    estimate = first_wall * n_windows
+    if estimate > LONG_RUN_S:
+        print(f"simulate {gait.name}: {n_windows} cycles will take about "
+              f"{_duration(estimate)} ({1e3 * first_wall:.2g} ms per cycle)",
+              file=sys.stderr)
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def check_shape_rates(gait: Gait) -> None:
+    """Refuse a gait whose shape rates no servo could follow (see ``MAX_JOINT_RATE``).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``gait.period``, with the shortest period the gait's amplitudes allow.
+    """
+    t = np.linspace(0.0, gait.period, 2049)
+    rd = np.abs(gait.shape(t).rdot)
+    need = max(float(rd[:, [0, 2]].max()) / MAX_JOINT_RATE,
+               float(rd[:, [1, 3]].max()) / MAX_REACH_RATE)
+    if need > 1.0:
+        raise ParameterError(
+            "gait.period", gait.period,
+            f"a period the legs can follow: at {gait.period:g} s this gait needs joint "
+            f"rates up to {rd[:, [0, 2]].max():.3g} rad/s and reach rates up to "
+            f"{rd[:, [1, 3]].max():.3g} m/s, beyond any servo (limits {MAX_JOINT_RATE:g} "
+            f"rad/s and {MAX_REACH_RATE:g} m/s; the prototype's HS-805BB turns at most "
+            f"about 7.5 rad/s); with these amplitudes the period must be at least "
+            f"{gait.period * need:.3g} s")
+
+
+def _as_velocity(initial_velocity) -> np.ndarray:
+    try:
+        iv = None if isinstance(initial_velocity, str) else \
+            list(np.asarray(initial_velocity, dtype=float).reshape(-1))
+    except (TypeError, ValueError):
+        iv = None
+    if iv is None or len(iv) != 3:
+        raise ParameterError("initial_velocity", initial_velocity,
+                             "three numbers xi_x, xi_y, xi_theta")
+    for name, v in zip(("xi_x", "xi_y", "xi_theta"), iv, strict=True):
+        finite(f"initial_velocity.{name}", v)
+    return np.array(iv)
 
 
 def _momenta(obs: np.ndarray, mode: int) -> tuple[float, ...]:
     return tuple(float(v) for v in obs[3:3 + fibre_dim(mode)])
-
-
-def _energy(robot: Robot, r, xi, rd) -> float:
-    from ..dynamics.common import kinetic_energy
-
-    return kinetic_energy(robot.params, r, np.asarray(xi, float), np.asarray(rd, float))
 
 
 def _check_initial_velocity(robot: Robot, sample, contacts, xi) -> None:
@@ -420,4 +544,4 @@ def _check_initial_velocity(robot: Robot, sample, contacts, xi) -> None:
 
 
 __all__ = ["FORMULATIONS", "SimulationError", "SingularConfigurationError", "SolverOptions",
-           "simulate"]
+           "check_shape_rates", "simulate"]

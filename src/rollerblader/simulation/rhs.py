@@ -1,0 +1,155 @@
+"""The right-hand sides the integrator advances, behind one compiled entry point.
+
+A :class:`Problem` says what to evaluate: either formulation of the robot in one contact
+mode over one piece ``[ta, tb]`` of a run, or a linear test system dy/dt = A y (so that the
+integration loop can be checked on a textbook ODE against SciPy).
+
+Singular instants. In the two-blade mode the robot's velocities are a ratio 0/0 exactly
+where the axle lines coincide. Both formulations' right-hand sides are smooth in t there
+at a fixed state (the reduced state (g, p) is admissible at every t; the full one projects
+its velocity onto the constraints of the time it is evaluated at), so within ``window`` of
+a singular instant they are evaluated by cubic Lagrange interpolation in t from four points
+outside the window (at a singular instant that starts a piece, by extrapolation from the
+right). The error is O(window^4) and the 0/0 is never evaluated.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from ..dynamics.common import N_OBS, observe
+from ..dynamics.full import full_rhs
+from ..dynamics.reduced import reduced_rhs
+from ..model.kernels import shape_eval
+
+_jit = njit(cache=True, nogil=True)
+
+# Problem kinds.
+REDUCED, FULL, LINEAR = 0, 1, 2
+
+
+class Problem(NamedTuple):
+    """One piece of a run, as the compiled code reads it.
+
+    Attributes
+    ----------
+    kind : int
+        REDUCED, FULL or LINEAR.
+    mode : int
+        Contact mode index (0 both blades, 1 left, 2 right, 3 none).
+    rows, first, periods : ndarray
+        The shape path's segment table (:meth:`rollerblader.gaits.path.ShapePath.table`).
+    P : ndarray
+        Robot parameters ``[M, Ic, Ip, m, b]``; for LINEAR, the matrix A row by row.
+    sing : ndarray
+        Singular instants of the piece [s], sorted.
+    signs : ndarray
+        Basis sign on each sub-piece between them (one more entry than ``sing``).
+    window : float
+        Half-width [s] of the interpolation window around a singular instant.
+    ta, tb : float
+        The piece [s].
+    """
+
+    kind: int
+    mode: int
+    rows: np.ndarray
+    first: np.ndarray
+    periods: np.ndarray
+    P: np.ndarray
+    sing: np.ndarray
+    signs: np.ndarray
+    window: float
+    ta: float
+    tb: float
+
+
+def linear_problem(A, ta: float, tb: float) -> Problem:
+    """The test system dy/dt = A y on [ta, tb]."""
+    A = np.ascontiguousarray(A, dtype=np.float64)
+    empty_rows = np.zeros((1, 10))
+    return Problem(LINEAR, 0, empty_rows, np.zeros(5, dtype=np.int64), np.ones(4),
+                   A.reshape(-1), np.empty(0), np.ones(1), 1e-3, float(ta), float(tb))
+
+
+@_jit
+def evaluate_at(pb, t, y, sgn, dy, obs):
+    """Right-hand side ``dy`` and (when ``obs`` has N_OBS entries) the observation at
+    (t, y) with basis sign ``sgn``, without singular-instant treatment."""
+    if pb.kind == LINEAR:
+        n = y.shape[0]
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += pb.P[i * n + j] * y[j]
+            dy[i] = acc
+        return
+    S = np.empty((3, 4))
+    shape_eval(pb.rows, pb.first, pb.periods, t, S)
+    q = np.empty(7)
+    q[0], q[1], q[2] = y[0], y[1], y[2]
+    for i in range(4):
+        q[3 + i] = S[0, i]
+    rd = S[1].copy()
+    xi = np.empty(3)
+    if pb.kind == REDUCED:
+        cond = reduced_rhs(pb.mode, q, rd, y, pb.P, sgn, dy, xi)
+    else:
+        qd = np.empty(7)
+        qd[0], qd[1], qd[2] = y[3], y[4], y[5]
+        for i in range(4):
+            qd[3 + i] = rd[i]
+        cond = full_rhs(pb.mode, q, qd, S[2].copy(), pb.P, dy, xi)
+    if obs.shape[0] != N_OBS:
+        return
+    if cond == 0.0:
+        obs[:] = np.nan
+        return
+    observe(pb.mode, q, rd, xi, pb.P, obs)
+
+
+@_jit
+def evaluate(pb, t, y, dy, obs):
+    """Right-hand side ``dy`` and observation ``obs`` at (t, y), with the problem's
+    singular instants treated as the module docstring says."""
+    sing, signs, w = pb.sing, pb.signs, pb.window
+    idx = 0
+    near = -1
+    for k in range(sing.shape[0]):
+        if t >= sing[k]:
+            idx = k + 1
+        if abs(t - sing[k]) < w:
+            near = k
+    if near < 0:
+        evaluate_at(pb, t, y, signs[idx], dy, obs)
+        return
+    ts = sing[near]
+    nodes = np.empty(4)
+    if ts - 2 * w >= pb.ta and ts + 2 * w <= pb.tb:
+        nodes[0], nodes[1], nodes[2], nodes[3] = ts - 2 * w, ts - w, ts + w, ts + 2 * w
+    elif ts + 4 * w <= pb.tb:
+        for i in range(4):
+            nodes[i] = ts + (i + 1) * w
+    else:
+        for i in range(4):
+            nodes[i] = ts - (4 - i) * w
+    n = dy.shape[0]
+    dy[:] = 0.0
+    obs[:] = 0.0
+    fi = np.empty(n)
+    oi = np.empty(obs.shape[0])
+    for i in range(4):
+        wt = 1.0
+        for j in range(4):
+            if j != i:
+                wt *= (t - nodes[j]) / (nodes[i] - nodes[j])
+        sg = signs[near] if nodes[i] < ts else signs[near + 1]
+        evaluate_at(pb, nodes[i], y, sg, fi, oi)
+        for j in range(n):
+            dy[j] += wt * fi[j]
+        for j in range(oi.shape[0]):
+            # momenta past S_q's dimension are NaN: keep them NaN
+            obs[j] += wt * oi[j]
