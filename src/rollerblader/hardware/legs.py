@@ -102,6 +102,13 @@ class LegGeometry:
     alpha1_zero, alpha2_zero, beta3_zero : float
         Joint angles at which servos 1, 2 and 3 sit at their zero angle (horn mounting)
         [rad]; servo 3's zero is given as the shank angle beta3 it produces.
+    thigh_mass, shank_mass : float
+        Masses of link 1 and link 2 [kg], each a uniform bar along its link (used for
+        the servo loads, :mod:`~rollerblader.hardware.loads`); defaults 0.05 and 0.06 kg
+        (aluminium bars of the default lengths with their bearings and belt pulleys).
+    blade_mass : float
+        Mass of link 3 with the blade (bracket, wheel frame, wheels) [kg], a point at the
+        wheel axle; default 0.35 kg, the planar model's blade mass m (MODEL.md section 6).
 
     The defaults (see ``docs/hardware.md``) reach d = 0.27 .. 0.42 m with the blade on the
     ground and lift it 0.05 m for RETURN over that whole range, and are proportioned so
@@ -123,8 +130,14 @@ class LegGeometry:
     alpha1_zero: float = 0.0
     alpha2_zero: float = math.radians(60.0)
     beta3_zero: float = math.radians(-50.0)
+    thigh_mass: float = 0.05
+    shank_mass: float = 0.06
+    blade_mass: float = 0.35
 
     def __post_init__(self) -> None:
+        for name in ("thigh_mass", "shank_mass", "blade_mass"):
+            object.__setattr__(self, name, finite(f"leg.{name}", getattr(self, name),
+                                                  low=0.0, high=10.0))
         for name in ("hip_height", "thigh", "shank", "wheel_radius"):
             object.__setattr__(self, name, finite(f"leg.{name}", getattr(self, name),
                                                   low=0.0, low_open=True))
