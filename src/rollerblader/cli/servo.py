@@ -66,7 +66,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("gait", metavar="GAIT", help="a built-in gait name or a gait TOML file")
     p.add_argument("--port", metavar="URL",
                    help="pyserial URL: /dev/ttyUSB0, socket://host:port, loop://")
-    p.add_argument("--cycles", type=int, default=1, metavar="N", help="cycles (default 1)")
+    p.add_argument("--cycles", type=float, default=1, metavar="N",
+                   help="gait cycles, a whole number in 1..100000 (default 1)")
     p.add_argument("--dry-run", action="store_true",
                    help="send nothing; print every frame that would be sent")
     _add_rig_options(p)
@@ -128,7 +129,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                    " peak speed against the HS-805BB's rating. Exit 0 if "
                                    "it can be played, 1 if it is too fast.")
     p.add_argument("gait", metavar="GAIT", help="a built-in gait name or a gait TOML file")
-    p.add_argument("--cycles", type=int, default=1, metavar="N", help="cycles (default 1)")
+    p.add_argument("--cycles", type=float, default=1, metavar="N",
+                   help="gait cycles, a whole number in 1..100000 (default 1)")
     p.add_argument("--plot", metavar="PNG",
                    help="write a figure: 3D blade paths, servo angles and speeds")
     _add_rig_options(p)
@@ -161,6 +163,15 @@ def _positive_int(field: str, v: int, hi: int) -> int:
     return v
 
 
+def _whole_cycles(v: float) -> int:
+    """--cycles as simulate reads it (a number), which playback needs whole: the robot
+    ends each cycle where it began."""
+    if not (math.isfinite(v) and v == int(v) and 1 <= v <= 100_000):
+        raise ParameterError("--cycles", v, "a whole number of cycles in 1..100000 "
+                             "(playback ends each cycle where it began)")
+    return int(v)
+
+
 def _quiet_stdout() -> None:
     """After a broken pipe on stdout, point it at /dev/null so the exit does not fail."""
     import os
@@ -180,7 +191,7 @@ def cmd_play(args: argparse.Namespace) -> int:
     if args.record and args.dry_run:
         raise ParameterError("--record", args.record, "no --dry-run with it: a dry run sends "
                              "nothing, so there is nothing to record (it prints every frame)")
-    _positive_int("--cycles", args.cycles, 100_000)
+    args.cycles = _whole_cycles(args.cycles)
     outs = Outputs()
     record = outs.add("--record", args.record, (".csv",))  # checked before any work
     try:
@@ -337,6 +348,17 @@ def _host_port(text: str) -> tuple[str, int]:
 
 
 def cmd_emulate(args: argparse.Namespace) -> int:
+    outs = Outputs()  # checked before listening; written when stopped
+    csv_out = outs.add("--csv", args.csv, (".csv",), inputs=[args.calibration])
+    plot_out = outs.add("--plot", args.plot, (".png", ".svg", ".pdf"))
+    try:
+        return _emulate(args, outs, csv_out, plot_out)
+    except BaseException:
+        outs.discard()
+        raise
+
+
+def _emulate(args: argparse.Namespace, outs, csv_out, plot_out) -> int:
     from ..hardware.calibration import Calibration
     from ..hardware.emulator import Emulator
     from ..hardware.streamer import Stop, stop_on_signals
@@ -363,12 +385,16 @@ def cmd_emulate(args: argparse.Namespace) -> int:
                 break
             stop.event.wait(0.05)
     print(emu.summary())
-    if args.csv:
-        emu.write_csv(args.csv, cal)
-        print(f"wrote {args.csv}")
-    if args.plot:
-        _plot_received(emu, cal, args.plot)
-        print(f"wrote {args.plot}")
+    if csv_out:
+        emu.write_csv(csv_out, cal)
+        outs.later(f"wrote {args.csv}")
+    if plot_out:
+        _plot_received(emu, cal, plot_out)
+        outs.later(f"wrote {args.plot}")
+    outs.__exit__(None, None, None)  # rename into place, then say so
+    if stop.is_set():  # stopped by Ctrl-C or SIGTERM: what was received is written
+        _err(f"rollerblader servo emulate: stopped by {stop.reason}")
+        return 130
     return 0
 
 
@@ -388,11 +414,17 @@ def _plot_received(emu, cal, path: str) -> None:
 
 # -- check ----------------------------------------------------------------------------------
 def cmd_check(args: argparse.Namespace) -> int:
+    with Outputs() as outs:  # the plot checked before the work; not left on an error
+        return _check(args, outs, outs.add("--plot", args.plot, (".png", ".svg", ".pdf"),
+                                           inputs=[args.gait, args.leg, args.calibration]))
+
+
+def _check(args: argparse.Namespace, outs, plot) -> int:
     from ..gaits import load_gait
     from ..hardware.minissc import describe_link
     from ..hardware.playback import check_gait
 
-    _positive_int("--cycles", args.cycles, 100_000)
+    args.cycles = _whole_cycles(args.cycles)
     baud, rate, _ = _rate(args)
     rig = _rig(args)
     gait = load_gait(args.gait)
@@ -405,11 +437,11 @@ def cmd_check(args: argparse.Namespace) -> int:
     print(check.reach_table())
     print(check.speeds.table())
     print(f"link: {describe_link(baud, rate)}")
-    if args.plot:
+    if plot:
         from ..hardware.plots import check_figure, save_figure
 
-        save_figure(check_figure(check), args.plot)
-        print(f"wrote {args.plot}")
+        save_figure(check_figure(check), plot)
+        outs.later(f"wrote {args.plot}")
     refusal = check.speeds.refusal()
     if refusal:
         print(f"REFUSED: {refusal}")
