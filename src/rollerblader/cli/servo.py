@@ -157,12 +157,6 @@ def _rate(args: argparse.Namespace) -> tuple[int, float, float]:
     return baud, rate, use
 
 
-def _positive_int(field: str, v: int, hi: int) -> int:
-    if not 1 <= v <= hi:
-        raise ParameterError(field, v, f"an integer in 1..{hi}")
-    return v
-
-
 def _whole_cycles(v: float) -> int:
     """--cycles as simulate reads it (a number), which playback needs whole: the robot
     ends each cycle where it began."""
