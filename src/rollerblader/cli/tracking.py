@@ -554,7 +554,8 @@ def register(subparsers: Any) -> None:
                    help="exposure time for motion blur [s]")
     g.add_argument("--seed", type=int, default=0, help="random seed of the effects")
     g.add_argument("--quality", type=int, default=17, metavar="CRF",
-                   help="H.264 quality (0 lossless, 17 visually lossless, 23 default)")
+                   help="H.264 constant rate factor, 0..51 (0 lossless, 17 visually "
+                        "lossless, 23 ffmpeg's usual)")
     g = p.add_argument_group("scene")
     g.add_argument("--place", default="0,0,0", metavar="X,Y,DEG",
                    help="where the trajectory's origin lies on the floor")
