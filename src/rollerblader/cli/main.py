@@ -30,12 +30,25 @@ COMMAND_MODULES: dict[str, tuple[tuple[str, ...], str | None]] = {
 }
 
 
+class HelpFormatter(argparse.HelpFormatter):
+    """Shows an option's default when it has a meaningful one and its help does not."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        d = action.default
+        if "default" not in text and action.option_strings \
+                and not (d is None or d is False or d == argparse.SUPPRESS):
+            text += " (default: %(default)s)"
+        return text
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors, no abbreviated options, and unknown options
-    reported by the subcommand that got them (with its usage)."""
+    """argparse with one-line errors, no abbreviated options, options' defaults in their
+    help, and unknown options reported by the subcommand that got them (with its usage)."""
 
     def __init__(self, *args, **kwargs):
         kwargs["allow_abbrev"] = False
+        kwargs.setdefault("formatter_class", HelpFormatter)
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):
