@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
-BENCHES = ["bench_simulation.py", "bench_tracking.py"]
+BENCHES = ["bench_simulation.py", "bench_tracking.py", "bench_studio.py"]
 
 
 def main() -> int:

@@ -3,7 +3,8 @@
 "use strict";
 
 const studio = (window.studio = { state: {
-  resultId: 0, results: 0, end: null, lastLatencyMs: null, latencies: [], fps: 0,
+  resultId: 0, results: 0, end: null, lastLatencyMs: null, latencies: [], paintLatencies: [],
+  fps: 0,
   frames: 0, errors: {}, drive: { on: false, pose: [0, 0, 0], pieces: 0, t: 0 },
   gait: null, source: null,
 } });
@@ -62,6 +63,9 @@ function send(kind, msg) {
   inflight[kind] = msg;
   ws.send(JSON.stringify(msg));
 }
+
+// No design request in flight or waiting: the drawing is the newest gait's.
+studio.idle = () => !inflight.design && !pending.design;
 
 function settle(kind) {
   inflight[kind] = null;
@@ -403,6 +407,8 @@ function onResult(res, req) {
   if (req && req.t0 !== undefined) {
     S.lastLatencyMs = performance.now() - req.t0;
     S.latencies.push(S.lastLatencyMs);
+    const t0 = req.t0; // and until the next frame is presented with it
+    requestAnimationFrame(() => S.paintLatencies.push(performance.now() - t0));
   }
   anim.t0 = performance.now();
 }
