@@ -214,11 +214,28 @@ def _calibration_from_args(args: argparse.Namespace) -> tuple[Any, str]:
         f"scale {args.scale:g} px/m, origin {args.origin}"
 
 
-def _marker_from_args(args: argparse.Namespace) -> Any:
+def _marker_from_args(args: argparse.Namespace, side: float | None = None) -> Any:
     from ..tracking.marker import ColourRange, MarkerSpec
     colour = ColourRange(hue=_floats(args.hue, 2, "--hue"),
                          saturation_min=args.saturation_min, value_min=args.value_min)
-    return MarkerSpec(side=args.marker_side, colour=colour)
+    side = args.marker_side if side is None else side
+    return MarkerSpec(colour=colour) if side is None else MarkerSpec(side=side, colour=colour)
+
+
+def _measured_side(args: argparse.Namespace, cal: Any, detector: Any) -> float | None:
+    """Without --marker-side: the side measured from the first frames (None: default)."""
+    from ..tracking.marker import MarkerSpec
+    from ..tracking.tracker import MEASURE_FRAMES, measure_marker_side
+    if args.marker_side is not None:
+        return None
+    m = measure_marker_side(args.video, cal, _marker_from_args(args).colour, detector)
+    if m is None:
+        _note(f"marker side: no clean marker-coloured square in the first {MEASURE_FRAMES} "
+              f"frames to measure; using {100 * MarkerSpec().side:g} cm (give --marker-side)")
+        return None
+    _say(f"marker side {100 * m.side:.1f} cm, measured in {m.fits} of the first {m.frames} "
+         f"frames (spread {100 * m.spread:.1f}%); --marker-side sets it")
+    return m.side
 
 
 def cmd_track(args: argparse.Namespace) -> int:
@@ -239,7 +256,8 @@ def _track(args: argparse.Namespace, outs: Outputs) -> int:
     lost_csv = outs.add("--lost", args.lost, (".csv",), inputs=inputs)
     cal, cal_label = _calibration_from_args(args)
     detector = DetectorOptions(min_visible=args.min_visible, max_residual=args.max_residual)
-    options = TrackerOptions(marker=_marker_from_args(args), detector=detector,
+    side = _measured_side(args, cal, detector)
+    options = TrackerOptions(marker=_marker_from_args(args, side), detector=detector,
                              initial_heading=math.radians(args.initial_heading),
                              max_speed=args.max_speed, heading_gaps=args.heading_gaps)
     res = track_video(args.video, cal, options, fps=args.fps, timestamps=args.timestamps,
@@ -402,8 +420,9 @@ def _compare(args, outs, compare, CompareOptions, read_experiment, comparison_fi
 
 def _add_marker_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("marker")
-    g.add_argument("--marker-side", type=float, default=0.08, metavar="M",
-                   help="side of the square marker [m]")
+    g.add_argument("--marker-side", type=float, default=None, metavar="M",
+                   help="side of the square marker [m] (default: measured from the first "
+                        "frames; 0.08 if no clean square is seen there)")
     g.add_argument("--hue", default="10,45", metavar="LO,HI",
                    help="hue range of the marker [deg, 0-360; LO > HI wraps through red] "
                         "(orange)")

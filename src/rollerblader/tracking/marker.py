@@ -22,6 +22,11 @@ Method (one frame)
 5. *Checks*: the fitted side against the marker's size, the fraction of the square's
    interior that is seen (occlusion), the edge residual and the fraction of usable
    profiles. Two or more candidates that pass make the frame *ambiguous*.
+6. *Another size*: when no candidate passes, the largest marker-coloured blob is fitted
+   once more as a square of the side its area suggests (:meth:`MarkerDetector.measure_side`).
+   If that gives a clean square whose side is not the marker's, the frame is
+   ``wrong_size`` with the side the square appears to have (``apparent_side``), so a
+   wrong ``--marker-side`` is named as such rather than as a poor fit.
 
 The angle is the edges' direction modulo 90 degrees; :mod:`.tracker` turns it into a
 continuous heading.
@@ -214,12 +219,15 @@ class FrameDetection:
     """What the detector made of one frame: a fit, or why there is none.
 
     ``status`` is one of :data:`STATUSES`; ``detail`` says more (numbers) for a person.
+    ``apparent_side`` [m] is set when the frame holds a clean marker-coloured square of
+    another size than the marker's: the side it appears to have.
     """
 
     status: str
     detail: str = ""
     fit: MarkerFit | None = None
     candidates: int = 0
+    apparent_side: float | None = None
 
     @property
     def ok(self) -> bool:
@@ -281,13 +289,16 @@ class MarkerDetector:
         areas = np.array([m["m00"] for m in moments]) * (k * k)
         lo, hi = self._area_range  # type: ignore[misc]
         idx = np.nonzero((areas >= lo) & (areas <= hi))[0]
-        if idx.size == 0:
-            biggest = float(areas.max())
-            return FrameDetection("not_found", f"largest orange blob {biggest:.0f} px, "
-                                  f"expected about {self._expected_area():.0f} px")
         cents = np.array([[m["m10"] / m["m00"], m["m01"] / m["m00"]] if m["m00"] > 0
                           else [np.nan, np.nan] for m in moments])
         cents = (cents + 0.5) * k - 0.5     # pixel centres of the small image -> full
+        if idx.size == 0:
+            biggest = float(areas.max())
+            other = self._other_size(frame, areas, cents)
+            if other is not None:
+                return other
+            return FrameDetection("not_found", f"largest orange blob {biggest:.0f} px, "
+                                  f"expected about {self._expected_area():.0f} px")
         idx = idx[np.argsort(-areas[idx])]
         fits: list[MarkerFit] = []
         failures: list[FrameDetection] = []
@@ -324,7 +335,73 @@ class MarkerDetector:
         order = ["occluded", "wrong_size", "at_border", "poor_fit", "not_found"]
         failures.sort(key=lambda d: order.index(d.status) if d.status in order else 99)
         best = failures[0]
+        if best.status in ("wrong_size", "poor_fit", "occluded"):
+            other = self._other_size(frame, areas, cents)
+            if other is not None:
+                return FrameDetection(other.status, other.detail, None, candidates=ncand,
+                                      apparent_side=other.apparent_side)
         return FrameDetection(best.status, best.detail, None, candidates=ncand)
+
+    def measure_side(self, frame: np.ndarray) -> MarkerFit | None:
+        """Fit the largest marker-coloured blob of a BGR frame as a square of any size.
+
+        The blob's area and the calibration's local scale give a first side; the square
+        fit (:meth:`detect`'s, with that side) then measures it, and is repeated once
+        with the measured side. Used to find the side of a marker of unknown size.
+
+        Parameters
+        ----------
+        frame : ndarray (h, w, 3) of uint8
+            The image.
+
+        Returns
+        -------
+        MarkerFit or None
+            The fit (``side`` [m]), or None if the blob is not a clean, whole square.
+        """
+        cv2 = _cv2()
+        self._prepare(frame.shape[:2])
+        mask = self.colour_mask(frame)
+        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        if not contours:
+            return None
+        moments = [cv2.moments(c) for c in contours]
+        areas = np.array([m["m00"] for m in moments])
+        i = int(np.argmax(areas))
+        if areas[i] < 36.0:
+            return None
+        m = moments[i]
+        return self._probe(frame, np.array([m["m10"] / m["m00"], m["m01"] / m["m00"]]),
+                           float(areas[i]))
+
+    def _probe(self, frame: np.ndarray, uv: np.ndarray, area: float) -> MarkerFit | None:
+        floor = self.calibration.image_to_floor(uv)
+        ppm = self.calibration.pixels_per_metre(floor)
+        side = math.sqrt(area) / ppm
+        for _ in range(2):
+            if not 0.005 <= side <= 2.0:
+                return None
+            res = self._fit(frame, floor, ppm, side)
+            if not isinstance(res, MarkerFit):
+                return None
+            side, floor = res.side, np.array([res.x, res.y])
+        return res
+
+    def _other_size(self, frame: np.ndarray, areas: np.ndarray, cents: np.ndarray
+                    ) -> FrameDetection | None:
+        """A ``wrong_size`` detection if the largest blob is a clean square of a side other
+        than the marker's (else None)."""
+        i = int(np.argmax(areas))
+        if areas[i] < 36.0 or not np.all(np.isfinite(cents[i])):
+            return None
+        fit = self._probe(frame, cents[i], float(areas[i]))
+        side = self.marker.side
+        if fit is None or abs(fit.side / side - 1.0) <= self.options.side_tolerance:
+            return None
+        return FrameDetection(
+            "wrong_size", f"a clean marker-coloured square of side {100 * fit.side:.1f} cm "
+                          f"at ({fit.x:.3f}, {fit.y:.3f}) m, but the marker's side is "
+                          f"{100 * side:.1f} cm", apparent_side=fit.side)
 
     def colour_mask(self, frame: np.ndarray) -> np.ndarray:
         """Binary mask (uint8 0/255) of marker-coloured pixels in a BGR frame."""
@@ -436,9 +513,11 @@ class MarkerDetector:
         mapy = (uv[..., 1] - vmin).astype(np.float32)
         return cv2.remap(crop, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
-    def _fit(self, frame: np.ndarray, c0: np.ndarray, ppm: float) -> MarkerFit | FrameDetection:
+    def _fit(self, frame: np.ndarray, c0: np.ndarray, ppm: float,
+             side: float | None = None) -> MarkerFit | FrameDetection:
+        """Fit a square of about ``side`` [m] (default the marker's) near floor point c0."""
         opt = self.options
-        side = self.marker.side
+        side = self.marker.side if side is None else side
         os_ = opt.oversample
         delta = 1.0 / (ppm * os_)                   # patch pixel [m]
         half_w = 0.85 * side + 4.0 / ppm            # patch half-width [m]

@@ -40,6 +40,7 @@ from .experiment import Experiment, write_experiment
 from .marker import (
     QUARTER,
     STATUSES,
+    ColourRange,
     DetectorOptions,
     FrameDetection,
     MarkerDetector,
@@ -123,6 +124,7 @@ class FrameRecord:
     detail: str = ""
     fit: MarkerFit | None = None
     theta: float = math.nan
+    apparent_side: float | None = None
 
     @property
     def ok(self) -> bool:
@@ -216,7 +218,27 @@ class TrackResult:
         for status, count in sorted(self.status_counts().items(), key=lambda kv: -kv[1]):
             if status != "ok":
                 lines.append(f"  {count:6d}  {TRACK_STATUSES.get(status, status)}")
+        size = self.size_hint()
+        if size:
+            lines.append(f"  {size}")
         return "\n".join(lines)
+
+    def apparent_side(self) -> tuple[float, int] | None:
+        """Median side [m] of the clean marker-coloured squares of another size than the
+        marker's, and in how many frames one was seen (None if in none)."""
+        sides = [r.apparent_side for r in self.records if r.apparent_side is not None]
+        return (float(np.median(sides)), len(sides)) if sides else None
+
+    def size_hint(self) -> str:
+        """What to do when the marker seen is not the size given (else "")."""
+        other = self.apparent_side()
+        if other is None:
+            return ""
+        side, n = other
+        return (f"An orange square {100 * side:.1f} cm across was found in {n} frame(s), "
+                f"but the marker's side is {100 * self.options.marker.side:.1f} cm: give "
+                f"--marker-side {side:.3f} (or leave --marker-side out to measure it from "
+                "the first frames).")
 
     def to_experiment(self) -> Experiment:
         """The tracked frames as an :class:`~.experiment.Experiment`, with metadata."""
@@ -286,6 +308,8 @@ def _hint(res: TrackResult) -> str:
     counts = res.status_counts()
     if not counts:
         return "The video has no frames."
+    if res.size_hint():
+        return res.size_hint()
     top = max((k for k in counts if k != "ok"), key=lambda k: counts[k], default="")
     hints = {
         "not_found": "Check the marker's colour range (--hue, --saturation-min, "
@@ -332,7 +356,8 @@ class Tracker:
             ref = self.options.initial_heading if self._last_theta is None else self._last_theta
             theta = ref + float(wrap_quarter(a - ref))
             self._last_theta = theta
-        rec = FrameRecord(k, float(t), det.status, det.detail, det.fit, theta)
+        rec = FrameRecord(k, float(t), det.status, det.detail, det.fit, theta,
+                          det.apparent_side)
         self._records.append(rec)
         return rec
 
@@ -563,6 +588,83 @@ def track_video(source: str | int | os.PathLike, calibration: Calibration,
     if preview is not None and not src.is_camera:
         write_preview(source, result, preview, fps=fps, progress=progress)
     return result
+
+
+MEASURE_FRAMES = 30  # frames read at most to measure the marker's side
+MEASURE_FITS = 5     # clean squares that settle it
+
+
+@dataclass(frozen=True)
+class SideMeasurement:
+    """The marker's side measured from the first frames of a video.
+
+    Attributes
+    ----------
+    side : float
+        Median fitted side [m].
+    fits : int
+        Frames in which a clean square was fitted.
+    frames : int
+        Frames read.
+    spread : float
+        (largest - smallest) / median of the fitted sides.
+    """
+
+    side: float
+    fits: int
+    frames: int
+    spread: float
+
+
+def measure_marker_side(source: str | int | os.PathLike, calibration: Calibration,
+                        colour: ColourRange | None = None,
+                        detector: DetectorOptions | None = None, *,
+                        frames: int = MEASURE_FRAMES, fits: int = MEASURE_FITS
+                        ) -> SideMeasurement | None:
+    """Measure the side of the square marker from the first frames of a video.
+
+    In each frame the largest marker-coloured blob is fitted as a square of any size
+    (:meth:`~.marker.MarkerDetector.measure_side`: the edge fit of the tracker, started
+    from the side the blob's area suggests); reading stops after ``fits`` clean squares
+    or ``frames`` frames, and the median side is returned. For a camera the frames read
+    here are not tracked.
+
+    Parameters
+    ----------
+    source : str, path or int
+        Video file or camera index.
+    calibration : Calibration
+        Pixel-to-floor mapping (the side is measured on the floor, in metres).
+    colour : ColourRange, optional
+        What counts as marker-coloured (default: orange).
+    detector : DetectorOptions, optional
+        Tolerances of the square fit (default: the tracker's).
+    frames : int
+        Most frames to read.
+    fits : int
+        Clean squares after which to stop.
+
+    Returns
+    -------
+    SideMeasurement or None
+        None if no frame held a clean marker-coloured square.
+    """
+    spec = MarkerSpec(colour=colour) if colour is not None else MarkerSpec()
+    det = MarkerDetector(calibration, spec, detector or DetectorOptions())
+    sides: list[float] = []
+    n = 0
+    with VideoSource(source, max_frames=frames) as src:
+        for fr in src:
+            n += 1
+            fit = det.measure_side(fr.image)
+            if fit is not None:
+                sides.append(fit.side)
+                if len(sides) >= fits:
+                    break
+    if not sides:
+        return None
+    med = float(np.median(sides))
+    return SideMeasurement(med, len(sides), n, (max(sides) - min(sides)) / med)
 
 
 def draw_overlay(image: np.ndarray, rec: FrameRecord, calibration: Calibration,
