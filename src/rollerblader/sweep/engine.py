@@ -175,8 +175,10 @@ def connect(options: EngineOptions = EngineOptions()) -> Iterator[Any]:
             return
         workers = options.workers or os.cpu_count() or 1
         dash = _dashboard_available()
+        # ":0" also without bokeh: the scheduler's HTTP server then takes a free port
+        # instead of warning that 8787 is in use
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0" if dash else None,
+                               dashboard_address=":0",
                                silence_logs=logging.CRITICAL)
         try:
             client = Client(cluster, set_as_default=False)
