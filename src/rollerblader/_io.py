@@ -94,7 +94,9 @@ def _toml_value(v) -> str:
             return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
         return repr(v)
     if isinstance(v, str):
-        return json.dumps(v)
+        # JSON's escapes are TOML's, but not its surrogate pairs (\ud800\udc00) for
+        # characters beyond U+FFFF, and TOML also escapes DEL
+        return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
     if isinstance(v, dict):
         return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
     if isinstance(v, (list, tuple)):

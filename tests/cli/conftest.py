@@ -1,0 +1,21 @@
+"""Fixtures of the command-line tests: run the CLI in-process as a user would."""
+
+import pytest
+
+from rollerblader.cli.main import main
+
+
+@pytest.fixture
+def cli(capsys, monkeypatch, tmp_path):
+    """``cli(*argv)`` -> (exit status, stdout, stderr), run in ``tmp_path``."""
+    monkeypatch.chdir(tmp_path)
+
+    def run(*argv):
+        try:
+            code = main([str(a) for a in argv])
+        except SystemExit as exc:  # argparse errors
+            code = exc.code
+        out, err = capsys.readouterr()
+        return code, out, err
+
+    return run
