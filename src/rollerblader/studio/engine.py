@@ -246,7 +246,7 @@ class Drive:
             g = drive_gait(Command(*key), 0)
             res = simulate(self.robot, g, cycles=1.0, rate=10.0)
             x, y, th = res.q[-1, :3]
-            self._nominal[key] = [x / g.period, y / g.period, th / g.period]
+            self._nominal[key] = [float(x) / g.period, float(y) / g.period, float(th) / g.period]
         return self._nominal[key]
 
     def step(self, command: Command) -> dict:
