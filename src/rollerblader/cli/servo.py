@@ -430,11 +430,17 @@ def _check(args: argparse.Namespace, outs, plot) -> int:
     print("reach: every pose within the links, joint limits and servo limits")
     print(check.reach_table())
     print(check.speeds.table())
+    from ..hardware.loads import gait_loads, spring_advice
+
+    loads = gait_loads(check.series, rig.leg)
+    print(loads.report(args.voltage, what=f"gait {gait.name!r}").table())
+    print("gravity-assist springs (minimax fit, stiffness >= 0; docs/servo-model.md):")
+    print("\n".join(spring_advice(loads)))
     print(f"link: {describe_link(baud, rate)}")
     if plot:
         from ..hardware.plots import check_figure, save_figure
 
-        save_figure(check_figure(check), plot)
+        save_figure(check_figure(check, loads=loads), plot)
         outs.later(f"wrote {args.plot}")
     refusal = check.speeds.refusal()
     if refusal:

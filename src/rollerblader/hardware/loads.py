@@ -22,11 +22,12 @@ with ``M11 = (m_t / 3 + m_s + m_b) L1^2``, ``M22 = (m_s / 3 + m_b) L2^2`` and Iz
 leg's inertia about joint 1's vertical axis (each bar ``m (x_a^2 + x_a x_b + x_b^2) / 3``,
 the blade ``m_b x^2``). That is the lifted leg: statics plus the lift's accelerations
 (joint accelerations by differentiating the exact joint rates, second order). While a
-blade is down, the ground carries the blade's weight: ``J_z^T m_b g`` is taken off
-(``J_z`` the contact point's height Jacobian, ``(L1 cos alpha2, L2 cos beta3)``); the
-blade's constraint force (along the leg: the push that propels the robot) also loads
-servos 2 and 3 but needs the simulation's multipliers and is not included. The platform
-is taken as still (its own accelerations and turning are left out). Gravity
+blade is down, the ground carries the blade: its weight, and the constraint force along
+its axle (along the leg: the push that propels the robot, which also stops the blade
+moving along the leg, so the platform moves instead). The torques shown then are the
+links' own weight and inertia (m_b = 0 above); the push itself loads servos 2 and 3
+too, but it needs the simulation's constraint multipliers and is not included. The
+platform is taken as still (its own accelerations and turning are left out). Gravity
 g = 9.81 m/s^2.
 
 **Sign convention**: a servo's torque is the torque it applies to the links it drives,
@@ -106,7 +107,8 @@ def joint_torques(leg: LegGeometry, q: np.ndarray, qd: np.ndarray, qdd: np.ndarr
     q, qd, qdd : ndarray (..., 3)
         (gamma, alpha2, beta3) [rad], their rates [rad/s] and accelerations [rad/s^2].
     down : bool or ndarray (...)
-        Whether the blade is on the ground (the ground then carries its weight).
+        Whether the blade is on the ground (the ground then carries the blade: its
+        weight and inertia drop out, see the module notes).
     g : float
         Gravity [m/s^2].
 
@@ -120,7 +122,8 @@ def joint_torques(leg: LegGeometry, q: np.ndarray, qd: np.ndarray, qdd: np.ndarr
     gd, ad, bd = qd[..., 0], qd[..., 1], qd[..., 2]
     gdd, add, bdd = qdd[..., 0], qdd[..., 1], qdd[..., 2]
     L1, L2 = leg.thigh, leg.shank
-    mt, ms, mb = leg.thigh_mass, leg.shank_mass, leg.blade_mass
+    mt, ms = leg.thigh_mass, leg.shank_mass
+    mb = np.where(np.asarray(down, dtype=bool), 0.0, leg.blade_mass)  # ground holds it
     ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
     e = b - a
     k = (0.5 * ms + mb) * L1 * L2
@@ -136,12 +139,10 @@ def joint_torques(leg: LegGeometry, q: np.ndarray, qd: np.ndarray, qdd: np.ndarr
     dIz_a = (mt * (xh + 2 * xk) * dxk_a / 3 + ms * ((2 * xk + xa) + (xk + 2 * xa)) * dxk_a / 3
              + 2 * mb * xb * dxk_a)
     dIz_b = ms * (xk + 2 * xa) * dxa_b / 3 + 2 * mb * xb * dxa_b
-    down = np.asarray(down, dtype=bool)
-    support = np.where(down, mb, 0.0)  # blade weight the ground carries
     Qa = (M11 * add + k * np.cos(e) * bdd - k * np.sin(e) * bd**2 - 0.5 * gd**2 * dIz_a
-          + g * L1 * ca * (0.5 * mt + ms + mb - support))
+          + g * L1 * ca * (0.5 * mt + ms + mb))
     Qb = (M22 * bdd + k * np.cos(e) * add + k * np.sin(e) * ad**2 - 0.5 * gd**2 * dIz_b
-          + g * L2 * cb * (0.5 * ms + mb - support))
+          + g * L2 * cb * (0.5 * ms + mb))
     Qg = Iz * gdd + (dIz_a * ad + dIz_b * bd) * gd
     return np.stack([Qg, Qa, Qb], axis=-1)
 
@@ -348,3 +349,19 @@ def best_spring(loads: LoadSeries, servo: str, method: str = "minimax") -> Sprin
     if not res.success:  # pragma: no cover - a feasible, bounded LP
         raise RuntimeError(f"best_spring: the linear programme failed: {res.message}")
     return Spring(servo, float(max(res.x[1], 0.0)), float(res.x[0]))
+
+
+def spring_advice(loads: LoadSeries, servos: tuple[str, ...] = ("left2", "left3", "right2",
+                                                                  "right3")) -> list[str]:
+    """One line per servo: the minimax spring and how much it lowers the peak torque."""
+    out = []
+    before = loads.report()
+    for name in servos:
+        spring = best_spring(loads, name)
+        after = loads.with_springs(spring).report()
+        a, b = before.peak(name).peak, after.peak(name).peak
+        drop = 100.0 * (a - b) / a if a > 0 else 0.0
+        out.append(f"  {name:<7} spring {spring.stiffness:.3f} N m/rad, preload "
+                   f"{spring.preload:+.3f} N m at the servo's zero: peak {a:.3f} -> "
+                   f"{b:.3f} N m ({drop:.0f}% lower)")
+    return out

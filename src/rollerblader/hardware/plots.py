@@ -9,15 +9,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from ..analysis.plots import save_figure as _save
+from ..analysis.plots import save_figure  # noqa: F401 - the package's one figure writer
 from ..model import Robot
 from .legs import LEGS, SERVO_NAMES, LegGeometry
+from .loads import LoadReport, LoadSeries
 from .playback import GaitCheck, ServoSeries
 from .servos import SpeedReport
 
@@ -187,12 +187,46 @@ def _speed_top(series: ServoSeries, report: SpeedReport) -> float:
     return max(math.degrees(report.model.rated_speed(report.model.volts[1])), fastest) * 1.1
 
 
-def check_figure(check: GaitCheck, robot: Robot | None = None) -> Figure:
+def draw_servo_torques(ax: Axes, loads: LoadSeries, report: LoadReport, side: str) -> None:
+    """Torques [N m] of one leg's servos against time (blade-up spans shaded), with the
+    rated torque at the report's voltage (solid black) and the peak circled."""
+    ks = _leg_servos(side)
+    for j, k in enumerate(ks):
+        ax.plot(loads.t, loads.torque[:, k], color=SERVO_COLOURS_BY_JOINT[j],
+                label=SERVO_NAMES[k])
+    up = ~loads.down[:, LEGS.index(side)]
+    if up.any():
+        ax.fill_between(loads.t, 0, 1, where=up, transform=ax.get_xaxis_transform(),
+                        color="0.85", alpha=0.5, lw=0, label="blade up")
+    for sgn in (1, -1):
+        ax.axhline(sgn * report.rated, color="k", lw=1.2)
+    ax.text(loads.t[-1], report.rated, f"rated {report.rated:.2f} N m at "
+            f"{report.voltage:g} V ", fontsize=8, ha="right", va="top")
+    w = max((report.peak(SERVO_NAMES[k]) for k in ks), key=lambda p: p.peak)
+    ax.plot([w.t], [w.signed], "o", mfc="none", ms=9,
+            mec="red" if w.peak > report.rated else "k")
+    ax.annotate(f"peak {w.servo}: {w.peak:.2f} N m ({100 * w.peak / report.rated:.0f}% of "
+                "rated)", (w.t, w.signed), textcoords="offset points", xytext=(8, -14),
+                fontsize=8)
+    top = max(report.rated, float(np.abs(loads.torque[:, ks]).max())) * 1.15
+    ax.set_ylim(-top, top)
+    ax.set_ylabel("servo torque [N m]")
+    ax.set_xlabel("gait time [s]")
+    ax.set_title(f"{side} leg: servo torques (+: raising / CCW)", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+
+
+def check_figure(check: GaitCheck, robot: Robot | None = None,
+                 loads: LoadSeries | None = None) -> Figure:
     """The figure of a gait check: 3D blade paths relative to the body (left), each leg's
-    servo angles (top) and speeds with the rated limits (bottom)."""
+    servo angles (top) and speeds with the rated limits (middle), and with ``loads``
+    (:func:`~rollerblader.hardware.loads.gait_loads`) the servo torques against the
+    rated torque (bottom)."""
     robot = robot or Robot()
-    fig = Figure(figsize=(18, 8.5), layout="constrained")
-    gs = fig.add_gridspec(2, 3, width_ratios=(1.5, 1.0, 1.0))
+    rows = 2 if loads is None else 3
+    fig = Figure(figsize=(18, 8.5 if loads is None else 12), layout="constrained")
+    gs = fig.add_gridspec(rows, 3, width_ratios=(1.5, 1.0, 1.0))
     ax3 = fig.add_subplot(gs[:, 0], projection="3d")
     g = check.gait
     draw_blade_paths(ax3, check.series, check.rig.leg, robot.b,
@@ -205,6 +239,9 @@ def check_figure(check: GaitCheck, robot: Robot | None = None) -> Figure:
         draw_servo_angles(a, check.series, side)
         b = fig.add_subplot(gs[1, col + 1], sharex=first)
         draw_servo_speeds(b, check.series, check.speeds, side, top)
+        if loads is not None:
+            c = fig.add_subplot(gs[2, col + 1], sharex=first)
+            draw_servo_torques(c, loads, loads.report(check.speeds.voltage), side)
     verdict = ("within the rating" if check.speeds.ok else
                "TOO FAST for the servos: " + ", ".join(p.servo for p in check.speeds.peaks
                                                         if not p.ok))
@@ -212,12 +249,6 @@ def check_figure(check: GaitCheck, robot: Robot | None = None) -> Figure:
                  f"{g.period:g} s, {check.speeds.model.name} at {check.speeds.voltage:g} V,"
                  f" {verdict}", fontsize=12)
     return fig
-
-
-def save_figure(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
-    """Save ``fig`` (format from the suffix: PNG, SVG or PDF) whole or not at all."""
-    _save(fig, path, dpi=dpi)
-    return Path(path)
 
 
 def received_figure(t: Sequence[np.ndarray], angles: Sequence[np.ndarray],
