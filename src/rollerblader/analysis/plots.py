@@ -75,8 +75,12 @@ def _figure_format(path: str | os.PathLike, what: str) -> str:
 
 
 def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: float = 150,
-                what: str = "plot") -> None:
+                what: str = "plot file") -> Path:
     """Write ``fig`` to ``path`` atomically, in the format its extension names.
+
+    The package's one figure writer: the simulation, tracking and hardware figures all
+    go through it (``rollerblader.tracking.save_figure`` and
+    ``rollerblader.hardware.plots.save_figure`` are this function).
 
     Parameters
     ----------
@@ -89,6 +93,11 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: float = 150,
     what : str
         Name used in the error raised for an unknown extension.
 
+    Returns
+    -------
+    Path
+        ``path``.
+
     Raises
     ------
     ParameterError
@@ -100,6 +109,7 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: float = 150,
         FigureCanvasAgg(fig)
     with atomic_output(path, what) as tmp:
         fig.savefig(tmp, format=fmt, dpi=dpi, metadata=_metadata(fmt))
+    return path
 
 
 def _metadata(fmt: str) -> dict[str, Any] | None:

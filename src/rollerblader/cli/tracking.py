@@ -110,9 +110,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def _calibrate(args: argparse.Namespace, outs: Outputs) -> int:
-    import numpy as np
-
-    from ..tracking.calibration import Calibration, draw_calibration, leave_one_out
+    from ..tracking.calibration import Calibration, diagnose_points, draw_calibration
     out = outs.add("--out", args.out, CALIBRATION_EXT, inputs=[args.points])
     size = _size(args.image_size) if args.image_size else None
     if bool(args.check_image) != bool(args.overlay):
@@ -163,21 +161,10 @@ def _calibrate(args: argparse.Namespace, outs: Outputs) -> int:
         if len(floor) == 4:
             _note("note: four points fit a homography exactly, so a mistyped point cannot "
                   "show here; give six or more to check them")
-        if err_px.max() > args.max_error:
-            loo = leave_one_out(floor, image, camera_matrix=K, distortion=dist)
-            order = np.argsort(np.where(np.isnan(loo), np.inf, loo))
-            if len(floor) >= 6 and np.isfinite(loo[order[1]]) \
-                    and loo[order[0]] < 0.5 * args.max_error \
-                    and loo[order[1]] > 3.0 * loo[order[0]] + 0.5:
-                worst = int(order[0])
-                raise RollerbladerError(
-                    f"calibrate: point {worst + 1} is off ({err_px[worst]:.1f} px from the "
-                    f"fit; without it the others fit to {loo[worst]:.2f} px RMS; limit "
-                    f"--max-error {args.max_error:g} px); check its coordinates")
-            raise RollerbladerError(
-                f"calibrate: the points disagree by up to {err_px.max():.1f} px (point "
-                f"{int(np.argmax(err_px)) + 1}; limit --max-error {args.max_error:g} px); "
-                "check them (with more points, spread out, the wrong one can be named)")
+        problem = diagnose_points(cal, floor, image, args.max_error,
+                                  limit_name="--max-error", camera_matrix=K, distortion=dist)
+        if problem:
+            raise RollerbladerError(f"calibrate: {problem}")
     cal.save(out)
     _say(f"calibration: {cal.describe()}")
     outs.later(f"wrote {args.out}")

@@ -519,6 +519,55 @@ def leave_one_out(floor_points: Any, image_points: Any, **lens: Any) -> np.ndarr
     return out
 
 
+def diagnose_points(calibration: Calibration, floor_points: Any, image_points: Any,
+                    max_error: float, *, limit_name: str = "max_error", **lens: Any
+                    ) -> str | None:
+    """Say what is wrong with calibration points that do not fit, naming the bad point
+    when it can be named.
+
+    A point is named when, with six or more points, leaving it out makes the others fit
+    to under half of ``max_error`` and leaving out any other point leaves them more than
+    three times (plus 0.5 px) worse: then it alone disagrees (a mistyped coordinate).
+    Otherwise the largest residual is reported.
+
+    Parameters
+    ----------
+    calibration : Calibration
+        The fit of all the points.
+    floor_points : array (n, 2)
+        Floor coordinates [m].
+    image_points : array (n, 2)
+        Pixels [px].
+    max_error : float
+        Largest residual accepted [px].
+    limit_name : str
+        How ``max_error`` is named in the message (the command line passes its flag).
+    **lens
+        ``camera_matrix`` and ``distortion``, as given to :meth:`Calibration.from_points`.
+
+    Returns
+    -------
+    str or None
+        None if every point is within ``max_error`` of the fit; else one line
+        (without a command prefix).
+    """
+    max_error = finite("max_error", max_error, low=0.0, low_open=True)
+    err = calibration.reprojection_errors(floor_points, image_points)
+    if err.max() <= max_error:
+        return None
+    loo = leave_one_out(floor_points, image_points, **lens)
+    order = np.argsort(np.where(np.isnan(loo), np.inf, loo))
+    if len(err) >= 6 and np.isfinite(loo[order[1]]) and loo[order[0]] < 0.5 * max_error \
+            and loo[order[1]] > 3.0 * loo[order[0]] + 0.5:
+        bad = int(order[0])
+        return (f"point {bad + 1} is off ({err[bad]:.1f} px from the fit; without it the "
+                f"others fit to {loo[bad]:.2f} px RMS; limit {limit_name} {max_error:g} px); "
+                "check its coordinates")
+    return (f"the points disagree by up to {err.max():.1f} px (point "
+            f"{int(np.argmax(err)) + 1}; limit {limit_name} {max_error:g} px); check them "
+            "(with more points, spread out, the wrong one can be named)")
+
+
 def _check_spread(field_name: str, pts: np.ndarray, unit: str) -> None:
     centred = pts - pts.mean(axis=0)
     scale = np.sqrt(np.mean(np.sum(centred**2, axis=1)))

@@ -2,26 +2,24 @@
 experimental path side by side and overlaid, and the heading theta(t) of both.
 
 All functions return a Matplotlib figure (drawn with the Agg backend, no display needed);
-:func:`save_figure` writes it atomically (PNG, PDF or SVG by the file name).
+:func:`~rollerblader.analysis.plots.save_figure` (also importable from here) writes it
+atomically (PNG, PDF or SVG by the file name).
 """
 
 from __future__ import annotations
 
 import math
-import os
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._io import atomic_output
 from .._validation import ParameterError, RollerbladerError
+from ..analysis.plots import save_figure  # noqa: F401 - the package's one figure writer
 from .compare import Comparison
 from .experiment import Experiment
 
 SIM_STYLE = {"color": "tab:blue", "lw": 1.6}
 EXP_STYLE = {"color": "tab:orange", "lw": 1.4}
-FORMATS = (".png", ".pdf", ".svg")
 
 
 def _figure(figsize: tuple[float, float]) -> Any:
@@ -204,21 +202,3 @@ def track_figure(exp: Experiment, *, title: str | None = None,
     return fig
 
 
-def save_figure(fig: Any, path: str | os.PathLike, *, dpi: int = 130) -> None:
-    """Write a figure atomically.
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-        The figure.
-    path : str or path
-        Output file; the format follows the extension (.png, .pdf, .svg).
-    dpi : int
-        Resolution of a PNG [dots per inch].
-    """
-    path = Path(path)
-    ext = path.suffix.lower()
-    if ext not in FORMATS:
-        raise ParameterError("plot file", str(path), f"a name ending in one of {list(FORMATS)}")
-    with atomic_output(path, "plot file") as tmp:
-        fig.savefig(tmp, format=ext[1:], dpi=dpi)
