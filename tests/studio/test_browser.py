@@ -142,3 +142,24 @@ def test_driving_with_the_keys_moves_the_robot(page):
     page.keyboard.down("ArrowLeft")
     page.wait_for_function(f"window.studio.state.drive.pose[2] > {th0 + 0.5}", timeout=20000)
     page.keyboard.up("ArrowLeft")
+
+
+def test_a_gamepad_stick_drives_the_robot(browser_context, server):
+    # No gamepad is attached here, so the browser's Gamepad API is given one that holds
+    # its left stick pushed forward (axis 1 = -1), as a real pad reports it.
+    pg = browser_context.new_page()
+    pg.add_init_script("""
+        const pad = { id: "test pad", connected: true, index: 0, mapping: "standard",
+                      axes: [0, -1, 0, 0], buttons: [{ pressed: false, value: 0 }] };
+        navigator.getGamepads = () => [pad];
+    """)
+    try:
+        pg.goto(server)
+        pg.wait_for_function("window.studio && window.studio.state.results > 0")
+        assert "test pad" in pg.text_content("#gamepad")
+        pg.click("#drive-toggle")
+        pg.wait_for_function("window.studio.state.drive.pose[0] > 0.5", timeout=20000)
+        x, y, th = pg.evaluate("window.studio.state.drive.pose")
+        assert abs(y) < 1e-6 and abs(th) < 1e-6
+    finally:
+        pg.close()

@@ -142,8 +142,13 @@ class _Session:
         self.send_lock = asyncio.Lock()
 
     async def send(self, msg: dict) -> None:
+        try:
+            text = json.dumps(msg, allow_nan=False)
+        except (TypeError, ValueError) as exc:  # e.g. a non-finite number: say so instead
+            text = json.dumps({"type": "error", "id": msg.get("id"), "field": None,
+                               "message": f"internal error: reply not sendable ({exc})"})
         async with self.send_lock:
-            await self.ws.send_text(json.dumps(msg, allow_nan=False))
+            await self.ws.send_text(text)
 
     async def run(self) -> None:
         worker = asyncio.create_task(self.work())
@@ -166,8 +171,8 @@ class _Session:
                     await self.refuse(len(text))
                     return
                 await self.dispatch(text)
-        except (WebSocketDisconnect, RuntimeError):
-            return
+        except (WebSocketDisconnect, RuntimeError, OSError):
+            return  # the client went away (or broke the protocol): drop this connection
         finally:
             worker.cancel()
 
@@ -214,7 +219,7 @@ class _Session:
                 reply = await self.execute(self.pending.pop(key))
                 try:
                     await self.send(reply)
-                except (WebSocketDisconnect, RuntimeError):
+                except (WebSocketDisconnect, RuntimeError, OSError):
                     return
 
     async def execute(self, req: dict) -> dict:
