@@ -273,8 +273,10 @@ class Outputs:
 
     @property
     def uses_stdout(self) -> bool:
-        """Whether one output goes to standard output (then messages go to stderr)."""
-        return any(o.resolved is None for o in self._items)
+        """Whether one output goes (or went) to standard output (then messages go to
+        standard error)."""
+        return any(o.resolved is None for o in self._items) or \
+            any(p == STDOUT for _, p in self.written)
 
     # -- finishing ----------------------------------------------------------------------
     def commit(self) -> list[tuple[str, str]]:
