@@ -50,6 +50,20 @@ def test_a_gait_file_is_read_through_the_gait_file_reader(client):
     assert r.json()["gait"] == load_gait(str(client.folder / "type1-gait1.toml")).to_dict()
 
 
+def test_a_broken_gait_file_is_reported_as_the_gait_file_reader_words_it(client):
+    (client.folder / "typo.toml").write_text(
+        '[left]\ngamma = { offset = 0.0, amplitdue = 0.3 }\nd = 0.345\n'
+        '[right]\ngamma = 0.1\nd = 0.345\n')
+    (client.folder / "syntax.toml").write_text("[left\n")
+    err = client.get("/api/gait", params={"file": "typo.toml"}).json()["error"]
+    assert err["field"] == "gait.left.gamma.amplitdue"
+    err = client.get("/api/gait", params={"file": "syntax.toml"}).json()["error"]
+    assert "syntax.toml" in err["message"] and "not valid TOML" in err["message"]
+    assert str(client.folder) not in err["message"]
+    r = client.get("/api/gait", params={"file": "missing.toml"})
+    assert r.status_code == 400 and "no such file" in r.json()["error"]["message"]
+
+
 @pytest.mark.parametrize("name", ["../type1-gait1.toml", "/etc/passwd", "sub/../../x.toml",
                                   "..%2Fx.toml"])
 def test_path_traversal_is_refused_with_403(client, name):

@@ -309,9 +309,8 @@ def create_app(directory: str | Path, *, robot: Robot | None = None,
                 return JSONResponse({"gait": g.to_dict(), "source": "builtin"})
             if "file" in request.query_params:
                 name = request.query_params["file"]
-                table = ws_root.read_table(name)
-                parse_gait(table)  # validated as any gait file
-                return JSONResponse({"gait": parse_gait(table).to_dict(), "source": name})
+                g = parse_gait(ws_root.read_table(name))  # validated as any gait file
+                return JSONResponse({"gait": g.to_dict(), "source": name})
             raise ParameterError("query", dict(request.query_params), "builtin=NAME or "
                                  "file=PATH")
         except RollerbladerError as exc:

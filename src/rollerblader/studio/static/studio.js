@@ -119,8 +119,13 @@ function buildForm() {
   const name = el("input", { type: "text", value: g.name || "custom", "data-field": "gait.name",
     spellcheck: "false" });
   name.addEventListener("input", () => { g.name = name.value; changed(name); });
+  const desc = el("input", { type: "text", value: g.description || "",
+    "data-field": "gait.description", spellcheck: "false" });
+  desc.addEventListener("input", () => { g.description = desc.value; changed(desc); });
   top.append(el("div", { class: "row" }, el("label", { text: "name" }), name),
-    el("div", { class: "err", "data-error-for": "gait.name" }));
+    el("div", { class: "err", "data-error-for": "gait.name" }),
+    el("div", { class: "row" }, el("label", { text: "description" }), desc),
+    el("div", { class: "err", "data-error-for": "gait.description" }));
   top.append(numberRow("period T [s]", "gait.period", g.period, RANGES.period,
     (v) => { g.period = v; changed(); }));
   top.append(numberRow("cycles", "cycles", S.cycles, RANGES.cycles,
