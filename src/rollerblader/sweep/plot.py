@@ -38,7 +38,7 @@ def _label(path: str, unit: str) -> str:
 def plot_sweep(folder: str | Path, out: str | Path, *, x: str | None = None,
                y: str | None = None, color: str = "dx_per_cycle",
                at: dict[str, float] | None = None, line: bool = False,
-               size: tuple[int, int] = (800, 600)) -> Path:
+               size: tuple[int, int] = (800, 600)):
     """Plot ``color`` over the sweep's parameters ``x`` (and ``y``) and save the figure.
 
     Parameters
@@ -49,7 +49,7 @@ def plot_sweep(folder: str | Path, out: str | Path, *, x: str | None = None,
         The figure file (``.png``, ``.svg`` or ``.pdf``), written atomically.
     x, y : str, optional
         Varied parameters on the horizontal and vertical axes; default the first and
-        the second varied ones (a line plot when the sweep varies one).
+        the next varied one not held by ``at`` (a line plot when there is none).
     color : str
         The column shown (one of :data:`~rollerblader.sweep.run.FIGURES`; units as
         in docs/sweeps.md).
@@ -63,8 +63,9 @@ def plot_sweep(folder: str | Path, out: str | Path, *, x: str | None = None,
 
     Returns
     -------
-    Path
-        ``out``.
+    matplotlib.figure.Figure
+        The figure saved to ``out`` (failed runs' artists have the gid
+        :data:`GID_FAILED`).
 
     Raises
     ------
@@ -84,8 +85,8 @@ def plot_sweep(folder: str | Path, out: str | Path, *, x: str | None = None,
     grid = {a["path"]: a.get("values") for a in desc["axes"]}
     at = dict(at or {})
     x = x or paths[0]
-    if y is None and len(paths) > 1 and not line:
-        y = next(p for p in paths if p != x)
+    if y is None and not line:
+        y = next((p for p in paths if p != x and p not in at), None)
     for flag, p in (("--x", x), ("--y", y)):
         if p is not None and p not in paths:
             raise ParameterError(flag, p, f"one of the varied parameters {paths}")
@@ -180,12 +181,10 @@ def plot_sweep(folder: str | Path, out: str | Path, *, x: str | None = None,
     if handles:
         ax.legend(handles=handles, fontsize=8, loc="upper right", framealpha=0.8)
     save_figure(fig, out, dpi=100, what="--out")
-    return Path(out)
+    return fig
 
 
 def _cmap():
     import matplotlib
 
-    cmap = matplotlib.colormaps["viridis"].copy()
-    cmap.set_bad("0.8")
-    return cmap
+    return matplotlib.colormaps["viridis"].with_extremes(bad="0.8")
