@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import math
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -12,68 +10,23 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 from PIL import Image
 
-import rollerblader.gaits
 from rollerblader import ParameterError, Robot, RollerbladerError, get_gait
 from rollerblader.analysis.animation import animate_result, frame_times
-from rollerblader.analysis.plots import GID_OUTLINE, GID_TOUCHDOWN, plot_gait_diagram, plot_result
-from rollerblader.gaits import Gait
-from rollerblader.gaits.gait import Leg
-from rollerblader.gaits.path import Segment
+from rollerblader.analysis.plots import (
+    GID_OUTLINE,
+    GID_TOUCHDOWN,
+    plot_gait_diagram,
+    plot_result,
+    save_figure,
+)
 from rollerblader.simulation import simulate
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-# -- a Type I-like gait with real touchdowns (the library's gait1/gait2 come later) -----
-@dataclass(frozen=True)
-class _Phase:
-    kind: str
-    duration: float
-
-
-@dataclass(frozen=True)
-class _StrokeLeg(Leg):
-    """gamma fixed; d does PUSH (0.27 -> 0.42, down), COAST (0.42, down), RETURN
-    (0.42 -> 0.27, lifted) with cosine profiles, so d' = 0 at every touchdown."""
-
-    gamma: float
-    push: float = 0.25
-    coast: float = 0.5
-    offset: float = 0.0
-
-    @property
-    def phases(self):
-        return (_Phase("PUSH", self.push), _Phase("COAST", self.coast),
-                _Phase("RETURN", 1.0 - self.push - self.coast))
-
-    def gamma_segments(self, T):
-        return (Segment(0.0, T, 0.0, (self.gamma, 0.0, 0.0, 0.0)),)
-
-    def d_segments(self, T):
-        p, c = self.push * T, self.coast * T
-        r = T - p - c
-        segs = [Segment(0.0, p, 0.0, (0.345, 0.0, 0.0, 0.0), 0.075, math.pi / p, -math.pi / 2)]
-        if c > 0:
-            segs.append(Segment(p, p + c, 0.0, (0.42, 0.0, 0.0, 0.0)))
-        segs.append(Segment(p + c, T, p + c, (0.345, 0.0, 0.0, 0.0), 0.075, math.pi / r,
-                            math.pi / 2))
-        out = []
-        for s in segs:
-            out += s.shifted(self.offset * T, T)
-        return tuple(out)
-
-    def switches(self, T):
-        lift = ((self.offset + self.push + self.coast) % 1.0) * T or T
-        touch = (self.offset % 1.0) * T or T
-        down = ((-self.offset) % 1.0) < self.push + self.coast
-        return down, tuple(sorted((lift, touch)))
-
-    def check(self, where, T):
-        pass
-
-
-STROKE = Gait("stroke-test", _StrokeLeg(0.4), _StrokeLeg(-0.4, offset=0.5), 1.0,
-              "test gait: push, coast, lift and return")
+# the library's Type I gait1: PUSH 1/4, COAST 1/2, RETURN 1/4, legs half a cycle apart,
+# so each blade lifts and touches down once a cycle
+STROKE = get_gait("gait1")
 
 
 @pytest.fixture(scope="module")
@@ -158,8 +111,6 @@ def test_lifted_blades_are_drawn_hollow(stroke):
     assert not stroke.contacts[k, 1]
 
 
-@pytest.mark.skipif("gait1" not in rollerblader.gaits.gait_names(),
-                    reason="the Type I gait 'gait1' is not in the library yet")
 def test_gait1_touchdowns_are_marked():
     res = simulate(Robot(), get_gait("gait1"), cycles=2)
     touch = [e for e in res.events if e.kind == "touchdown"]
@@ -183,11 +134,34 @@ def test_overview_saved_by_extension(sym, tmp_path, ext, magic):
     assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary left
 
 
-def test_png_is_a_valid_image(sym, tmp_path):
+def test_png_is_a_valid_image_of_the_figure(sym, tmp_path):
     path = tmp_path / "overview.PNG"
-    plot_result(sym, path, dpi=30)
+    fig = plot_result(sym, path, dpi=30, figsize=(10.0, 6.0))
     with Image.open(path) as im:
-        assert im.format == "PNG" and im.size[0] > 100
+        assert im.format == "PNG"
+        assert im.size == (300, 180)                    # figsize [in] x dpi
+        px = np.asarray(im.convert("L"), dtype=float)
+    # not blank: a white page with the drawing on it (the path, curves, text)
+    assert px.max() - px.min() > 150
+    dark = np.mean(px < 128)
+    assert 0.01 < dark < 0.5
+    # the figure returned is the one written: its titles and labels are set
+    assert "symmetric" in fig.get_suptitle()
+    axes = _axes(fig)
+    assert axes["path"].get_xlabel() == "x [m]" and axes["energy"].get_xlabel() == "t [s]"
+    assert all(ax.get_ylabel() for name, ax in axes.items() if name != "<colorbar>")
+
+
+def test_save_figure_is_one_writer_for_every_figure(sym, tmp_path):
+    from rollerblader.hardware import plots as hardware_plots
+    from rollerblader.tracking import plots as tracking_plots
+
+    assert hardware_plots.save_figure is save_figure
+    assert tracking_plots.save_figure is save_figure
+    out = save_figure(plot_gait_diagram(sym), tmp_path / "g.png", dpi=20)
+    assert out == tmp_path / "g.png"
+    with Image.open(out) as im:
+        assert im.size == (240, 104)                    # (12 x 5.2 in) x 20 dpi
 
 
 def test_simresult_plot_method(sym, tmp_path):
@@ -220,10 +194,12 @@ def test_bad_robot_every(sym):
 
 
 def test_pyplot_state_untouched(sym):
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
     plot_result(sym)
     plot_gait_diagram(sym)
-    if "matplotlib.pyplot" in sys.modules:
-        assert sys.modules["matplotlib.pyplot"].get_fignums() == []
+    assert plt.get_fignums() == []                      # no figure registered with pyplot
 
 
 # -- plot_gait_diagram -----------------------------------------------------------------
