@@ -90,8 +90,8 @@ HS805BB_TORQUE = TorqueRating()
 
 
 def generalised(joints: np.ndarray) -> np.ndarray:
-    """(gamma, alpha2, beta3) of joint angles (alpha1, alpha2, alpha3), shape (..., 3);
-    also maps joint rates and accelerations (the map is linear)."""
+    """(gamma, alpha2, beta3) [rad] of ``joints`` = (alpha1, alpha2, alpha3) [rad], shape
+    (..., 3); also maps joint rates and accelerations (the map is linear)."""
     j = np.asarray(joints, dtype=float)
     return np.stack([j[..., 0], j[..., 1], j[..., 1] + j[..., 2]], axis=-1)
 
@@ -148,8 +148,9 @@ def joint_torques(leg: LegGeometry, q: np.ndarray, qd: np.ndarray, qdd: np.ndarr
 
 
 def servo_torques(generalised_forces: np.ndarray) -> np.ndarray:
-    """Servo shaft torques (servo 1, 2, 3) [N m] of generalised forces (..., 3): servo 3
-    turns GEAR times as far as beta3, so it gives 1/GEAR of Q_beta3."""
+    """Servo shaft torques (servo 1, 2, 3) [N m] of ``generalised_forces`` (Q_gamma,
+    Q_alpha2, Q_beta3) (..., 3) [N m]: servo 3 turns GEAR times as far as beta3, so it
+    gives 1/GEAR of Q_beta3."""
     Q = np.asarray(generalised_forces, dtype=float)
     return np.stack([Q[..., 0], Q[..., 1], Q[..., 2] / GEAR], axis=-1)
 
@@ -219,7 +220,8 @@ class LoadSeries:
 
     def report(self, voltage: float = 4.8, rating: TorqueRating = HS805BB_TORQUE,
                what: str = "the motion") -> LoadReport:
-        """Peak |torque| of each servo against the rated torque at ``voltage`` [V]."""
+        """Peak |torque| of each servo against the rated torque at ``voltage`` [V] of
+        ``rating``; ``what`` names the motion in the table's title."""
         rated = rating.rated_torque(voltage)
         peaks = []
         for k, name in enumerate(SERVO_NAMES):
@@ -268,6 +270,7 @@ class LoadReport:
         return all(p.peak <= self.rated for p in self.peaks)
 
     def peak(self, servo: str) -> ServoLoad:
+        """The peak of ``servo`` (``left1`` .. ``right3``)."""
         return self.peaks[SERVO_NAMES.index(servo)]
 
     def table(self) -> str:
@@ -353,7 +356,8 @@ def best_spring(loads: LoadSeries, servo: str, method: str = "minimax") -> Sprin
 
 def spring_advice(loads: LoadSeries, servos: tuple[str, ...] = ("left2", "left3", "right2",
                                                                   "right3")) -> list[str]:
-    """One line per servo: the minimax spring and how much it lowers the peak torque."""
+    """One line for each of ``servos``: the minimax spring (:func:`best_spring`) for the
+    torques of ``loads`` and how much it lowers that servo's peak torque."""
     out = []
     before = loads.report()
     for name in servos:

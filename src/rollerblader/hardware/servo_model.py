@@ -167,7 +167,7 @@ class ServoDynamics:
 
     @classmethod
     def from_dict(cls, table: Mapping[str, Any], where: str = "servos") -> ServoDynamics:
-        """Read a ``[servos]`` table; every key is optional.
+        """Read a ``[servos]`` table (named ``where`` in messages); every key is optional.
 
         Keys: ``tau`` [s] (a number, or a table by servo name); ``rate_limit_deg_s``
         (a number [deg/s], ``inf``, ``"rated"`` or ``"none"``, or a table by servo name);
@@ -212,8 +212,8 @@ class ServoDynamics:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> ServoDynamics:
-        """Read the ``[servos]`` table of a TOML file (a servo-model file, or a robot file
-        with such a table); a file without one is the ideal model."""
+        """Read the ``[servos]`` table of the TOML file ``path`` (a servo-model file, or a
+        robot file with such a table); a file without one is the ideal model."""
         data = read_toml(path, "servo model")
         table = data.get("servos", {})
         try:
@@ -247,18 +247,24 @@ class FollowedLeg(Leg):
     switch_times: tuple[float, ...] = ()
 
     def gamma_segments(self, period: float) -> tuple[Segment, ...]:
+        """The pieces of gamma [rad] (the gait ``period`` is not needed)."""
         return self.gamma
 
     def d_segments(self, period: float) -> tuple[Segment, ...]:
+        """The pieces of d [m] (the gait ``period`` is not needed)."""
         return self.d
 
     def variable_periods(self, period: float) -> tuple[float, float]:
+        """Periods of (gamma, d) [s] (the gait ``period`` is not needed)."""
         return self.periods
 
     def switches(self, period: float) -> tuple[bool, tuple[float, ...]]:
+        """The commanded leg's contact switches (the gait ``period`` is not needed)."""
         return self.down, self.switch_times
 
     def check(self, where: str, period: float) -> None:
+        """Refuse a path out of the planar model's ranges, naming ``where`` (the gait
+        ``period`` is not needed)."""
         path = ShapePath(periods=(*self.periods, *self.periods),
                          segments=(self.gamma, self.d, self.gamma, self.d))
         r = path(np.linspace(0.0, max(self.periods), 4097)).r
@@ -274,6 +280,7 @@ class FollowedLeg(Leg):
                                  "gamma to stay strictly within -pi/2..pi/2 rad")
 
     def mirrored(self) -> FollowedLeg:
+        """The mirror image (gamma -> -gamma, d kept)."""
         return FollowedLeg(tuple(_scaled(s, 0.0, -1.0) for s in self.gamma), self.d,
                            self.periods, self.down, self.switch_times)
 
