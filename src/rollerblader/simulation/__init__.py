@@ -1,9 +1,12 @@
-"""The hybrid simulator."""
+"""The hybrid simulator: a robot and a gait in, a trajectory out."""
 
-from .batch import simulate_many
-from .result import ContactChange, SimResult
+from .batch import BatchResult, FailedRun, simulate_many
+from .result import ContactChange, EventLog, RunStatus, SimResult
+from .samples import CsvSink, SampleChunk, SampleSink
 from .simulate import FORMULATIONS, SimulationError, SolverOptions, simulate
 from .singular import SingularConfigurationError
 
-__all__ = ["FORMULATIONS", "ContactChange", "SimResult", "SimulationError",
-           "SingularConfigurationError", "SolverOptions", "simulate", "simulate_many"]
+__all__ = ["FORMULATIONS", "BatchResult", "ContactChange", "CsvSink", "EventLog",
+           "FailedRun", "RunStatus", "SampleChunk", "SampleSink", "SimResult",
+           "SimulationError", "SingularConfigurationError", "SolverOptions", "simulate",
+           "simulate_many"]

@@ -23,7 +23,8 @@ from numba import njit
 
 from .rhs import Problem, evaluate
 
-_jit = njit(cache=True, nogil=True)
+# NumPy's error model: a division by zero gives inf or nan (as in SciPy), not an exception.
+_jit = njit(cache=True, nogil=True, error_model="numpy")
 
 # Stage coefficients a[i][j] (nonzero entries), i = stage 1..15 (0-based), j < i.
 _A = {

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import json
 import math
 from dataclasses import asdict, dataclass, field
@@ -72,6 +73,20 @@ class ContactChange:
         for k in ("qdot_before", "qdot_after", "momenta_before", "momenta_after"):
             d[k] = [float(v) for v in d[k]]
         return d
+
+
+class RunStatus(enum.IntEnum):
+    """How a run ended; ``label`` is the word the sweep and batch tables use."""
+
+    OK = 0
+    INVALID_INPUT = 1  # a robot, gait or option the validators refused
+    SINGULAR = 2  # a singular configuration the shape velocities cannot pass
+    SOLVER_FAILED = 3  # the integrator could not proceed
+    ERROR = 4  # anything else (a bug: please report it)
+
+    @property
+    def label(self) -> str:
+        return "ok" if self is RunStatus.OK else "failed"
 
 
 _KINDS = ("start", "touchdown", "liftoff")
@@ -176,8 +191,8 @@ class SimResult:
         ``"reduced"`` or ``"full"``.
     cycles : float
         Number of gait cycles simulated.
-    status : int
-        0 on success.
+    status : RunStatus
+        ``RunStatus.OK`` (0) for a run that finished.
     message : str
         What happened.
     nfev, nsteps, nrejected : int
@@ -207,7 +222,7 @@ class SimResult:
     gait: Gait
     formulation: str
     cycles: float
-    status: int = 0
+    status: RunStatus = RunStatus.OK
     message: str = "ok"
     nfev: int = 0
     nsteps: int = 0
@@ -333,7 +348,7 @@ class SimResult:
             "periodic": self.periodicity(),
             "events": [e.to_dict() for e in listed],
             "events_total": len(log),
-            "status": self.status,
+            "status": int(self.status),
             "message": self.message,
             "nfev": self.nfev,
             "nsteps": self.nsteps,

@@ -25,7 +25,7 @@ from ..gaits.gait import Gait
 from ..gaits.path import ShapePath
 from ..model.robot import Robot
 from . import dop853, rhs, singular
-from .result import ContactChange, EventLog, SimResult
+from .result import ContactChange, EventLog, RunStatus, SimResult
 from .samples import Keeper, SampleChunk, SampleSink
 from .singular import SingularConfigurationError, SingularInstants
 
@@ -452,7 +452,7 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
         residual=kept.residual, contacts=kept.contacts, event_log=run.log,
         cycle_t=np.array(run.cycle_t), cycle_q=np.array(run.cycle_q).reshape(-1, 3),
         cycle_xi=np.array(run.cycle_xi).reshape(-1, 3), robot=robot, gait=gait,
-        formulation=formulation, cycles=cycles, status=0, message="ok", nfev=run.nfev,
+        formulation=formulation, cycles=cycles, status=RunStatus.OK, message="ok", nfev=run.nfev,
         nsteps=run.nsteps, nrejected=run.nrejected, sample_stride=keeper.stride,
         n_samples=keeper.total,
         extremes={"energy_min": keeper.energy_min, "energy_max": keeper.energy_max,
