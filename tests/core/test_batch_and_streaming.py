@@ -8,8 +8,14 @@ import pytest
 
 from rollerblader import ParameterError, Robot, Trajectory, get_gait
 from rollerblader.gaits import Gait, Sinusoid, SinusoidalLeg
-from rollerblader.simulation import (BatchResult, CsvSink, FailedRun, RunStatus,
-                                     simulate, simulate_many)
+from rollerblader.simulation import (
+    BatchResult,
+    CsvSink,
+    FailedRun,
+    RunStatus,
+    simulate,
+    simulate_many,
+)
 
 ROBOT = Robot()
 

@@ -10,7 +10,6 @@ import pytest
 
 from rollerblader import Robot, get_gait
 from rollerblader.gaits import Gait, Sinusoid, SinusoidalLeg
-from rollerblader.gaits.path import Segment
 from rollerblader.model.kernels import world_terms
 from rollerblader.simulation import simulate
 
