@@ -104,10 +104,11 @@ def _missing_extra(sub, names: tuple[str, ...], extra: str, missing: str) -> Non
         raise RollerbladerError(text)
 
     for name in names:
-        p = sub.add_parser(name, help=f"(not installed: {text})", description=text,
-                           add_help=True)
-        p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+        p = sub.add_parser(name, help=f"(not installed: {text})", description=text)
         p.set_defaults(func=run)
+        # whatever follows the command is ignored: the command cannot run anyway
+        p.parse_known_args = (lambda args=None, namespace=None, _p=p:
+                              _Parser.parse_known_args(_p, [], namespace))
 
 
 def build_parser() -> argparse.ArgumentParser:
