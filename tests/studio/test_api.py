@@ -15,6 +15,9 @@ from starlette.testclient import TestClient  # noqa: E402
 
 from rollerblader.studio import create_app  # noqa: E402
 
+LOCAL = "http://127.0.0.1:8000"
+WS_URL = "ws://127.0.0.1:8000/ws"
+
 
 @pytest.fixture()
 def client(gait_folder, tmp_path):
@@ -22,7 +25,7 @@ def client(gait_folder, tmp_path):
     folder.mkdir()
     for f in gait_folder.glob("*.toml"):
         (folder / f.name).write_text(f.read_text())
-    with TestClient(create_app(folder, max_body=4096)) as c:
+    with TestClient(create_app(folder, max_body=4096), base_url=LOCAL) as c:
         c.folder = folder
         yield c
 
@@ -112,9 +115,11 @@ def test_oversized_and_malformed_bodies_are_refused(client):
     r = client.post("/api/save", content=big, headers={"content-type": "application/json"})
     assert r.status_code == 413
     # a body without a length (chunked) is counted as it arrives
-    r = client.post("/api/save", content=iter([b"{" + b" " * 3000, b" " * 3000 + b"}"]))
+    r = client.post("/api/save", content=iter([b"{" + b" " * 3000, b" " * 3000 + b"}"]),
+                    headers={"content-type": "application/json"})
     assert r.status_code == 413
-    r = client.post("/api/save", content=b"{not json")
+    r = client.post("/api/save", content=b"{not json",
+                    headers={"content-type": "application/json"})
     assert r.status_code == 400 and "not valid JSON" in r.json()["error"]["message"]
     assert not (client.folder / "x.toml").exists()
 
@@ -160,3 +165,35 @@ def test_long_runs_are_decimated_to_2000_samples_keeping_the_end(client):
                                            "cycles": 51})
     assert r.status_code == 400 and r.json()["error"]["field"] == "cycles"
     assert math.isfinite(out["summary"]["energy_final"])
+
+
+def test_requests_from_other_sites_and_other_host_names_are_refused(client):
+    g = get_gait("symmetric").to_dict()
+    body = json.dumps({"path": "csrf.toml", "gait": g})
+    # another site's page posting to the studio (the browser names that site in Origin)
+    r = client.post("/api/save", content=body, headers={
+        "content-type": "application/json", "origin": "http://evil.example"})
+    assert r.status_code == 403 and r.json()["error"]["field"] == "origin"
+    # a form-like post (no preflight in a browser) is not JSON and is refused
+    r = client.post("/api/save", content=body, headers={"content-type": "text/plain"})
+    assert r.status_code == 400 and "application/json" in r.json()["error"]["message"]
+    assert not (client.folder / "csrf.toml").exists()
+    # DNS rebinding: the page of evil.example resolved to 127.0.0.1 names its own host
+    r = client.get("/api/gaits", headers={"host": "evil.example:8000"})
+    assert r.status_code == 403
+    # the page's own origin is fine
+    r = client.post("/api/save", content=body, headers={
+        "content-type": "application/json", "origin": LOCAL})
+    assert r.status_code == 200 and (client.folder / "csrf.toml").exists()
+
+
+def test_a_websocket_from_another_sites_page_is_refused(client):
+    from starlette.websockets import WebSocketDisconnect
+
+    with pytest.raises(WebSocketDisconnect) as exc, client.websocket_connect(
+            "/ws", headers={"origin": "http://evil.example"}) as ws:
+        ws.receive_json()
+    assert exc.value.code == 1008
+    with client.websocket_connect(WS_URL, headers={"origin": LOCAL}) as ws:
+        ws.send_text(json.dumps({"type": "ping", "id": 1}))
+        assert ws.receive_json() == {"type": "pong", "id": 1}

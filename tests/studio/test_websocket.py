@@ -17,12 +17,15 @@ from starlette.websockets import WebSocketDisconnect  # noqa: E402
 
 from rollerblader.studio import Command, Drive, create_app, drive_gait  # noqa: E402
 
+LOCAL = "http://127.0.0.1:8000"
+WS_URL = "ws://127.0.0.1:8000/ws"
+
 SYM = get_gait("symmetric").to_dict()
 
 
 @pytest.fixture()
 def client(tmp_path):
-    with TestClient(create_app(tmp_path, max_message=8192)) as c:
+    with TestClient(create_app(tmp_path, max_message=8192), base_url=LOCAL) as c:
         yield c
 
 
@@ -32,7 +35,7 @@ def ask(ws, msg):
 
 
 def test_a_simulate_request_gets_the_result_with_its_id(client):
-    with client.websocket_connect("/ws") as ws:
+    with client.websocket_connect(WS_URL) as ws:
         m = ask(ws, {"type": "simulate", "id": 7, "gait": SYM, "cycles": 2})
     assert m["type"] == "result" and m["id"] == 7
     ref = simulate(Robot(), get_gait("symmetric"), cycles=2)
@@ -42,7 +45,7 @@ def test_a_simulate_request_gets_the_result_with_its_id(client):
 def test_an_invalid_gait_is_an_error_naming_the_field_and_the_connection_stays(client):
     bad = json.loads(json.dumps(SYM))
     bad["right"]["d"]["offset"] = 0.7
-    with client.websocket_connect("/ws") as ws:
+    with client.websocket_connect(WS_URL) as ws:
         m = ask(ws, {"type": "simulate", "id": 1, "gait": bad})
         assert m == {"type": "error", "id": 1, "field": "gait.right.d",
                      "message": m["message"]}
@@ -53,7 +56,7 @@ def test_an_invalid_gait_is_an_error_naming_the_field_and_the_connection_stays(c
 
 
 def test_bad_json_and_binary_frames_are_answered_not_fatal(client):
-    with client.websocket_connect("/ws") as ws:
+    with client.websocket_connect(WS_URL) as ws:
         ws.send_text("{not json")
         assert "not valid JSON" in ws.receive_json()["message"]
         ws.send_text("[1, 2]")
@@ -64,31 +67,31 @@ def test_bad_json_and_binary_frames_are_answered_not_fatal(client):
 
 
 def test_a_huge_message_closes_that_connection_only(client):
-    with client.websocket_connect("/ws") as ws:
+    with client.websocket_connect(WS_URL) as ws:
         ws.send_text(json.dumps({"type": "simulate", "id": 1, "gait": {"name": "x" * 10000}}))
         m = ws.receive_json()
         assert m["type"] == "error" and "refused" in m["message"]
         with pytest.raises(WebSocketDisconnect) as exc:
             ws.receive_json()
         assert exc.value.code == 1009
-    with client.websocket_connect("/ws") as ws:
+    with client.websocket_connect(WS_URL) as ws:
         assert ask(ws, {"type": "simulate", "id": 2, "gait": SYM})["type"] == "result"
 
 
 def test_an_abrupt_close_mid_request_leaves_the_server_serving(client):
     for _ in range(3):
-        with client.websocket_connect("/ws") as ws:
+        with client.websocket_connect(WS_URL) as ws:
             ws.send_text(json.dumps({"type": "simulate", "id": 1,
                                      "gait": get_gait("asymmetric").to_dict(),
                                      "cycles": 50}))
         # closed before the reply
-    with client.websocket_connect("/ws") as ws:
+    with client.websocket_connect(WS_URL) as ws:
         assert ask(ws, {"type": "simulate", "id": 9, "gait": SYM})["id"] == 9
 
 
 def test_every_request_gets_one_reply_stale_ones_skipped_the_newest_computed(client):
     ids = list(range(100, 130))
-    with client.websocket_connect("/ws") as ws:
+    with client.websocket_connect(WS_URL) as ws:
         for i in ids:
             g = json.loads(json.dumps(SYM))
             g["left"]["gamma"]["amplitude"] = 0.2 + 0.002 * (i - 100)
@@ -106,7 +109,7 @@ def test_every_request_gets_one_reply_stale_ones_skipped_the_newest_computed(cli
 
 
 def test_the_event_loop_is_not_blocked_while_a_simulation_runs(client):
-    with client.websocket_connect("/ws") as ws:
+    with client.websocket_connect(WS_URL) as ws:
         ws.send_text(json.dumps({"type": "simulate", "id": 1, "cycles": 50,
                                  "gait": get_gait("gait1").to_dict()}))
         ws.send_text(json.dumps({"type": "ping", "id": 2}))
@@ -174,7 +177,7 @@ def test_the_commanded_velocity_is_the_gaits_mean_velocity_from_rest():
 
 
 def test_bad_commands_are_parameter_errors_over_the_socket(client):
-    with client.websocket_connect("/ws") as ws:
+    with client.websocket_connect(WS_URL) as ws:
         m = ask(ws, {"type": "drive", "id": 1, "command": {"forward": 2}})
         assert m["type"] == "error" and m["field"] == "command.forward"
         m = ask(ws, {"type": "drive", "id": 2, "command": {"speed": 1}})

@@ -69,6 +69,53 @@ def _error_response(exc: Exception) -> JSONResponse:
     return JSONResponse({"error": _error(exc)}, status_code=status)
 
 
+LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
+
+
+def _host_of(value: str) -> str:
+    """The host part of a Host header or of an Origin's authority (port dropped)."""
+    value = value.strip().lower()
+    if "://" in value:
+        value = value.split("://", 1)[1]
+    value = value.split("/", 1)[0]
+    if value.startswith("["):
+        return value[1:value.find("]")] if "]" in value else value
+    return value.rsplit(":", 1)[0] if value.count(":") == 1 else value
+
+
+class LocalOnly:
+    """ASGI middleware for a tool without authentication: requests must name one of
+    ``hosts`` in their Host header (defeats DNS rebinding), and a request a browser sends
+    from another site's page (its Origin header names another host) is refused, for the
+    WebSocket as for HTTP (defeats cross-site requests). ``hosts`` None: any host."""
+
+    def __init__(self, app, hosts: tuple[str, ...] | None):
+        self.app = app
+        self.hosts = None if hosts is None else {h.lower() for h in hosts}
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] not in ("http", "websocket"):
+            return await self.app(scope, receive, send)
+        headers = {k.decode("latin-1"): v.decode("latin-1")
+                   for k, v in scope.get("headers") or []}
+        host = _host_of(headers.get("host", ""))
+        origin = headers.get("origin")
+        problem = None
+        if self.hosts is not None and host not in self.hosts:
+            problem = f"host {host!r} is not served here (allowed: {sorted(self.hosts)})"
+        elif origin is not None and origin != "null" and _host_of(origin) != host:
+            problem = f"requests from the page of another site ({origin}) are refused"
+        elif origin == "null":
+            problem = "requests from an opaque origin are refused"
+        if problem is None:
+            return await self.app(scope, receive, send)
+        if scope["type"] == "websocket":
+            await receive()  # websocket.connect
+            return await send({"type": "websocket.close", "code": 1008, "reason": problem})
+        return await JSONResponse({"error": {"field": "origin", "message": problem}},
+                                  status_code=403)(scope, receive, send)
+
+
 class BodyLimit:
     """ASGI middleware refusing HTTP request bodies over ``limit`` bytes with 413, whether
     they announce their length or not."""
@@ -121,6 +168,11 @@ class BodyLimit:
 
 
 async def _json_body(request: Request) -> dict:
+    # only JSON: a browser cannot send this type to another site without asking it first
+    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if ctype != "application/json":
+        raise RollerbladerError(f"request body: content type {ctype or 'none'!r} refused, "
+                                "expected 'application/json'")
     try:
         data = json.loads(await request.body())
     except (ValueError, UnicodeDecodeError):
@@ -272,7 +324,8 @@ class Studio:
 
 
 def create_app(directory: str | Path, *, robot: Robot | None = None,
-               max_body: int = MAX_BODY, max_message: int = MAX_MESSAGE) -> Starlette:
+               max_body: int = MAX_BODY, max_message: int = MAX_MESSAGE,
+               hosts: tuple[str, ...] | None = LOOPBACK_HOSTS) -> Starlette:
     """The studio as an ASGI application.
 
     Parameters
@@ -285,6 +338,9 @@ def create_app(directory: str | Path, *, robot: Robot | None = None,
         Largest HTTP request body [bytes]; larger ones get status 413.
     max_message : int
         Largest WebSocket message [bytes]; a larger one closes that connection.
+    hosts : tuple of str or None
+        Host names the requests may address (the Host header); None accepts any (a server
+        on a non-loopback address). Requests from other sites' pages are refused always.
 
     Returns
     -------
@@ -357,4 +413,5 @@ def create_app(directory: str | Path, *, robot: Robot | None = None,
     app = Starlette(routes=routes)
     app.state.studio = studio
     app.add_middleware(BodyLimit, limit=studio.max_body)
+    app.add_middleware(LocalOnly, hosts=hosts)
     return app

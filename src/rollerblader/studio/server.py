@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from .._validation import ParameterError, RollerbladerError
-from .app import MAX_MESSAGE, create_app
+from .app import LOOPBACK_HOSTS, MAX_MESSAGE, create_app
 
 LOOPBACK_NAMES = ("localhost",)
 
@@ -89,8 +89,10 @@ def serve(directory: str | Path = ".", host: str = "127.0.0.1", port: int = 8000
     """
     import uvicorn
 
-    app = create_app(directory)
-    if not is_loopback(host):
+    loopback = is_loopback(host)
+    # on loopback, only requests addressed to this machine's names; elsewhere any name
+    app = create_app(directory, hosts=(*LOOPBACK_HOSTS, host) if loopback else None)
+    if not loopback:
         print(f"rollerblader studio: warning: listening on {host}, reachable from other "
               "machines; the studio has no authentication and anyone who can reach it can "
               "read and write gait files in its folder", file=sys.stderr)
