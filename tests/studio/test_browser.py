@@ -142,6 +142,11 @@ def test_driving_with_the_keys_moves_the_robot(page):
     page.keyboard.down("ArrowLeft")
     page.wait_for_function(f"window.studio.state.drive.pose[2] > {th0 + 0.5}", timeout=20000)
     page.keyboard.up("ArrowLeft")
+    # Reset: back at rest at the origin (pieces asked for before it are not played)
+    page.click("#drive-reset")
+    page.wait_for_function("window.studio.state.drive.pieces >= 2")
+    page.wait_for_timeout(300)
+    assert page.evaluate("window.studio.state.drive.pose") == [0, 0, 0]
 
 
 def test_a_gamepad_stick_drives_the_robot(browser_context, server):

@@ -1,5 +1,6 @@
 """``rollerblader studio`` as a user runs it: a real process, real sockets, Ctrl-C."""
 
+import json
 import os
 import signal
 import socket
@@ -7,7 +8,10 @@ import subprocess
 import time
 import urllib.request
 
+import pytest
 from conftest import rollerblader_cmd, start_server, stop_server
+from websockets.exceptions import ConnectionClosed
+from websockets.sync.client import connect
 
 
 def run(*args, timeout=60, **kw):
@@ -23,8 +27,17 @@ def test_serves_the_page_on_loopback_and_ctrl_c_exits_130_cleanly(gait_folder):
             assert r.status == 200 and b"rollerblader studio" in r.read()
         with urllib.request.urlopen(url + "api/gaits", timeout=10) as r:
             assert b"type1-gait1.toml" in r.read()
+        # a page still connected when Ctrl-C comes is told, not left hanging
+        with connect(url.replace("http://", "ws://") + "ws") as ws:
+            ws.send(json.dumps({"type": "ping", "id": 1}))
+            assert json.loads(ws.recv(timeout=10))["type"] == "pong"
+            code, err = stop_server(proc)
+            with pytest.raises(ConnectionClosed) as closed:
+                ws.recv(timeout=10)
+            assert closed.value.rcvd is not None and closed.value.rcvd.code == 1012
     finally:
-        code, err = stop_server(proc)
+        if proc.poll() is None:
+            code, err = stop_server(proc)
     assert code == 130
     assert err.strip().splitlines() == ["rollerblader studio: interrupted"]
 

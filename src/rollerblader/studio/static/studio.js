@@ -76,7 +76,8 @@ function onMessage(m) {
   const kind = inflight.design && m.id === inflight.design.id ? "design"
     : inflight.drive && m.id === inflight.drive.id ? "drive" : null;
   if (m.type === "result") { const req = inflight.design; settle("design"); onResult(m, req); }
-  else if (m.type === "drive") { settle("drive"); onDrivePiece(m); }
+  else if (m.type === "drive") { const req = inflight.drive; settle("drive");
+    if (req && req.epoch === drive.epoch) onDrivePiece(m); } // not from before a reset
   else if (m.type === "drive_reset") settle("drive");
   else if (m.type === "error") { if (kind) settle(kind);
     if (kind === "drive") { $("drive-status").textContent = m.message;
@@ -454,7 +455,7 @@ function drawAnimation(now) {
 // Drive: keyboard and gamepad -> a command; pieces of simulation played in real time.
 const keys = new Set();
 const drive = { pieces: [], tPlay: 0, last: null, trail: [], cmd: { forward: 0, turn: 0, brake: false },
-  pad: null };
+  pad: null, epoch: 0 };
 const KEYMAP = { ArrowUp: "f", KeyW: "f", ArrowDown: "b", KeyS: "b", ArrowLeft: "l", KeyA: "l",
   ArrowRight: "r", KeyD: "r", Space: "brake" };
 
@@ -496,7 +497,7 @@ function drawDrive(now) {
   // ask for the next piece while less than 0.3 s of motion is queued
   if (queuedTime() < 0.3 && !inflight.drive) {
     drive.cmd = command();
-    send("drive", { type: "drive", command: drive.cmd });
+    send("drive", { type: "drive", command: drive.cmd, epoch: drive.epoch });
   }
   // advance playback through the queued pieces (waits when starved)
   if (drive.pieces.length) {
@@ -560,7 +561,7 @@ function setDriving(on) {
 }
 
 function resetDrive() {
-  drive.pieces = []; drive.tPlay = 0; drive.trail = []; S.drive.pieces = 0;
+  drive.epoch += 1; drive.pieces = []; drive.tPlay = 0; drive.trail = []; S.drive.pieces = 0;
   S.drive.pose = [0, 0, 0];
   send("drive", { type: "drive_reset" });
 }
