@@ -37,7 +37,7 @@ class _NoBar:
 
 def progress_bar(total: float | None, desc: str, unit: str = "it", *,
                  show: bool | None = True, seconds: bool = False,
-                 iterable: Iterable | None = None) -> Any:
+                 iterable: Iterable | None = None, delay: float = DELAY) -> Any:
     """A progress bar on standard error (tqdm), or a stand-in that does nothing.
 
     Parameters
@@ -55,6 +55,8 @@ def progress_bar(total: float | None, desc: str, unit: str = "it", *,
         Format the counts with two decimals (for ``unit="s"`` of simulated time).
     iterable : iterable, optional
         Wrap this iterable (``for x in progress_bar(..., iterable=xs)``).
+    delay : float
+        Seconds before the bar appears [s] (0 for a job already known to be long).
 
     Returns
     -------
@@ -68,5 +70,5 @@ def progress_bar(total: float | None, desc: str, unit: str = "it", *,
 
     fmt = ("{l_bar}{bar}| {n:.2f}/{total:.2f} " + unit + " [{elapsed}<{remaining}]"
            if seconds and total is not None else None)
-    return tqdm(iterable, total=total, desc=desc, unit=unit, leave=False, delay=DELAY,
+    return tqdm(iterable, total=total, desc=desc, unit=unit, leave=False, delay=delay,
                 file=sys.stderr, dynamic_ncols=True, bar_format=fmt)

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -247,10 +246,10 @@ def animate_result(result: SimResult, path: str | os.PathLike, *, fps: float = 2
     show = len(times) > PROGRESS_THRESHOLD if progress is None else bool(progress)
     bar = None
     if show:
-        from tqdm import tqdm
+        from .._progress import progress_bar
 
-        bar = tqdm(total=len(times), desc=f"animate {Path(path).name}", unit="frame",
-                   file=sys.stderr, leave=False)
+        # already known to be long (PROGRESS_THRESHOLD frames): the bar shows at once
+        bar = progress_bar(len(times), f"animate {Path(path).name}", "frame", delay=0.0)
 
     def on_frame(i: int, n: int) -> None:
         if bar is not None:

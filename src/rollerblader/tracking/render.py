@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -577,9 +576,8 @@ def render_video(traj: Trajectory, path: str | os.PathLike | None, calibration: 
                             + options.post_roll) * options.fps + 1e-9)) + 1
         it: Any = frames
         if progress:
-            from tqdm import tqdm
-            it = tqdm(frames, total=n, unit="frame", desc="render", leave=False,
-                      file=sys.stderr, disable=None)
+            from .._progress import progress_bar
+            it = progress_bar(n, "render", "frame", show=None, iterable=frames)
         tv = []
         for _, t, frame, truth in it:
             if writer is not None:

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -556,9 +555,8 @@ def track_video(source: str | int | os.PathLike, calibration: Calibration,
         frames: Any = src
         bar = None
         if progress:
-            from tqdm import tqdm
-            bar = tqdm(total=src.frame_count, unit="frame", desc="track", leave=False,
-                       dynamic_ncols=True, file=sys.stderr, disable=None)
+            from .._progress import progress_bar
+            bar = progress_bar(src.frame_count, "track", "frame", show=None)
         try:
             for fr in frames:
                 t0 = time.perf_counter()
@@ -718,9 +716,8 @@ def write_preview(source: str | int | os.PathLike, result: TrackResult,
     try:
         writer = VideoWriter(out, src.fps, src.size)
         if progress:
-            from tqdm import tqdm
-            bar = tqdm(total=len(result.records), unit="frame", desc="preview", leave=False,
-                       file=sys.stderr, disable=None)
+            from .._progress import progress_bar
+            bar = progress_bar(len(result.records), "preview", "frame", show=None)
         tracked = result.tracked
         tt = np.array([r.t for r in tracked])
         pts = np.array([[r.fit.x, r.fit.y] for r in tracked]) if tracked else np.zeros((0, 2))
