@@ -7,8 +7,10 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from rollerblader import Robot, get_gait
+from rollerblader import Robot, RollerbladerError, get_gait
 from rollerblader.simulation import simulate
 
 warnings.filterwarnings("ignore", message=".*httpx.*")
@@ -16,6 +18,7 @@ from starlette.testclient import TestClient  # noqa: E402
 from starlette.websockets import WebSocketDisconnect  # noqa: E402
 
 from rollerblader.studio import Command, Drive, create_app, drive_gait  # noqa: E402
+from rollerblader.studio.engine import parse_gait  # noqa: E402
 
 LOCAL = "http://127.0.0.1:8000"
 WS_URL = "ws://127.0.0.1:8000/ws"
@@ -60,6 +63,8 @@ def test_bad_json_and_binary_frames_are_answered_not_fatal(client):
         ws.send_text("{not json")
         assert "not valid JSON" in ws.receive_json()["message"]
         ws.send_text("[1, 2]")
+        assert ws.receive_json()["type"] == "error"
+        ws.send_text("[" * 4000 + "]" * 4000)
         assert ws.receive_json()["type"] == "error"
         ws.send_bytes(b"\x00\x01")
         assert "binary" in ws.receive_json()["message"]
@@ -187,3 +192,32 @@ def test_bad_commands_are_parameter_errors_over_the_socket(client):
         assert ask(ws, {"type": "drive_reset", "id": 4})["type"] == "drive_reset"
         m = ask(ws, {"type": "drive", "id": 5, "command": {"forward": 1}})
         assert m["samples"]["t"][0] == 0.0
+
+
+json_values = st.recursive(
+    st.none() | st.booleans() | st.floats(allow_nan=False) | st.integers() | st.text(max_size=8),
+    lambda kids: st.lists(kids, max_size=4) | st.dictionaries(st.text(max_size=8), kids,
+                                                              max_size=4), max_leaves=20)
+GAIT_KEYS = st.sampled_from(["name", "period", "left", "right", "type", "gamma", "d", "down",
+                             "offset", "amplitude", "phase", "phases", "kind", "duration",
+                             "d_start", "d_end"])
+
+
+def gait_like():
+    leaf = json_values
+    table = st.recursive(st.dictionaries(GAIT_KEYS, leaf, max_size=5),
+                         lambda kids: st.dictionaries(GAIT_KEYS, kids | leaf, max_size=5),
+                         max_leaves=12)
+    return st.one_of(table, json_values)
+
+
+@settings(max_examples=300, deadline=None)
+@given(data=gait_like())
+def test_anything_the_page_might_send_as_a_gait_is_a_gait_or_a_package_error(data):
+    # never a TypeError, KeyError, ... that the server would turn into "internal error"
+    try:
+        gait = parse_gait(data)
+    except RollerbladerError as exc:
+        assert str(exc)
+    else:
+        assert gait.period > 0

@@ -175,7 +175,7 @@ async def _json_body(request: Request) -> dict:
                                 "expected 'application/json'")
     try:
         data = json.loads(await request.body())
-    except (ValueError, UnicodeDecodeError):
+    except (ValueError, UnicodeDecodeError, RecursionError):
         raise RollerbladerError("request body: not valid JSON") from None
     if not isinstance(data, dict):
         raise RollerbladerError("request body: expected a JSON object")
@@ -237,7 +237,7 @@ class _Session:
     async def dispatch(self, text: str) -> None:
         try:
             req = json.loads(text)
-        except ValueError:
+        except (ValueError, RecursionError):  # RecursionError: absurdly nested arrays
             await self.send({"type": "error", "id": None, "field": None,
                              "message": "not valid JSON"})
             return
