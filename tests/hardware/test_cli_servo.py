@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 
+import hardware_support as hs  # the tests' own derivations (tests/hardware)
 import numpy as np
 import pytest
 
@@ -18,6 +19,14 @@ from rollerblader.hardware.playback import pose_servo
 
 TIMEOUT = 20.0
 QUICK = ["--settle", "0.1", "--safe-speed", "200"]
+
+# the safe pose (both legs: gamma 0, d 0.345 m, blade on the ground), derived here by the
+# law of cosines and the calibration file's numbers, not copied from a printout
+SAFE_JOINTS_DEG = np.degrees(hs.joint_angles(0.0, 0.345, 0.0))
+SAFE_SERVOS_DEG = np.degrees(np.concatenate([hs.servo_angles(0.0, 0.345, 0.0)] * 2))
+SAFE_COUNTS = hs.counts(SAFE_SERVOS_DEG)
+SAFE_BYTES = hs.frame_bytes(SAFE_COUNTS)
+RATED_4V8 = 60 / 0.19                       # HS-805BB datasheet: 0.19 s per 60 deg at 4.8 V
 
 
 def run(argv, capsys):
@@ -43,17 +52,20 @@ def test_check_reports_reach_and_speeds_and_writes_a_plot(capsys, tmp_path):
     code, out, _ = run(["servo", "check", "symmetric", "--plot", str(png)], capsys)
     assert code == 0
     assert "joint ranges of gait 'symmetric'" in out
-    assert "left3" in out and "rated 316 deg/s" in out
+    assert "left3" in out and f"rated {RATED_4V8:.0f} deg/s" in out
     assert "OK: playable" in out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 50_000
     assert [p.name for p in tmp_path.iterdir()] == ["sym.png"]  # no temporary left over
 
 
 def test_check_of_a_gait_too_fast_for_the_servos_exits_1_saying_why(capsys):
+    peak, k = hs.peak_servo_speed(get_gait("symmetric"))
+    assert 0.3 * RATED_4V8 < np.degrees(peak) < RATED_4V8     # too fast at 30% only
     code, out, _ = run(["servo", "check", "symmetric", "--speed-fraction", "0.3"], capsys)
     assert code == 1
     assert "TOO FAST" in out
-    assert "REFUSED: gait 'symmetric' needs servo left3 to turn at 115 deg/s" in out
+    assert (f"REFUSED: gait 'symmetric' needs servo {hs.ORDER[k]} to turn at "
+            f"{np.degrees(peak):.0f} deg/s") in out
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -95,8 +107,8 @@ def test_dry_run_prints_every_frame_and_opens_no_port(capsys, rig):
     assert len(frames) == len(plan)
     first = frames[0].split()
     assert first[2] == "settle"
-    assert [int(v) for v in first[3:9]] == list(plan.counts[0])
-    assert " ".join(first[9:]) == "ff 00 7f ff 01 7c ff 02 7c ff 03 7f ff 04 82 ff 05 82"
+    assert [int(v) for v in first[3:9]] == list(plan.counts[0]) == SAFE_COUNTS
+    assert " ".join(first[9:]) == SAFE_BYTES
     assert "nothing is sent" in out and "would go to socket://127.0.0.1:1" in out
 
 
@@ -155,8 +167,12 @@ def test_ctrl_c_in_a_real_process_ramps_to_the_safe_pose_and_exits_130(emulator,
 def test_pose_prints_joint_and_servo_angles_and_bytes(capsys):
     code, out, _ = run(["servo", "pose", "safe"], capsys)
     assert code == 0
-    assert "alpha2  +58.22" in out and "position 124" in out
-    assert "bytes: ff 00 7f ff 01 7c ff 02 7c ff 03 7f ff 04 82 ff 05 82" in out
+    assert f"alpha2 {SAFE_JOINTS_DEG[1]:+7.2f}" in out
+    assert f"alpha3 {SAFE_JOINTS_DEG[2]:+7.2f}" in out
+    for name, angle, count in zip(hs.ORDER, SAFE_SERVOS_DEG, SAFE_COUNTS, strict=True):
+        assert f"servo {name:<7} channel {hs.SERVOS[name]['channel']}: angle " \
+               f"{angle:+7.2f} deg -> position {count:3d}" in out
+    assert f"bytes: {SAFE_BYTES}" in out
     code, out, _ = run(["servo", "pose", "--list"], capsys)
     assert code == 0 and "lifted" in out and "neutral" in out
 

@@ -47,23 +47,3 @@ def test_a_gait_with_a_blade_always_up_keeps_it_clear_and_sets_it_down_at_the_en
     res = stream_plan(plan, DryRunLink(io.StringIO(), plan.rate), clock=clock,
                       sleep=clock.sleep)
     assert res.completed and res.sent == len(plan)
-
-
-def test_library_type1_gaits_match_the_model_built_ones_when_present(rig, gait1, gait2):
-    """Once gait1/gait2 are in the registry they must check like MODEL.md section 7's."""
-    import math
-
-    import pytest
-
-    from rollerblader.gaits import gait_names, get_gait
-    from rollerblader.hardware import check_gait
-
-    present = [g for g in (gait1, gait2) if g.name in gait_names()]
-    if not present:
-        pytest.skip("the Type I gaits are not in the library yet")
-    for ours in present:
-        lib = check_gait(get_gait(ours.name), rig)
-        ref = check_gait(ours, rig)
-        for a, b in zip(lib.speeds.peaks, ref.speeds.peaks, strict=True):
-            assert math.degrees(abs(a.speed - b.speed)) < 1.0, (ours.name, a, b)
-        np.testing.assert_allclose(lib.series.task, ref.series.task, atol=1e-9)

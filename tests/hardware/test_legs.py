@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import hardware_support as hs  # the tests' own derivations (tests/hardware)
 import numpy as np
 import pytest
 
@@ -46,9 +47,13 @@ def test_servo_angles_and_blade_pose_are_inverse_maps():
     task = workspace(300, seed=5)
     servo = LEG.servo_angles(task[:, 0], task[:, 1], task[:, 2])
     np.testing.assert_allclose(LEG.blade_pose(servo), task, atol=1e-12)
-    # the safe pose's numbers as printed by `servo pose safe`
-    np.testing.assert_allclose(np.degrees(LEG.servo_angles(0.0, 0.345, 0.0)),
-                               [0.0, -1.78, -2.13], atol=0.005)
+    # against the law of cosines on the leg file's dimensions (tests/hardware_support)
+    np.testing.assert_allclose(LEG.servo_angles(task[:, 0], task[:, 1], task[:, 2]),
+                               hs.servo_angles(task[:, 0], task[:, 1], task[:, 2]),
+                               atol=1e-12)
+    np.testing.assert_allclose(LEG.inverse(task[:, 0], task[:, 1], task[:, 2]),
+                               hs.joint_angles(task[:, 0], task[:, 1], task[:, 2]),
+                               atol=1e-12)
 
 
 def test_contact_point_of_the_linkage_is_at_d_and_height():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import hardware_support as hs  # the tests' own derivations (tests/hardware)
 import numpy as np
 import pytest
 
@@ -135,15 +136,20 @@ def test_gait_needing_more_than_the_rating_is_refused_saying_how_much_where_and_
 
 
 def test_peak_servo_speeds_of_the_reference_gaits(rig, gait1, gait2):
-    """The numbers quoted in docs/hardware.md (deg/s at 4.8 V, rated 316 deg/s)."""
-    peaks = {}
+    """The peak servo speeds against an independent derivation: the law-of-cosines leg
+    (tests/hardware_support) differentiated numerically over a cycle. docs/hardware.md
+    quotes them: 115, 115, 115, 269 and 134 deg/s, all below the 316 deg/s rated at
+    4.8 V (60 deg in 0.19 s)."""
+    quoted = {"symmetric": 115, "antisymmetric": 115, "asymmetric": 115, "gait1": 269,
+              "gait2": 134}
     for g in (get_gait("symmetric"), get_gait("antisymmetric"), get_gait("asymmetric"),
               gait1, gait2):
         c = check_gait(g, rig, voltage=4.8)
-        peaks[g.name] = round(math.degrees(c.speeds.worst.speed))
-        assert c.speeds.ok
-    assert peaks == {"symmetric": 115, "antisymmetric": 115, "asymmetric": 115,
-                     "gait1": 269, "gait2": 134}
+        peak, _ = hs.peak_servo_speed(
+            g, lambda t, g=g: blade_heights(g, t, rig.lift)[0])
+        assert c.speeds.worst.speed == pytest.approx(peak, rel=1e-4), g.name
+        assert round(math.degrees(peak)) == quoted[g.name]
+        assert c.speeds.ok and peak < math.radians(60 / 0.19)
 
 
 def test_a_gait_out_of_reach_is_refused_naming_leg_time_and_target(rig):
