@@ -54,7 +54,7 @@ def test_first_order_lag_on_a_sinusoid_has_the_closed_form_amplitude_and_phase(t
     assert max(resp.error) < 1e-7
     # the same contact schedule, and a periodic response
     assert resp.gait.schedule == get_gait("symmetric").schedule
-    np.testing.assert_allclose(resp.servo[-1], resp.servo[0], atol=1e-11)
+    np.testing.assert_allclose(resp.response[-1], resp.response[0], atol=1e-11)
 
 
 def test_periodic_response_of_a_lag_matches_the_closed_form_for_a_cosine_input():
@@ -75,10 +75,10 @@ def test_rate_limit_is_never_exceeded_and_binds_where_the_command_is_faster():
     limit = math.radians(80.0)
     resp = follow(get_gait("symmetric"), ServoDynamics(tau=0.02, rate_limit=limit))
     h = resp.t[1] - resp.t[0]
-    rates = np.abs(np.diff(resp.servo, axis=0)) / h
+    rates = np.abs(np.diff(resp.response, axis=0)) / h
     assert rates.max() <= limit * (1 + 1e-12)
     assert rates[:, 0].max() == pytest.approx(limit, rel=1e-9)        # it binds
-    cmd_rates = np.abs(np.diff(resp.commanded_servo, axis=0)) / h
+    cmd_rates = np.abs(np.diff(resp.command, axis=0)) / h
     assert cmd_rates[:, 0].max() > 1.3 * limit
     # the followed gait's own gamma rate (its spline) stays within the limit too
     t = np.linspace(0.0, 1.0, 20001)
@@ -93,7 +93,7 @@ def test_rate_limit_at_the_rated_speed_leaves_a_slow_gait_unchanged():
     resp = follow(g, servos)
     assert not resp.exact
     np.testing.assert_allclose(resp.gait.shape(TT).r, g.shape(TT).r, rtol=0, atol=1e-8)
-    np.testing.assert_allclose(resp.servo, resp.commanded_servo, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(resp.response, resp.command, rtol=0, atol=1e-12)
     assert max(resp.ground_error) < 1e-12
 
 
@@ -101,7 +101,7 @@ def test_a_gait_too_fast_for_the_rating_is_slowed_by_the_rate_limit():
     g = get_gait("gait1")  # servo 3 needs 269 deg/s; allow half of 316 deg/s
     resp = follow(g, ServoDynamics.rated(voltage=4.8, speed_fraction=0.5))
     h = resp.t[1] - resp.t[0]
-    rates = np.abs(np.diff(resp.servo, axis=0)) / h
+    rates = np.abs(np.diff(resp.response, axis=0)) / h
     assert rates.max() <= 0.5 * HS805BB.rated_speed(4.8) * (1 + 1e-12)
     d_cmd, d_got = g.shape(TT).r[:, 1], resp.gait.shape(TT).r[:, 1]
     assert np.ptp(d_got) < np.ptp(d_cmd) - 0.005   # the stroke is cut short
@@ -139,22 +139,41 @@ def test_a_lagged_gait_without_singular_configurations_simulates_unchanged():
     assert np.abs(b.cycle_q[-1] - a.cycle_q[-1]).max() > 1e-3
 
 
-def test_lag_makes_the_symmetric_gaits_singular_crossing_incompatible():
+def test_servo_lag_makes_the_symmetric_gaits_singular_crossing_incompatible():
     # d's harmonics (servo 2 and 3 are nonlinear in d) lag by different phases, so d1dot
     # is no longer 0 when gamma1 = gamma2 = 0: the ideal blades would have to slide.
     resp = follow(get_gait("symmetric"), ServoDynamics(tau=0.05))
+    assert resp.singular_mismatch > 1e-3 and "passes gamma1 = gamma2 = 0" in resp.summary()
     with pytest.raises(SingularConfigurationError, match="d1dot"):
         simulate(Robot(), resp.gait, cycles=1)
 
 
+def test_shape_space_lag_is_exact_and_keeps_the_symmetric_gait_on_its_axis():
+    tau = 0.1
+    resp = follow(get_gait("symmetric"), ServoDynamics(tau=tau, space="shape"))
+    assert resp.exact and resp.knots == 0
+    k, ph = 1.0 / math.sqrt(1.0 + (W * tau) ** 2), -math.atan(W * tau)
+    r = resp.gait.shape(TT).r
+    np.testing.assert_allclose(r[:, 1], 0.345 + 0.075 * k * np.sin(W * TT + 1.5 * math.pi + ph),
+                               atol=1e-14)
+    np.testing.assert_allclose(r[:, 2], -0.3 * k * np.sin(W * TT + ph), atol=1e-14)
+    assert max(resp.error) < 1e-9        # the integrated response agrees with it
+    assert resp.singular_mismatch < 1e-9
+    res = simulate(Robot(), resp.gait, cycles=2)
+    assert res.success
+    assert np.abs(res.q[:, 1]).max() < 1e-9 and np.abs(res.q[:, 2]).max() < 1e-9
+    assert res.q[-1, 0] > 1.0            # and it still moves forwards
+
+
 def test_servo_model_round_trips_through_toml_and_reads_the_short_forms(tmp_path):
     m = ServoDynamics(tau=(0.01, 0.02, 0.03, 0.04, 0.05, 0.06),
-                      rate_limit=(1.0, 2.0, math.inf, 4.0, 5.0, 6.0), gain=(0.85, 1.0))
+                      rate_limit=(1.0, 2.0, math.inf, 4.0, 5.0, 6.0), gain=(0.85, 1.0),
+                      space="shape")
     p = write_toml(tmp_path / "servos.toml", {"servos": m.to_dict()})
     back = ServoDynamics.from_toml(p)
     np.testing.assert_allclose(back.tau, m.tau, rtol=1e-15)
     np.testing.assert_allclose(back.rate_limit, m.rate_limit, rtol=1e-15)
-    assert back.gain == m.gain
+    assert back.gain == m.gain and back.space == "shape"
     p.write_text('[servos]\ntau = 0.05\nrate_limit_deg_s = "rated"\nvoltage = 6.0\n'
                  'gain = { left = 0.9 }\n')
     s = ServoDynamics.from_toml(p)
@@ -170,6 +189,7 @@ def test_servo_model_round_trips_through_toml_and_reads_the_short_forms(tmp_path
     ({"rate_limit": 0.0}, r"servos.rate_limit.left1: got 0.0, expected a finite number > 0"),
     ({"gain": (0.0, 1.0)}, r"servos.gain.left: got 0.0"),
     ({"gain": (1.0, float("nan"))}, r"servos.gain.right: got nan"),
+    ({"space": "joint"}, r"servos.space: got 'joint', expected 'servo' or 'shape'"),
 ])
 def test_bad_servo_parameters_name_the_field(kwargs, match):
     with pytest.raises(ParameterError, match=match):

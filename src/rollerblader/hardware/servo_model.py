@@ -62,6 +62,8 @@ from .servos import HS805BB, ServoModel
 MIN_KNOTS = 256            # fewest spline knots per cycle tried
 PERIODIC_TOL = 1e-12       # periodic regime: servo angle after a cycle = at its start [rad]
 MAX_CYCLES = 5000          # cycles of the servo ODE before giving up on a periodic regime
+SPACES = ("servo", "shape")
+SINGULAR_F = 1e-14         # sin^2 gamma1 + sin^2 gamma2 below this: the singular config.
 
 
 def _six(where: str, value: Any, low: float, high: float | None, *, allow_inf: bool = False,
@@ -97,6 +99,18 @@ class ServoDynamics:
         Stroke gain of the (left, right) leg, in (0, 2]: gamma and d are commanded as
         ``mean + gain (value - mean)`` (means over the cycle); 1 is a healthy motor,
         e.g. 0.85 a leg that reaches only 85 % of its stroke.
+    space : str
+        Where the lag and the rate limit act. ``"servo"`` (default): on each servo's
+        angle, through the leg's inverse and forward kinematics (what the real servos
+        do). ``"shape"``: on gamma and d directly, gamma with servo 1's tau and limit,
+        d with the larger tau of servos 2 and 3 and the d-speed at which the first of
+        them reaches its limit at the commanded pose (the blade's lift is taken as
+        commanded, and d's limit is evaluated there, so servos 2 and 3 may exceed it by
+        a few per cent). The shape form keeps a gait's symmetries: with a lag (and no
+        binding rate limit) a symmetric Type II gait still passes its singular
+        configurations with compatible velocities, which the servo form breaks (see
+        :attr:`ServoResponse.singular_mismatch`); a lag of a sinusoid is then exact
+        (closed form).
 
     The default (no lag, no limit, gains 1) is ideal: :func:`follow` returns the
     commanded gait unchanged. See :meth:`rated` for the HS-805BB's rated speed.
@@ -105,8 +119,11 @@ class ServoDynamics:
     tau: tuple[float, ...] = (0.0,) * 6
     rate_limit: tuple[float, ...] = (math.inf,) * 6
     gain: tuple[float, float] = (1.0, 1.0)
+    space: str = "servo"
 
     def __post_init__(self) -> None:
+        if self.space not in SPACES:
+            raise ParameterError("servos.space", self.space, "'servo' or 'shape'")
         object.__setattr__(self, "tau", _six("servos.tau", self.tau, 0.0, 10.0))
         object.__setattr__(self, "rate_limit", _six("servos.rate_limit", self.rate_limit,
                                                     0.0, None, allow_inf=True,
@@ -124,7 +141,7 @@ class ServoDynamics:
     @classmethod
     def rated(cls, voltage: float = 4.8, speed_fraction: float = 1.0,
               tau: float | tuple[float, ...] = 0.0, gain: tuple[float, float] = (1.0, 1.0),
-              model: ServoModel = HS805BB) -> ServoDynamics:
+              model: ServoModel = HS805BB, space: str = "servo") -> ServoDynamics:
         """Every servo limited to ``speed_fraction`` times its rated no-load speed.
 
         Parameters
@@ -139,10 +156,13 @@ class ServoDynamics:
             Stroke gains of the left and right legs.
         model : ServoModel
             The servo's speed rating (default the HS-805BB: 316 deg/s at 4.8 V).
+        space : str
+            ``"servo"`` or ``"shape"`` (see the class).
         """
         frac = finite("servos.speed_fraction", speed_fraction, low=0.0, high=1.0,
                       low_open=True)
-        return cls(tau=tau, rate_limit=model.rated_speed(voltage) * frac, gain=gain)
+        return cls(tau=tau, rate_limit=model.rated_speed(voltage) * frac, gain=gain,
+                   space=space)
 
     @property
     def is_ideal(self) -> bool:
@@ -163,7 +183,7 @@ class ServoDynamics:
                 "rate_limit_deg_s": {n: (math.degrees(r) if math.isfinite(r) else math.inf)
                                      for n, r in zip(SERVO_NAMES, self.rate_limit,
                                                      strict=True)},
-                "gain": dict(zip(LEGS, self.gain, strict=True))}
+                "gain": dict(zip(LEGS, self.gain, strict=True)), "space": self.space}
 
     @classmethod
     def from_dict(cls, table: Mapping[str, Any], where: str = "servos") -> ServoDynamics:
@@ -172,10 +192,11 @@ class ServoDynamics:
         Keys: ``tau`` [s] (a number, or a table by servo name); ``rate_limit_deg_s``
         (a number [deg/s], ``inf``, ``"rated"`` or ``"none"``, or a table by servo name);
         ``voltage`` [V] and ``speed_fraction`` (for ``"rated"``, defaults 4.8 and 1);
-        ``gain`` (a number for both legs, or ``{ left = .., right = .. }``).
+        ``gain`` (a number for both legs, or ``{ left = .., right = .. }``); ``space``
+        (``"servo"`` or ``"shape"``).
         """
         check_keys(where, table, {"tau", "rate_limit_deg_s", "voltage", "speed_fraction",
-                                  "gain"})
+                                  "gain", "space"})
         voltage = table.get("voltage", 4.8)
         frac = finite(f"{where}.speed_fraction", table.get("speed_fraction", 1.0), low=0.0,
                       high=1.0, low_open=True)
@@ -208,7 +229,7 @@ class ServoDynamics:
         return cls(tau=per_servo("tau", table.get("tau", 0.0), tau),
                    rate_limit=per_servo("rate_limit_deg_s",
                                         table.get("rate_limit_deg_s", "none"), rate),
-                   gain=gain)
+                   gain=gain, space=table.get("space", "servo"))
 
     @classmethod
     def from_toml(cls, path: str | Path) -> ServoDynamics:
@@ -316,10 +337,16 @@ class ServoResponse:
         Cycles of the servo ODE integrated to reach the periodic regime.
     ground_error : (float, float)
         Per blade, the largest |height| [m] the servos reach while the blade is scheduled
-        down (the ground holds it at 0; see the module notes).
-    t, commanded_servo, servo : ndarray
-        One cycle of sample times (n,) [s], the commanded servo angles and those reached
-        (n, 6) [rad] (empty when exact).
+        down (the ground holds it at 0; see the module notes); 0 in shape space.
+    singular_mismatch : float
+        Largest |d1' + d2'| [m/s] of the followed gait where it passes the singular
+        configuration gamma1 = gamma2 = 0 with both blades down (0 if it does not). The
+        ideal blades accept only 0 there; above about 1e-7 m/s the simulator refuses the
+        gait (the real blades would have to slide).
+    t, command, response : ndarray
+        One cycle of sample times (n,) [s], and the channels the model acts on, as
+        commanded and as reached: in servo space the six servo angles (n, 6) [rad], in
+        shape space (gamma1, d1, gamma2, d2) (n, 4) [rad, m] (empty when exact).
     """
 
     gait: Gait
@@ -330,21 +357,35 @@ class ServoResponse:
     error: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     cycles: int = 0
     ground_error: tuple[float, float] = (0.0, 0.0)
+    singular_mismatch: float = 0.0
     t: np.ndarray = field(default_factory=lambda: np.empty(0))
-    commanded_servo: np.ndarray = field(default_factory=lambda: np.empty((0, 6)))
-    servo: np.ndarray = field(default_factory=lambda: np.empty((0, 6)))
+    command: np.ndarray = field(default_factory=lambda: np.empty((0, 6)))
+    response: np.ndarray = field(default_factory=lambda: np.empty((0, 6)))
 
     def summary(self) -> str:
         """One line: how the followed gait was made and its error."""
         if self.exact:
-            how = "ideal servos: the commanded gait" if self.servos.is_ideal else \
-                "leg gains only: exact"
+            if self.servos.is_ideal:
+                how = "ideal servos: the commanded gait"
+            elif self.servos.gain_only:
+                how = "leg gains only: exact"
+            else:
+                how = (f"linear lags of sinusoids in shape space: closed form (the "
+                       f"integrated response agrees to {max(self.error):.1e})")
             return f"servo response of gait {self.commanded.name!r}: {how}"
-        return (f"servo response of gait {self.commanded.name!r}: periodic after "
-                f"{self.cycles} cycle(s), spline of {self.knots} knots per cycle, error "
-                f"{max(self.error[0], self.error[2]):.2e} rad (gamma), "
-                f"{max(self.error[1], self.error[3]):.2e} m (d); blade off its ground "
-                f"height by up to {max(self.ground_error) * 1e3:.3f} mm while down")
+        text = (f"servo response of gait {self.commanded.name!r} ({self.servos.space} "
+                f"space): periodic after {self.cycles} cycle(s), spline of {self.knots} "
+                f"knots per cycle, error {max(self.error[0], self.error[2]):.2e} rad "
+                f"(gamma), {max(self.error[1], self.error[3]):.2e} m (d)")
+        if self.servos.space == "servo":
+            text += (f"; blade off its ground height by up to "
+                     f"{max(self.ground_error) * 1e3:.3f} mm while down")
+        if self.singular_mismatch > 1e-7:
+            text += (f"; passes gamma1 = gamma2 = 0 with d1' + d2' = "
+                     f"{self.singular_mismatch:.2e} m/s (the ideal blades cannot: the "
+                     f"simulator refuses it; a linear lag in shape space keeps it 0 for "
+                     f"a symmetric gait)")
+        return text
 
 
 def _common_period(gait: Gait) -> float:
@@ -418,8 +459,8 @@ def periodic_response(u: np.ndarray, udot: np.ndarray, h: float, tau: np.ndarray
         Sample spacing [s].
     tau : ndarray (c,)
         Time constants [s] (0: no lag).
-    rate : ndarray (c,)
-        Rate limits [rad/s] (inf: none).
+    rate : ndarray (c,) or (n, c)
+        Rate limits [rad/s] (inf: none), constant or per step.
     tol : float
         Periodicity required, |s(T) - s(0)| [rad].
     max_cycles : int
@@ -449,7 +490,7 @@ def periodic_response(u: np.ndarray, udot: np.ndarray, h: float, tau: np.ndarray
     ph = u1 - tau * d1 + tau**2 * (2.0 * a2 + 6.0 * a3 * h) - tau**3 * 6.0 * a3
     with np.errstate(divide="ignore", over="ignore"):
         E = np.where(tau > 0.0, np.exp(-h / np.where(tau > 0, tau, 1.0)), 0.0)
-    step = rate * h
+    step = np.broadcast_to(rate * h, u0.shape)
     limited = bool(np.isfinite(rate).any())
     n = len(u0)
 
@@ -461,7 +502,7 @@ def periodic_response(u: np.ndarray, udot: np.ndarray, h: float, tau: np.ndarray
         for k in range(n):
             y_new = ph[k] + (y - p0[k]) * E
             if limited:
-                y_new = y + np.clip(y_new - y, -step, step)
+                y_new = y + np.clip(y_new - y, -step[k], step[k])
             y = y_new
             if keep:
                 out[k + 1] = y
@@ -534,7 +575,9 @@ def follow(gait: Gait, servos: ServoDynamics, leg: LegGeometry | None = None,
     if servos.is_ideal:
         return ServoResponse(gait, gait, servos, exact=True)
     if servos.gain_only:
-        return ServoResponse(_gain_only(gait, servos), gait, servos, exact=True)
+        followed = _gain_only(gait, servos)
+        return ServoResponse(followed, gait, servos, exact=True,
+                             singular_mismatch=singular_mismatch(followed))
     tol = finite("tol", tol, low=0.0, low_open=True)
     if not (isinstance(max_knots, int) and max_knots >= MIN_KNOTS
             and max_knots & (max_knots - 1) == 0):
@@ -555,35 +598,138 @@ def follow(gait: Gait, servos: ServoDynamics, leg: LegGeometry | None = None,
     joints = np.empty_like(task)
     for i, side in enumerate(LEGS):
         joints[:, i] = leg.solve(side, task[:, i], t, f"in gait {gait.name!r}")
-    cmd = leg.servo_from_joints(joints).reshape(n + 1, 6)
-    cmd_rate = leg.servo_rates(leg.joint_rates(joints, rate)).reshape(n + 1, 6)
-    servo, cycles = periodic_response(cmd, cmd_rate, T / n, np.array(servos.tau),
-                                      np.array(servos.rate_limit))
-    reached = leg.forward(leg.joints_from_servo(servo.reshape(n + 1, 2, 3)))  # (n+1, 2, 3)
-    values = np.stack([reached[:, 0, 0], reached[:, 0, 1], reached[:, 1, 0],
-                       reached[:, 1, 1]], axis=-1)
+    tau, limit = np.array(servos.tau), np.array(servos.rate_limit)
+    if servos.space == "servo":
+        cmd = leg.servo_from_joints(joints).reshape(n + 1, 6)
+        cmd_rate = leg.servo_rates(leg.joint_rates(joints, rate)).reshape(n + 1, 6)
+        response, cycles = periodic_response(cmd, cmd_rate, T / n, tau, limit)
+        reached = leg.forward(leg.joints_from_servo(response.reshape(n + 1, 2, 3)))
+        values = np.stack([reached[:, 0, 0], reached[:, 0, 1], reached[:, 1, 0],
+                           reached[:, 1, 1]], axis=-1)
+        ground = tuple(float(np.max(np.abs(reached[down[:, i], i, 2]), initial=0.0))
+                       for i in range(2))
+    else:
+        cmd = np.stack([task[:, 0, 0], task[:, 0, 1], task[:, 1, 0], task[:, 1, 1]], -1)
+        cmd_rate = np.stack([rate[:, 0, 0], rate[:, 0, 1], rate[:, 1, 0], rate[:, 1, 1]], -1)
+        # d's limit: the d-speed at which servo 2 or 3 reaches its own limit (at the
+        # commanded pose, per step); d's lag: the slower of the two
+        unit = np.zeros_like(task)
+        unit[:, :, 1] = 1.0
+        per_d = np.abs(leg.servo_rates(leg.joint_rates(joints, unit)))  # |ds_k/dd|
+        rates = np.empty((n + 1, 4))
+        taus = np.empty(4)
+        for i in range(2):
+            rates[:, 2 * i] = limit[3 * i]
+            with np.errstate(divide="ignore"):
+                rates[:, 2 * i + 1] = np.minimum(limit[3 * i + 1] / per_d[:, i, 1],
+                                                 limit[3 * i + 2] / per_d[:, i, 2])
+            taus[2 * i], taus[2 * i + 1] = tau[3 * i], max(tau[3 * i + 1], tau[3 * i + 2])
+        response, cycles = periodic_response(cmd, cmd_rate, T / n, taus, rates[:-1])
+        values = response.copy()
+        ground = (0.0, 0.0)
     values[-1] = values[0]
-    ground = tuple(float(np.max(np.abs(reached[down[:, i], i, 2]), initial=0.0))
-                   for i in range(2))
+    # exact where the closed form exists: a linear lag of a sinusoid in shape space
+    exact: dict[int, tuple[Segment, ...]] = {}
+    periods = [T] * 4
+    if servos.space == "shape":
+        scaled = _gain_only(gait, servos).path
+        for k in range(4):
+            lagged = _lagged_sinusoid(scaled.segments[k], scaled.periods[k], taus[k])
+            if lagged is not None and np.isinf(rates[:, k]).all():
+                exact[k], periods[k] = lagged, scaled.periods[k]
+    err = [0.0] * 4
+    for k, segs in exact.items():
+        sg = segs[0]
+        tt = t - sg.tau0
+        err[k] = float(np.max(np.abs(sg.poly[0] + sg.amplitude * np.sin(sg.omega * tt
+                                                                      + sg.phase)
+                                     - values[:, k])))
+    fit = [k for k in range(4) if k not in exact]
     stride = n // MIN_KNOTS
-    while True:
+    splines: dict[int, Any] = {}
+    knots = 0
+    while fit:
         knots_t = t[::stride]
-        splines = [CubicSpline(knots_t, values[::stride, k], bc_type="periodic")
-                   for k in range(4)]
-        err = tuple(float(np.max(np.abs(splines[k](t) - values[:, k]))) for k in range(4))
-        if max(err) <= tol or stride == 2:
+        splines = {k: CubicSpline(knots_t, values[::stride, k], bc_type="periodic")
+                   for k in fit}
+        for k in fit:
+            err[k] = float(np.max(np.abs(splines[k](t) - values[:, k])))
+        knots = len(knots_t) - 1
+        if max(err[k] for k in fit) <= tol or stride == 2:
             break
         stride //= 2
+    pieces = dict(exact)
+    for k, cs in splines.items():
+        pieces[k] = tuple(Segment(float(cs.x[j]), float(cs.x[j + 1]), float(cs.x[j]),
+                                  (float(cs.c[3, j]), float(cs.c[2, j]), float(cs.c[1, j]),
+                                   float(cs.c[0, j])))
+                          for j in range(len(cs.x) - 1))
     legs = []
     for i, cmd_leg in enumerate((gait.left, gait.right)):
         dn, sw = cmd_leg.switches(gait.period)
-        segs = [tuple(Segment(float(cs.x[j]), float(cs.x[j + 1]), float(cs.x[j]),
-                              (float(cs.c[3, j]), float(cs.c[2, j]), float(cs.c[1, j]),
-                               float(cs.c[0, j])))
-                      for j in range(len(cs.x) - 1)) for cs in splines[2 * i:2 * i + 2]]
-        legs.append(FollowedLeg(segs[0], segs[1], (T, T), bool(dn), tuple(sw)))
+        legs.append(FollowedLeg(pieces[2 * i], pieces[2 * i + 1],
+                                (periods[2 * i], periods[2 * i + 1]), bool(dn), tuple(sw)))
     followed = Gait(gait.name + "+servos", legs[0], legs[1], gait.period,
                     f"{gait.name} as the servos follow it", family=gait.family)
-    return ServoResponse(followed, gait, servos, exact=False, knots=len(knots_t) - 1,
-                         error=err, cycles=cycles, ground_error=ground, t=t,
-                         commanded_servo=cmd, servo=servo)
+    return ServoResponse(followed, gait, servos, exact=not fit, knots=knots,
+                         error=tuple(err), cycles=cycles, ground_error=ground,
+                         singular_mismatch=singular_mismatch(followed), t=t, command=cmd,
+                         response=response)
+
+
+def _lagged_sinusoid(segs: tuple[Segment, ...], period: float, tau: float
+                     ) -> tuple[Segment, ...] | None:
+    """The periodic response of a first-order lag ``tau`` [s] to a variable that is one
+    constant-plus-sinusoid piece over whole periods (Type II), in closed form: amplitude
+    / sqrt(1 + (w tau)^2), phase - atan(w tau); None for any other form."""
+    if len(segs) != 1:
+        return None
+    sg = segs[0]
+    c0, c1, c2, c3 = sg.poly
+    if c1 or c2 or c3 or sg.start != 0.0 or sg.end != period:
+        return None
+    if sg.amplitude == 0.0 or sg.omega == 0.0:
+        return segs
+    turns = sg.omega * period / (2.0 * math.pi)
+    if abs(turns - round(turns)) > 1e-12:
+        return None
+    wt = sg.omega * tau
+    return (Segment(sg.start, sg.end, sg.tau0, sg.poly, sg.amplitude / math.sqrt(1.0 + wt**2),
+                    sg.omega, sg.phase - math.atan(wt)),)
+
+
+def singular_mismatch(gait: Gait, samples: int = 8192) -> float:
+    """Largest |d1' + d2'| [m/s] where ``gait`` passes gamma1 = gamma2 = 0 (both legs
+    along the body y axis) with both blades down; 0 if it never does.
+
+    Parameters
+    ----------
+    gait : Gait
+        Any gait (one cycle is searched, on ``samples`` points refined by a bounded
+        minimisation of sin^2 gamma1 + sin^2 gamma2).
+    samples : int
+        Grid points over the cycle.
+
+    There both blades constrain the same body velocity (their axles lie on one line), so
+    the ideal blades accept only d1' + d2' = 0 (MODEL.md section 4).
+    """
+    from scipy.optimize import minimize_scalar
+
+    T = gait.period
+    t = np.arange(samples + 1) * (T / samples)
+
+    def f(tt):
+        r = gait.shape(tt).r
+        return np.sin(r[..., 0]) ** 2 + np.sin(r[..., 2]) ** 2
+
+    v = f(t)
+    worst = 0.0
+    for i in np.nonzero((v[1:-1] <= v[:-2]) & (v[1:-1] <= v[2:]) & (v[1:-1] < 1e-6))[0] + 1:
+        res = minimize_scalar(lambda x: float(f(x)), bounds=(t[i - 1], t[i + 1]),
+                              method="bounded", options={"xatol": 1e-14})
+        ts = float(res.x) if res.fun < v[i] else float(t[i])
+        if min(res.fun, v[i]) >= SINGULAR_F or gait.contacts(ts) != (True, True):
+            continue
+        rd = gait.shape(ts).rdot
+        worst = max(worst, abs(float(rd[1] + rd[3])))
+    return worst
