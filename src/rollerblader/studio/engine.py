@@ -119,8 +119,7 @@ def run_gait(gait: Gait, cycles: float = 5.0, robot: Robot | None = None) -> dic
     stride = max(1, math.ceil(len(res.t) / MAX_SAMPLES))
     t_end = float(res.t[-1])
     times, _ = scan(gait.path, 0.0, t_end, robot.params, SolverOptions().window)
-    both = [float(t) for t in times if all(gait.contacts(min(float(t), t_end))) or
-            all(gait.schedule.state(float(t)))]
+    both = [float(t) for t in times if all(gait.contacts(float(t)))]  # both blades down
     s = res.summary()
     x, y, th = (float(v) for v in res.q[-1, :3])
     return {"gait": gait.name, "cycles": cycles, "period": gait.period, "b": robot.b,
