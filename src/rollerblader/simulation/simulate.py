@@ -22,7 +22,7 @@ from .._validation import ParameterError, RollerbladerError, finite
 from ..dynamics import transitions as tr
 from ..dynamics.common import MODE_NAMES, N_OBS, fibre_dim, kinetic_energy, mode_index
 from ..gaits.gait import Gait
-from ..gaits.path import ShapePath
+from ..gaits.path import ContactEvent, ShapePath
 from ..model.robot import Robot
 from . import dop853, rhs, singular
 from .result import ContactChange, EventLog, RunStatus, SimResult
@@ -150,6 +150,11 @@ class _HybridRun:
         self.prev = (0.0, 0.0)
         self.sing_times = np.empty(0)
         self.sing_flips = np.empty(0)
+        T = gait.period
+        self.repeats = all(math.isfinite(p) and abs(T / p - round(T / p)) < 1e-9
+                           for p in self.path.periods)
+        self._cycle_plan = None
+        self._checked: set[tuple[int, int]] = set()
         self.cycle_t: list[float] = []
         self.cycle_q: list[np.ndarray] = []
         self.cycle_xi: list[np.ndarray] = []
@@ -160,13 +165,18 @@ class _HybridRun:
         return rhs.Problem(self.kind, mode, rows, first, periods, self.P, sing.times,
                            sing.signs, self.opt.window, ta, tb)
 
-    def velocities(self, t: float, piece: tuple[float, float] | None = None):
-        """(qdot (7,), obs) of the current state at ``t`` on ``piece`` (default: the last
-        piece integrated), singular instants treated."""
+    def observe(self, t: float, piece: tuple[float, float] | None = None) -> np.ndarray:
+        """The observation (see ``OBS_NAMES``) of the current state at ``t`` on ``piece``
+        (default: the last piece integrated), singular instants treated."""
         ta, tb = piece or self.prev
         dy = np.empty(len(self.y))
         obs = np.empty(N_OBS)
         rhs.evaluate(self.problem(self.mode, self.sing, ta, tb), t, self.y, dy, obs)
+        return obs
+
+    def velocities(self, t: float):
+        """(qdot (7,), obs) of the current state at ``t`` on the last piece."""
+        obs = self.observe(t)
         return np.concatenate([obs[:3], self.path(t).rdot]), obs
 
     def right_limit(self, fn, t: float):
@@ -178,10 +188,26 @@ class _HybridRun:
                                      for j in range(4) if j != i]) for i in range(4)])
         return weights @ vals
 
-    def scan_window(self, w0: float, w1: float) -> None:
-        """Find the singular instants of [w0, w1] (and their basis flips)."""
-        self.sing_times, self.sing_flips = singular.scan(self.path, w0, w1, self.P,
-                                                         self.opt.window)
+    def plan(self, w0: float, w1: float) -> tuple[list, list[float]]:
+        """Prepare the window [w0, w1]: its singular instants (and basis flips) into
+        ``sing_times``/``sing_flips``; returns its contact events and shape-path knots.
+
+        When the whole gait repeats with its period T (every shape variable's period
+        divides T), one cycle's plan serves every whole cycle, shifted by k T."""
+        T = self.gait.period
+        whole = abs((w1 - w0) - T) <= 1e-12 * T
+        if not (self.repeats and whole):
+            self.sing_times, self.sing_flips = singular.scan(self.path, w0, w1, self.P,
+                                                             self.opt.window)
+            return (self.gait.contact_events(w0, w1), _knots(self.path, w0, w1))
+        if self._cycle_plan is None:
+            times, flips = singular.scan(self.path, 0.0, T, self.P, self.opt.window)
+            self._cycle_plan = (times, flips, self.gait.contact_events(0.0, T),
+                                _knots(self.path, 0.0, T))
+        times, flips, events, knots = self._cycle_plan
+        self.sing_times, self.sing_flips = times + w0, flips
+        return ([ContactEvent(e.t + w0, e.blade, e.kind) for e in events],
+                [k + w0 for k in knots])
 
     def singular(self, mode: int, ta: float, tb: float) -> SingularInstants:
         """The singular instants of the piece [ta, tb] (two-blade mode only), checked, with
@@ -190,7 +216,10 @@ class _HybridRun:
             return SingularInstants(np.empty(0), np.array([self.sign]))
         sel = (self.sing_times >= ta - 1e-12) & (self.sing_times <= tb + 1e-12)
         times, flips = self.sing_times[sel], self.sing_flips[sel]
-        singular.check_piece(self.path, ta, tb, times, self.P, self.gait.name)
+        key = (round((ta % self.gait.period) * 1e9), round((tb - ta) * 1e9))
+        if not (self.repeats and key in self._checked):
+            singular.check_piece(self.path, ta, tb, times, self.P, self.gait.name)
+            self._checked.add(key)
         signs = [self.sign]
         for ts, fl in zip(times, flips, strict=True):
             signs.append(signs[-1] * (fl if ts > ta + 1e-12 else 1.0))
@@ -279,7 +308,7 @@ class _HybridRun:
         """Keep the pose and body velocity at the cycle boundary ``t`` (after its events)
         as evaluated on ``piece``, or as the observation ``obs`` says."""
         if obs is None:
-            _, obs = self.velocities(t, piece)
+            obs = self.observe(t, piece)
         self.cycle_t.append(t)
         self.cycle_q.append(self.y[:3].copy())
         self.cycle_xi.append(tr.body_velocity(float(self.y[2]), obs[:3]))
@@ -313,10 +342,9 @@ class _HybridRun:
     # -- one window ----------------------------------------------------------------------
     def window(self, w0: float, w1: float, last: bool, first: bool) -> SampleChunk:
         """Advance through [w0, w1] and return its samples."""
-        self.scan_window(w0, w1)
-        events = self.gait.contact_events(w0, w1)
+        events, knots = self.plan(w0, w1)
         self.pending.extend(events)
-        cuts = sorted({w0, w1, *(e.t for e in events), *_knots(self.path, w0, w1)})
+        cuts = sorted({w0, w1, *(e.t for e in events), *knots})
         cuts = [c for i, c in enumerate(cuts) if i == 0 or c - cuts[i - 1] > 1e-12]
         if cuts[-1] != w1 and len(cuts) > 1:
             cuts[-1] = w1
