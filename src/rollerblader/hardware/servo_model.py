@@ -27,6 +27,10 @@ weak motor: the commanded gamma and d of that leg are scaled about their cycle m
    them to ``tol`` turns into the gait path's own form (cubic segments); the largest
    error, measured half-way between the knots, is reported.
 
+With ``space="shape"`` the same lag and rate limit act on gamma and d directly instead
+(see :class:`ServoDynamics`); a linear lag of a sinusoidal variable is then exact
+(closed form, checked against the integrated response).
+
 The followed gait has the commanded gait's contact schedule; the simulator runs on it
 unchanged (data flows one way: gait -> servos -> followed gait -> simulation). With the
 gain alone (no lag, no rate limit) the scaled path is represented exactly (same segment
