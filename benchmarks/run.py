@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
-BENCHES = ["bench_simulation.py", "bench_tracking.py", "bench_studio.py"]
+BENCHES = ["bench_simulation.py", "bench_tracking.py", "bench_studio.py", "bench_sweep.py"]
 
 
 def main() -> int:

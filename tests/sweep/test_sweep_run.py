@@ -19,7 +19,7 @@ from sweep_helpers import cli, write_spec
 from rollerblader import Robot, RollerbladerError, get_gait
 from rollerblader.simulation import simulate
 from rollerblader.sweep.engine import EngineOptions
-from rollerblader.sweep.run import RESULT_COLUMNS, RunContext, run_key, run_sweep
+from rollerblader.sweep.run import RESULT_COLUMNS, context_of, run_key, run_sweep
 from rollerblader.sweep.spec import load_spec, parse_spec
 from rollerblader.sweep.store import TRAJECTORY_DIR, read_trajectory
 
@@ -31,7 +31,7 @@ def rows(folder) -> pd.DataFrame:
 
 
 def expected_keys(spec) -> set[str]:
-    ctx = RunContext(spec.gait, spec.robot, spec.cycles, spec.formulation, spec.rate)
+    ctx = context_of(spec)
     return {run_key(ctx, v) for v in spec.runs()}
 
 
@@ -99,7 +99,7 @@ def test_the_same_spec_gives_the_same_rows(client, tmp_path):
 
 
 def test_trajectories_are_written_beside_the_dataset(client, tmp_path):
-    spec = parse_spec({"gait": "asymmetric", "cycles": 1, "rate": 50.0,
+    spec = parse_spec({"gait": "asymmetric", "cycles": 1, "rate": 50.0, "rtol": 1e-8,
                        "grid": {"robot.M": [3.0, 4.0]}})
     run_sweep(spec, tmp_path / "out", options=EngineOptions(client=client), trajectories=True)
     df = rows(tmp_path / "out")
@@ -107,7 +107,8 @@ def test_trajectories_are_written_beside_the_dataset(client, tmp_path):
     assert len(list((tmp_path / "out" / TRAJECTORY_DIR).glob("*.parquet"))) == 2
     for _, row in df.iterrows():
         tr = read_trajectory(tmp_path / "out", row["key"])
-        res = simulate(Robot(M=row["robot.M"]), get_gait("asymmetric"), cycles=1, rate=50.0)
+        res = simulate(Robot(M=row["robot.M"]), get_gait("asymmetric"), cycles=1, rate=50.0,
+                       rtol=1e-8)
         assert np.array_equal(tr["t"].to_numpy(), res.t)
         assert np.array_equal(tr["x"].to_numpy(), res.q[:, 0])
         assert tr["x"].iloc[-1] == row["final_x"]

@@ -110,6 +110,25 @@ def test_the_spec_lists_the_simulator_formulations():
     assert tuple(FORMULATIONS) == tuple(SIM)
 
 
+@pytest.mark.parametrize("name, value", [("rtol", 1e-15), ("rtol", 1e-14), ("rtol", 1e-2),
+                                         ("rtol", 0.02), ("atol", 0.0), ("atol", 1.0),
+                                         ("atol", 1.5)])
+def test_the_spec_takes_the_tolerances_the_simulator_takes(name, value):
+    from rollerblader.simulation import SolverOptions
+
+    try:
+        SolverOptions(**{name: value})
+        simulator_ok = True
+    except RollerbladerError:
+        simulator_ok = False
+    data = {"gait": "asymmetric", "cycles": 1, name: value, "grid": {"robot.M": [3.0]}}
+    if simulator_ok:
+        assert parse_spec(data).tolerances == {name: value}
+    else:
+        with pytest.raises(RollerbladerError, match=rf"^{name}: got "):
+            parse_spec(data)
+
+
 BAD = [
     ({"grid": {"left.gama.amplitude": [0.1]}},
      r"grid\.left\.gama\.amplitude: got 'an unknown parameter path', expected one of: "),

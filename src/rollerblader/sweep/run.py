@@ -13,7 +13,7 @@ import hashlib
 import json
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from . import params
@@ -55,6 +55,8 @@ class RunContext:
         "reduced" or "full".
     rate : float
         Output sampling rate [Hz].
+    tolerances : dict
+        ``rtol``/``atol`` for the integrator (empty: the simulator's defaults).
     trajectories : bool
         Whether each row also carries the run's sampled trajectory.
     """
@@ -64,13 +66,14 @@ class RunContext:
     cycles: float
     formulation: str = "reduced"
     rate: float = 100.0
+    tolerances: dict = field(default_factory=dict)
     trajectories: bool = False
 
 
 def run_key(ctx: RunContext, values: dict[str, float]) -> str:
     """A stable 16-hex-digit key of a run: SHA-256 of the canonical JSON of the base
-    gait and robot tables, cycles, formulation, rate and the run's values (sorted by
-    path; floats written exactly), truncated.
+    gait and robot tables, cycles, formulation, rate, tolerances (when given) and the
+    run's values (sorted by path; floats written exactly), truncated.
 
     Parameters
     ----------
@@ -82,6 +85,8 @@ def run_key(ctx: RunContext, values: dict[str, float]) -> str:
     doc = {"gait": ctx.gait, "robot": ctx.robot, "cycles": float(ctx.cycles),
            "formulation": ctx.formulation, "rate": float(ctx.rate),
            "values": {k: float(values[k]) for k in sorted(values)}}
+    if ctx.tolerances:
+        doc["tolerances"] = {k: float(v) for k, v in sorted(ctx.tolerances.items())}
     text = json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -131,7 +136,7 @@ def run_one(ctx: RunContext, item: tuple[str, dict[str, float]]) -> dict[str, An
     try:
         g, r = params.build(*params.apply(ctx.gait, ctx.robot, values))
         res = simulate(r, g, cycles=ctx.cycles, formulation=ctx.formulation,
-                       rate=ctx.rate)
+                       rate=ctx.rate, **ctx.tolerances)
         if not getattr(res, "success", True):
             raise _RunFailed(str(getattr(res, "message", "the run failed")))
         row_from_summary(row, res.summary())
@@ -162,6 +167,18 @@ def _simulator(formulation: str):
     return simulate
 
 
+def load_kernels(formulation: str = "reduced") -> None:
+    """Load the simulator and its compiled kernels in this process (a worker's first
+    run does it anyway; benchmarks do it first, e.g. ``client.run(load_kernels)``).
+
+    Parameters
+    ----------
+    formulation : {"reduced", "full"}
+        Which formulation's kernels.
+    """
+    _simulator(formulation)
+
+
 class _RunFailed(Exception):
     """A result that came back with success False."""
 
@@ -175,6 +192,12 @@ def simulated_seconds(row: dict[str, Any], ctx: RunContext) -> float:
     """The simulated time of a row's run [s] (its ``period`` if varied)."""
     period = row.get("period", ctx.gait.get("period", 1.0))
     return float(ctx.cycles) * float(period) if math.isfinite(float(period)) else 0.0
+
+
+def context_of(spec, trajectories: bool = False) -> RunContext:
+    """The :class:`RunContext` of a :class:`~rollerblader.sweep.spec.SweepSpec`."""
+    return RunContext(spec.gait, spec.robot, spec.cycles, spec.formulation, spec.rate,
+                      dict(spec.tolerances), trajectories)
 
 
 @dataclass(frozen=True)
@@ -247,8 +270,7 @@ def run_sweep(spec, out, *, options=None, resume: bool = False,
 
     t0 = time.perf_counter()
     options = options or EngineOptions()
-    ctx = RunContext(spec.gait, spec.robot, spec.cycles, spec.formulation, spec.rate,
-                     trajectories)
+    ctx = context_of(spec, trajectories)
     runs = spec.runs()
     keys = [run_key(ctx, v) for v in runs]
     first: dict[str, int] = {}

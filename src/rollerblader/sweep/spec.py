@@ -7,6 +7,8 @@
     cycles = 10                  # gait cycles per run
     formulation = "reduced"      # optional: "reduced" (default) or "full"
     rate = 100.0                 # optional: output sampling rate [Hz], default 100
+    rtol = 1e-10                 # optional: integrator tolerances (default: the
+    atol = 1e-12                 #   simulator's, rollerblader.simulation.SolverOptions)
     [grid]                       # every combination (a full factorial) ...
     "left.gamma.amplitude" = [0.1, 0.2, 0.3]
     "right.d.phase" = { start = 0.0, stop = 6.283185307179586, num = 8 }
@@ -32,7 +34,8 @@ import numpy as np
 from .._validation import ParameterError, RollerbladerError, check_keys, finite, read_toml
 from . import params
 
-SPEC_KEYS = {"gait", "robot", "cycles", "formulation", "rate", "grid", "sample"}
+SPEC_KEYS = {"gait", "robot", "cycles", "formulation", "rate", "rtol", "atol", "grid",
+             "sample"}
 # the simulator's formulations (rollerblader.simulation.FORMULATIONS; repeated here so that
 # reading a spec does not load the compiled kernels: a test checks they agree)
 FORMULATIONS = ("reduced", "full")
@@ -81,6 +84,8 @@ class SweepSpec:
         "reduced" or "full".
     rate : float
         Output sampling rate [Hz].
+    tolerances : dict
+        ``rtol``/``atol`` given in the spec (the simulator's defaults otherwise).
     kind : str
         "grid" or "sample".
     axes : tuple of Axis
@@ -97,6 +102,7 @@ class SweepSpec:
     cycles: float
     formulation: str
     rate: float
+    tolerances: dict
     kind: str
     axes: tuple[Axis, ...]
     n: int = 0
@@ -140,7 +146,8 @@ class SweepSpec:
         axes = [{"path": a.path, "values": list(a.values)} if self.kind == "grid"
                 else {"path": a.path, "low": a.low, "high": a.high} for a in self.axes]
         return {"gait": self.gait, "robot": self.robot, "cycles": self.cycles,
-                "formulation": self.formulation, "rate": self.rate, "kind": self.kind,
+                "formulation": self.formulation, "rate": self.rate,
+                "tolerances": self.tolerances, "kind": self.kind,
                 "n": self.n, "seed": self.seed, "axes": axes}
 
 
@@ -233,6 +240,12 @@ def parse_spec(data: dict, folder: str | Path = ".", text: str = "") -> SweepSpe
     if formulation not in FORMULATIONS:
         raise ParameterError("formulation", formulation, f"one of {list(FORMULATIONS)}")
     rate = finite("rate", data.get("rate", 100.0), low=0.0, low_open=True, high=1e5)
+    # the ranges of rollerblader.simulation.SolverOptions (a test checks they agree)
+    tolerances = {}
+    if "rtol" in data:
+        tolerances["rtol"] = finite("rtol", data["rtol"], low=1e-14, high=1e-2)
+    if "atol" in data:
+        tolerances["atol"] = finite("atol", data["atol"], low=0.0, low_open=True, high=1.0)
     has_grid, has_sample = "grid" in data, "sample" in data
     if has_grid and has_sample:
         raise ParameterError("spec", "both [grid] and [sample]", "one of them")
@@ -266,7 +279,7 @@ def parse_spec(data: dict, folder: str | Path = ".", text: str = "") -> SweepSpe
             lo, hi = _sample_range(path, entry, kind)
             axes.append(Axis(path, low=lo, high=hi, unit=unit))
     spec = SweepSpec(data["gait"], params.normalise_gait_dict(gait_full), robot, cycles,
-                     formulation, rate, kind, tuple(axes), n, seed, text)
+                     formulation, rate, tolerances, kind, tuple(axes), n, seed, text)
     if spec.n_runs > MAX_RUNS:
         raise ParameterError(kind, f"{spec.n_runs} runs", f"at most {MAX_RUNS} runs")
     check_runs(spec)
