@@ -9,7 +9,7 @@ import time
 import urllib.request
 
 import pytest
-from conftest import rollerblader_cmd, start_server, stop_server
+from studio_support import rollerblader_cmd, start_server, stop_server
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
