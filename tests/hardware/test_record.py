@@ -81,12 +81,13 @@ def test_a_whole_run_records_exactly_the_frames_the_controller_received(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sent.csv"]
 
 
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_ctrl_c_mid_stream_records_the_frames_sent_and_the_abort_ramp(emulator, tmp_path,
-                                                                       rig):
+                                                                       rig, sig):
     rec = tmp_path / "sent.csv"
     proc = play_in_a_process(emulator, rec)
     assert emulator.wait_for(6 * 60, TIMEOUT)    # well into the gait (settle 4, ramp 20)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     out, err = proc.communicate(timeout=TIMEOUT)
     assert proc.returncode == 130, err
     assert emulator.wait_disconnect(TIMEOUT)
@@ -96,6 +97,7 @@ def test_ctrl_c_mid_stream_records_the_frames_sent_and_the_abort_ramp(emulator, 
     phases = [r["phase"] for r in rows]
     n_abort = phases.count("abort")
     assert n_abort > 0 and phases[-n_abort:] == ["abort"] * n_abort   # the ramp, last
+    assert f"{sig.name} at t=" in err
     assert f"ramped to pose 'safe' in {n_abort} frames" in err
     assert all(r["plan_frame"] == "" for r in rows[-n_abort:])
     _, _, safe = pose_servo(rig, rig.pose("safe"))
