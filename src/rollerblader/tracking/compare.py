@@ -7,7 +7,12 @@ Alignment
   which do not depend on where the floor frame is), smoothed alike, by normalised
   cross-correlation; the simulation is taken to be at rest before it starts, so a video
   that starts before the robot moves is placed correctly. Sub-sample precision comes from
-  a parabola through the correlation peak.
+  maximising the correlation between the neighbouring grid lags.
+- *Periodic gaits*: the velocities of a periodic gait repeat, so offsets a period (or
+  half a period) apart correlate nearly equally. Among the peaks within ``NEAR_PEAK`` of
+  the highest, :func:`find_time_offset` takes the one that lines up the two starts of
+  motion when the experiment shows the robot at rest first, else the smallest offset,
+  and reports the choice, its margin and the candidates (:class:`OffsetEstimate`).
 - *90-degree branch*: a square marker fixes the heading only modulo 90 degrees, and the
   tracker picks the branch nearest its ``initial_heading``; the branch that makes the body
   velocities match is chosen here and reported as ``branch_offset``.
