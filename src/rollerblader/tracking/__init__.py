@@ -14,7 +14,15 @@ video: ``pip install 'rollerblader[tracking]'``.
 """
 
 from .calibration import Calibration, draw_calibration
-from .compare import CompareOptions, Comparison, CycleStats, compare, compare_files
+from .compare import (
+    CompareOptions,
+    Comparison,
+    CycleStats,
+    OffsetEstimate,
+    compare,
+    compare_files,
+    find_time_offset,
+)
 from .experiment import Experiment, read_experiment, write_experiment
 from .marker import (
     ColourRange,
@@ -36,15 +44,24 @@ from .render import (
     render_video,
 )
 from .synthetic import demo_trajectory
-from .tracker import FrameRecord, Tracker, TrackerOptions, TrackResult, track_video
+from .tracker import (
+    FrameRecord,
+    SideMeasurement,
+    Tracker,
+    TrackerOptions,
+    TrackResult,
+    measure_marker_side,
+    track_video,
+)
 from .video import VideoSource, VideoWriter
 
 __all__ = [
     "Calibration", "CameraEffects", "ColourRange", "CompareOptions", "Comparison",
     "CycleStats", "DetectorOptions", "Experiment", "FrameDetection", "FrameRecord",
-    "MarkerDetector", "MarkerFit", "MarkerSpec", "RenderOptions", "RenderResult",
-    "RenderTruth", "Renderer", "TrackResult", "Tracker", "TrackerOptions", "VideoSource",
-    "VideoWriter", "auto_camera", "compare", "compare_files", "comparison_figure",
-    "demo_trajectory", "draw_calibration", "read_experiment", "render_frames",
+    "MarkerDetector", "MarkerFit", "MarkerSpec", "OffsetEstimate", "RenderOptions",
+    "RenderResult", "RenderTruth", "Renderer", "SideMeasurement", "TrackResult", "Tracker",
+    "TrackerOptions", "VideoSource", "VideoWriter", "auto_camera", "compare",
+    "compare_files", "comparison_figure", "demo_trajectory", "draw_calibration",
+    "find_time_offset", "measure_marker_side", "read_experiment", "render_frames",
     "render_video", "save_figure", "track_figure", "track_video", "write_experiment",
 ]
