@@ -20,6 +20,7 @@ from .run import FIGURES, RESULT_COLUMNS
 from .store import read_description, read_sweep
 
 GID_FAILED = "failed-runs"  # gid of the artists that mark failed runs
+_MAX_LEGEND_LINES = 8  # more lines than this get a colour bar instead of a legend
 
 
 def _edges(values: np.ndarray) -> np.ndarray:
@@ -73,6 +74,8 @@ def plot_sweep(folder: str | Path, out: str | Path, *, x: str | None = None,
         For an unknown parameter or column, a missing ``at`` value, or a folder that
         holds no finished runs (nothing is written).
     """
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch, Rectangle
 
@@ -127,17 +130,27 @@ def plot_sweep(folder: str | Path, out: str | Path, *, x: str | None = None,
     handles = []
     if y is None or line:
         groups = [(None, df)] if y is None else list(df.groupby(y, sort=True))
+        many = len(groups) > _MAX_LEGEND_LINES
+        cmap = _cmap()
+        norm = None
+        if y is not None:
+            norm = Normalize(min(v for v, _ in groups), max(v for v, _ in groups))
         for value, sub in groups:
             sub = sub.sort_values(x)
             ok = sub[sub["status"] == "ok"]
-            label = None if value is None else f"{y} = {value:.4g}"
-            ax.plot(ok[x], ok[color], "o-", ms=3, label=label)
+            label = None if value is None or many else f"{y} = {value:.4g}"
+            colour = "C0" if value is None else cmap(norm(value) if norm.vmax > norm.vmin
+                                                      else 0.5)
+            ax.plot(ok[x], ok[color], "o-", ms=3, label=label, color=colour)
         ax.set_ylabel(clabel)
         if failed.any():
             fx = df[x].to_numpy()[failed]
             ax.plot(fx, np.full(len(fx), 0.02), "x", color="red", ms=7, mew=1.5,
                     transform=ax.get_xaxis_transform(), gid=GID_FAILED, label="failed")
-        if y is not None or failed.any():
+        if many:
+            cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax)
+            cb.set_label(_label(y, unit_of[y]))
+        if (y is not None and not many) or failed.any():
             ax.legend(fontsize=8)
     elif desc["kind"] == "grid":
         xs, ys = np.asarray(sorted(grid[x])), np.asarray(sorted(grid[y]))
