@@ -193,6 +193,20 @@ def test_servo_check_prints_torques_and_springs(tmp_path, capsys):
     assert plot.stat().st_size > 10_000
 
 
+def test_servo_check_takes_springs_and_refuses_bad_ones(capsys):
+    code = main(["servo", "check", "gait2", "--spring", "left2:0.274:0.456"])
+    out = capsys.readouterr().out
+    assert code == 0 and "with springs on left2" in out
+    lines = out.splitlines()
+    i = next(k for k, x in enumerate(lines) if "with springs on left2" in x)
+    assert lines[i + 3].split()[0] == "left2"
+    assert float(lines[i + 3].split()[1]) < 0.40   # 0.919 N m without it
+    code = main(["servo", "check", "gait2", "--spring", "left2:-1:0.5"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "--spring: got 'left2:-1:0.5'" in err and len(err.strip().splitlines()) == 1
+
+
 def test_bad_spring_and_method_name_the_field():
     with pytest.raises(ParameterError, match="spring.stiffness: got -1.0"):
         Spring("left2", stiffness=-1.0)

@@ -133,6 +133,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="gait cycles, a whole number in 1..100000 (default 1)")
     p.add_argument("--plot", metavar="PNG",
                    help="write a figure: 3D blade paths, servo angles and speeds")
+    p.add_argument("--spring", action="append", default=[], metavar="SERVO:K:P",
+                   help="a gravity-assist spring on a servo: stiffness K [N m/rad] and "
+                        "preload P [N m] at the servo's zero, e.g. left2:1.1:0.64 "
+                        "(repeatable); the torques are then shown with it")
     _add_rig_options(p)
     _add_link_options(p)
     _add_speed_options(p)
@@ -415,10 +419,12 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 def _check(args: argparse.Namespace, outs, plot) -> int:
     from ..gaits import load_gait
+    from ..hardware.loads import gait_loads, parse_spring, spring_advice
     from ..hardware.minissc import describe_link
     from ..hardware.playback import check_gait
 
     args.cycles = _whole_cycles(args.cycles)
+    springs = [parse_spring(text) for text in args.spring]
     baud, rate, _ = _rate(args)
     rig = _rig(args)
     gait = load_gait(args.gait)
@@ -430,12 +436,13 @@ def _check(args: argparse.Namespace, outs, plot) -> int:
     print("reach: every pose within the links, joint limits and servo limits")
     print(check.reach_table())
     print(check.speeds.table())
-    from ..hardware.loads import gait_loads, spring_advice
-
-    loads = gait_loads(check.series, rig.leg)
+    bare = loads = gait_loads(check.series, rig.leg)
     print(loads.report(args.voltage, what=f"gait {gait.name!r}").table())
-    print("gravity-assist springs (minimax fit, stiffness >= 0; docs/servo-model.md):")
-    print("\n".join(spring_advice(loads)))
+    if springs:
+        loads = loads.with_springs(*springs)
+        print(loads.report(args.voltage, what=f"gait {gait.name!r}").table())
+    print("gravity-assist springs alone (minimax fit, stiffness >= 0; docs/servo-model.md):")
+    print("\n".join(spring_advice(bare)))
     print(f"link: {describe_link(baud, rate)}")
     if plot:
         from ..hardware.plots import check_figure, save_figure

@@ -365,7 +365,25 @@ def spring_advice(loads: LoadSeries, servos: tuple[str, ...] = ("left2", "left3"
         after = loads.with_springs(spring).report()
         a, b = before.peak(name).peak, after.peak(name).peak
         drop = 100.0 * (a - b) / a if a > 0 else 0.0
-        out.append(f"  {name:<7} spring {spring.stiffness:.3f} N m/rad, preload "
-                   f"{spring.preload:+.3f} N m at the servo's zero: peak {a:.3f} -> "
+        k, p = spring.stiffness + 0.0, round(spring.preload, 3) + 0.0  # no "-0.000"
+        out.append(f"  {name:<7} spring {k:.3f} N m/rad, preload "
+                   f"{p:+.3f} N m at the servo's zero: peak {a:.3f} -> "
                    f"{b:.3f} N m ({drop:.0f}% lower)")
     return out
+
+
+def parse_spring(text: str, where: str = "--spring") -> Spring:
+    """A spring from ``SERVO:STIFFNESS:PRELOAD`` (e.g. ``left2:1.1:0.64``: stiffness
+    [N m/rad], preload [N m] at the servo's zero); ``where`` names it in errors."""
+    parts = str(text).split(":")
+    allowed = "SERVO:STIFFNESS:PRELOAD, e.g. left2:1.1:0.64 (N m/rad, N m)"
+    if len(parts) != 3:
+        raise ParameterError(where, text, allowed)
+    try:
+        k, p = float(parts[1]), float(parts[2])
+    except ValueError:
+        raise ParameterError(where, text, allowed) from None
+    try:
+        return Spring(parts[0], k, p)
+    except ParameterError as exc:
+        raise ParameterError(where, text, f"{allowed}; {exc}") from None
