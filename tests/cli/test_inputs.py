@@ -15,6 +15,7 @@ from rollerblader._io import dumps_toml
 from rollerblader.hardware.calibration import Calibration as ServoCalibration
 from rollerblader.hardware.legs import read_leg_file
 from rollerblader.tracking.calibration import Calibration as CameraCalibration
+from rollerblader.tracking.experiment import read_experiment
 
 
 def one_error_line(err):
@@ -71,6 +72,11 @@ READERS = {
     "leg": read_leg_file,
     "camera calibration (TOML)": CameraCalibration.load,
 }
+TEXT_READERS = {  # readers of other formats, for random bytes: (reader, file suffix)
+    "camera calibration (JSON)": (CameraCalibration.load, ".json"),
+    "experiment": (read_experiment, ".csv"),
+    "trajectory": (Trajectory.from_csv, ".csv"),
+}
 
 
 def _call(reader, path):
@@ -107,6 +113,16 @@ def test_random_bytes_never_raise_anything_but_a_one_line_error(tmp_path, reader
     p = tmp_path / "fuzz.toml"
     p.write_bytes(data)
     _call(READERS[reader], p)
+
+
+@pytest.mark.parametrize("reader", list(TEXT_READERS), ids=list(TEXT_READERS))
+@FUZZ
+@given(data=st.one_of(st.binary(max_size=200), st.text(max_size=200).map(str.encode)))
+def test_random_bytes_to_csv_and_json_readers_give_one_line_errors(tmp_path, reader, data):
+    read, suffix = TEXT_READERS[reader]
+    p = tmp_path / f"fuzz{suffix}"
+    p.write_bytes(data)
+    _call(read, p)
 
 
 @pytest.mark.parametrize("reader", list(READERS), ids=list(READERS))
@@ -216,3 +232,53 @@ def test_phase_durations_that_do_not_add_up_are_listed():
     assert str(exc.value) == ("gait.left.phases: got [0.25, 0.5], expected durations that "
                               "add up to 1 (one cycle), not 0.75")
     assert not math.isclose(0.25 + 0.5, 1.0)
+
+
+def test_a_calibration_error_names_the_file_and_the_field_apart(cli, tmp_path):
+    import json
+
+    from rollerblader.tracking.calibration import Calibration
+
+    cal = Calibration.from_scale(500.0, (320.0, 240.0))
+    data = json.loads(json.dumps(cal.to_dict()))
+    data["x"] = 1
+    (tmp_path / "badcal.json").write_text(json.dumps(data))
+    code, _, err = cli("track", "v.mp4", "--calibration", "badcal.json", "--out", "o.csv")
+    line = one_error_line(err)
+    assert code == 2 and line.startswith("rollerblader track: error: calibration file "
+                                         "'badcal.json': calibration.x: got 1, expected")
+    assert "badcal.json.x" not in line and files(tmp_path) == ["badcal.json"]
+
+
+def test_experiment_times_are_plain_numbers_in_messages(cli, tmp_path):
+    (tmp_path / "sim.csv").write_text("t,x,y,theta\n0,0,0,0\n1,0,0,0\n2,0,0,0\n")
+    (tmp_path / "exp.csv").write_text("t,x,y,theta\n0,0,0,0\n1,0,0,0\n0.5,0,0,0\n")
+    code, _, err = cli("compare", "sim.csv", "exp.csv")
+    line = one_error_line(err)
+    assert code == 2 and "line 4: time 0.5 is not after the time 1.0 of line 3" in line, line
+    assert "np." not in line
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["calibrate", "--points", "pts.csv", "--out", "c.json"], "points file 'pts.csv'"),
+    (["compare", "pts.csv", "pts.csv"], "experiment file 'pts.csv'"),
+])
+def test_binary_points_and_experiment_files_are_one_line(cli, tmp_path, argv, name):
+    (tmp_path / "pts.csv").write_bytes(PNG)
+    code, _, err = cli(*argv)
+    line = one_error_line(err)
+    assert code == 2 and f"{name}: not a text file (it looks like a PNG image)" in line, line
+    assert files(tmp_path) == ["pts.csv"]
+
+
+def test_render_writes_the_container_its_name_says(cli, tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    for name, head in (("v.mov", b"ftypqt  "), ("v.mp4", b"ftypisom"), ("v.mkv", None)):
+        code, _, err = cli("render", "demo:circle", "--demo-duration", "0.5", "--out", name,
+                           "--no-progress")
+        assert code == 0, err
+        data = (tmp_path / name).read_bytes()
+        if head is not None:
+            assert data[4:12] == head, data[:16]
+        else:
+            assert data[:4] == b"\x1aE\xdf\xa3"  # Matroska (EBML)

@@ -96,7 +96,6 @@ def _parse_velocity(text: str) -> tuple[float, float, float]:
 def cmd_simulate(args) -> int:
     from ..gaits import load_gait
     from ..model.robot import Robot
-    from ..simulation import simulate
 
     # Every output is checked (and its temporary file reserved) before anything runs;
     # all are renamed into place when the block ends, none are left if it raises.
@@ -112,6 +111,7 @@ def cmd_simulate(args) -> int:
         gait = load_gait(args.gait)
         xi0 = _parse_velocity(args.initial_velocity) if args.initial_velocity else None
         tol = {} if args.rtol is None else {"rtol": args.rtol}
+        from ..simulation import simulate  # after the inputs: loads (or compiles) kernels
         with user_names(SIMULATE_FLAGS):
             res = simulate(robot, gait, cycles=args.cycles, formulation=args.formulation,
                            rate=args.rate, initial_velocity=xi0,

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from .._io import Outputs, atomic_output
-from .._validation import ParameterError, RollerbladerError
+from .._validation import ParameterError, RollerbladerError, read_text
 
 FIGURE_EXT = (".png", ".pdf", ".svg")
 CALIBRATION_EXT = (".json", ".toml")
@@ -59,10 +59,8 @@ def _note(text: str) -> None:
 
 
 def _read_points(path: str) -> tuple[list[list[float]], list[list[float]]]:
-    p = Path(path)
-    if not p.is_file():
-        raise RollerbladerError(f"points file {path!r}: no such file")
-    rows = [ln.strip() for ln in p.read_text().splitlines()
+    text = read_text(path, "points", "CSV text with columns x,y (floor, m) and u,v (pixel)")
+    rows = [ln.strip() for ln in text.splitlines()
             if ln.strip() and not ln.lstrip().startswith("#")]
     if not rows:
         raise RollerbladerError(f"points file {path!r}: empty")

@@ -31,7 +31,15 @@ from typing import Any
 import numpy as np
 
 from .._io import dumps_toml, write_text_atomic
-from .._validation import ParameterError, RollerbladerError, check_keys, finite, read_toml
+from .._validation import (
+    ParameterError,
+    RollerbladerError,
+    check_keys,
+    finite,
+    in_file,
+    read_text,
+    read_toml,
+)
 
 FORMAT = "rollerblader.calibration"
 VERSION = 1
@@ -482,22 +490,22 @@ class Calibration:
         if path.suffix.lower() == ".toml":
             data = read_toml(path, "calibration")
         else:
-            if not path.is_file():
-                raise RollerbladerError(f"calibration file {str(path)!r}: no such file")
+            text = read_text(path, "calibration", "JSON text (or TOML, in a .toml file)")
             try:
-                data = json.loads(path.read_text())
-            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+                data = json.loads(text)
+            except json.JSONDecodeError as exc:
                 raise RollerbladerError(
                     f"calibration file {str(path)!r}: not valid JSON ({exc})") from None
             if not isinstance(data, dict):
                 raise RollerbladerError(f"calibration file {str(path)!r}: expected a JSON "
                                         "object with a 'homography' field")
-        try:
-            return cls.from_dict(data, where=f"calibration file {path.name}")
-        except ParameterError:
-            raise
-        except (TypeError, ValueError) as exc:
-            raise RollerbladerError(f"calibration file {str(path)!r}: {exc}") from None
+        with in_file(path, "calibration"):
+            try:
+                return cls.from_dict(data, where="calibration")
+            except RollerbladerError:
+                raise
+            except ValueError as exc:  # e.g. numbers of the wrong shape
+                raise RollerbladerError(str(exc)) from None
 
 
 def leave_one_out(floor_points: Any, image_points: Any, **lens: Any) -> np.ndarray:

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from .._io import atomic_write
-from .._validation import ParameterError, RollerbladerError, read_toml
+from .._validation import ParameterError, RollerbladerError, read_text, read_toml, show
 
 FORMAT = "rollerblader.experiment"
 REQUIRED = ("t", "x", "y", "theta")
@@ -305,12 +305,7 @@ def read_experiment(path: str | os.PathLike, *, angle_unit: str | None = None,
     """
     p = Path(path)
     where = f"experiment file {str(p)!r}"
-    if not p.is_file():
-        raise RollerbladerError(f"{where}: no such file")
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError:
-        raise RollerbladerError(f"{where}: not a text file") from None
+    text = read_text(p, "experiment", "CSV text with a header line naming t,x,y,theta")
     meta: dict[str, str] = {}
     side = Path(meta_file) if meta_file is not None else side_file(p)
     if side is not None:
@@ -452,8 +447,9 @@ def read_experiment(path: str | os.PathLike, *, angle_unit: str | None = None,
             n_event += 1
             last = i
             continue
-        raise RollerbladerError(f"{where}: line {row_lines[i]}: time {col['t'][i]!r} is not "
-                                f"after the time {col['t'][j]!r} of line {row_lines[j]}"
+        raise RollerbladerError(f"{where}: line {row_lines[i]}: time {show(col['t'][i])} is "
+                                f"not after the time {show(col['t'][j])} of line "
+                                f"{row_lines[j]}"
                                 + (" (and the pose differs)" if t[i] == t[j] else ""))
     if n_dup:
         notes.append(f"{n_dup} repeated row(s) left out")
