@@ -9,6 +9,7 @@ from matplotlib.image import imread
 from sweep_helpers import cli
 
 from rollerblader import RollerbladerError
+from rollerblader.cli.main import main
 from rollerblader.sweep.engine import EngineOptions
 from rollerblader.sweep.plot import GID_FAILED, plot_sweep
 from rollerblader.sweep.run import run_sweep
@@ -84,7 +85,8 @@ def test_a_sample_is_drawn_as_points_and_one_parameter_as_a_line(dask_client, tm
     assert fig.axes[0].get_ylabel() == "dx_per_cycle [m]"
 
 
-def test_the_cli_writes_the_figure_and_refuses_bad_options_in_one_line(grid_dir, tmp_path):
+def test_the_cli_writes_the_figure_and_refuses_bad_options_in_one_line(grid_dir, tmp_path,
+                                                                      capsys):
     ok = cli("sweep-plot", grid_dir, "--x", "robot.M", "--y", "right.d.phase",
              "--color", "final_x", "--size", "300x200", "--out", tmp_path / "p.png")
     assert ok.returncode == 0, ok.stderr
@@ -96,9 +98,9 @@ def test_the_cli_writes_the_figure_and_refuses_bad_options_in_one_line(grid_dir,
                               "100..4000"),
         (["--x", "robot.M", "--line"], "--at: got 'nothing for right.d.phase', expected PATH=VALUE"),
     ]:
-        res = cli("sweep-plot", grid_dir, *args, "--out", tmp_path / "bad.png")
-        assert res.returncode == 2
-        lines = res.stderr.strip().splitlines()
+        code = main(["sweep-plot", str(grid_dir), *args, "--out", str(tmp_path / "bad.png")])
+        assert code == 2
+        lines = capsys.readouterr().err.strip().splitlines()
         assert len(lines) == 1 and match in lines[0], lines
         assert not (tmp_path / "bad.png").exists()
 

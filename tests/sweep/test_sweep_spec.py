@@ -3,14 +3,16 @@ keys, and bad specs refused before anything is written, naming the key."""
 
 import json
 import math
+import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from sweep_helpers import cli, write_spec
+from sweep_helpers import write_spec
 
 from rollerblader import RollerbladerError, get_gait
+from rollerblader.cli.main import main
 from rollerblader.sweep import params
 from rollerblader.sweep.run import RunContext, run_key
 from rollerblader.sweep.spec import FORMULATIONS, load_spec, parse_spec
@@ -178,15 +180,13 @@ def toml_of(data: dict) -> str:
 
 
 @pytest.mark.parametrize("change, match", [BAD[0], BAD[2], BAD[9]])
-def test_the_cli_refuses_a_bad_spec_in_one_line_and_writes_nothing(tmp_path, change, match):
+def test_the_cli_refuses_a_bad_spec_in_one_line_and_writes_nothing(tmp_path, capsys, change,
+                                                                   match):
     spec = write_spec(tmp_path, toml_of({"gait": "asymmetric", "cycles": 1, **change}))
     out = tmp_path / "out"
-    res = cli("sweep", spec, "--out", out)
-    assert res.returncode == 2
-    lines = res.stderr.strip().splitlines()
+    assert main(["sweep", str(spec), "--out", str(out)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("rollerblader sweep: error: ")
-    import re
-
     assert re.search(match, lines[0])
     assert not out.exists()
 
