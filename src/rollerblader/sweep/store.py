@@ -258,7 +258,13 @@ def read_sweep(folder: str | Path):
 
 
 def read_description(folder: str | Path) -> dict:
-    """The ``_sweep.json`` spec description of a sweep folder."""
+    """The ``_sweep.json`` spec description of a sweep folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A sweep's output folder.
+    """
     p = Path(folder) / META_FILE
     if not p.is_file():
         raise RollerbladerError(f"{str(Path(folder))!r}: not a sweep folder (no {META_FILE})")
@@ -266,7 +272,20 @@ def read_description(folder: str | Path) -> dict:
 
 
 def read_trajectory(folder: str | Path, key: str):
-    """One run's samples (written with ``--trajectories``) as a pandas DataFrame."""
+    """One run's samples (written with ``--trajectories``) as a pandas DataFrame.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A sweep's output folder.
+    key : str
+        The run's ``key`` (a column of the rows).
+
+    Raises
+    ------
+    RollerbladerError
+        If the sweep holds no trajectory for that run.
+    """
     import pandas as pd
 
     p = Path(folder) / TRAJECTORY_DIR / f"{key}.parquet"
