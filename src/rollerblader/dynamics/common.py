@@ -105,8 +105,17 @@ def observe(mode, q, rd, xi, P, obs):
     v = np.empty(7)
     v[:3] = xi
     v[3:] = rd
-    mv = Mb @ v
-    obs[6] = 0.5 * (v @ mv)
+    # mv = Mb v (the first three entries are the body momentum), energy = v . mv / 2
+    mv = np.empty(3)
+    energy = 0.0
+    for i in range(7):
+        acc = 0.0
+        for j in range(7):
+            acc += Mb[i, j] * v[j]
+        energy += acc * v[i]
+        if i < 3:
+            mv[i] = acc
+    obs[6] = 0.5 * energy
     Z = np.empty((3, 3))
     dZ = np.empty((3, 3, 4))
     k = raw_basis(mode, r, P, Z, dZ)
@@ -119,7 +128,10 @@ def observe(mode, q, rd, xi, P, obs):
     res = 0.0
     for blade in range(2):
         if (blade == 0 and down1) or (blade == 1 and down2):
-            res = max(res, abs(Ab[blade] @ v))
+            acc = 0.0
+            for j in range(7):
+                acc += Ab[blade, j] * v[j]
+            res = max(res, abs(acc))
     obs[7] = res
 
 
