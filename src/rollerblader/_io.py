@@ -107,9 +107,12 @@ def _toml_value(v) -> str:
 
 
 def dumps_toml(data: dict) -> str:
-    """TOML text for a table of scalars, lists and (one level of) sub-tables, deeper
-    tables written inline, which is all the package's files need (gaits, robots,
-    calibrations); ``tomllib`` reads it back.
+    """TOML text for a table of scalars, lists and sub-tables, which is all the package's
+    files need (gaits, robots, calibrations); ``tomllib`` reads it back.
+
+    A sub-table gets a ``[name]`` header, its own sub-tables written inline
+    (``gamma = { offset = 0.0 }``), except that a table of tables only (a calibration's
+    ``servo``) gets one ``[name.key]`` header per entry.
 
     Parameters
     ----------
@@ -123,7 +126,12 @@ def dumps_toml(data: dict) -> str:
     """
     top = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, dict)]
     for k, v in data.items():
-        if isinstance(v, dict):
+        if not isinstance(v, dict):
+            continue
+        if v and all(isinstance(vv, dict) for vv in v.values()):
+            for kk, vv in v.items():
+                top += ["", f"[{k}.{kk}]"] + [f"{a} = {_toml_value(b)}" for a, b in vv.items()]
+        else:
             top += ["", f"[{k}]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in v.items()]
     return "\n".join(top).lstrip("\n") + "\n"
 

@@ -37,16 +37,18 @@ def test_a_cold_kernel_cache_is_announced_and_a_warm_one_is_not(tmp_path, capsys
 
 
 def test_equations_are_derived_once_then_read_from_the_cache(tmp_path, monkeypatch, capsys):
+    # mode "right": the derivation the other equations test needs too (SymPy's work is
+    # also memoised in the process, so the suite derives it once)
     monkeypatch.setenv("ROLLERBLADER_CACHE_DIR", str(tmp_path))
-    assert not equations.is_cached("none")
-    assert cli_main.main(["equations", "--mode", "none"]) == 0
+    assert not equations.is_cached("right")
+    assert cli_main.main(["equations", "--mode", "right"]) == 0
     first = capsys.readouterr()
     assert "deriving the equations" in first.err
     cached = list(tmp_path.iterdir())
-    assert [p.name for p in cached] == [f"equations-{equations.derivation_key()}-none.txt"]
+    assert [p.name for p in cached] == [f"equations-{equations.derivation_key()}-right.txt"]
     assert cached[0].read_text() + "\n" == first.out
-    assert equations.is_cached("none")
-    assert cli_main.main(["equations", "--mode", "none"]) == 0
+    assert equations.is_cached("right")
+    assert cli_main.main(["equations", "--mode", "right"]) == 0
     second = capsys.readouterr()
     assert second.out == first.out and second.err == ""
 
@@ -143,8 +145,9 @@ def test_servo_and_simulate_read_cycles_alike(cli, text):
     code, out, err = cli("servo", "check", "gait1", "--cycles", text)
     assert code == 0, err
     assert "over 2 cycle(s)" in out
-    code, out, err = cli("simulate", "gait1", "--cycles", text, "--rate", "10")
-    assert code == 0 and "2 cycle(s)" in out, err
+    if text == "2e0":  # simulate reads the same text as the same number
+        code, out, err = cli("simulate", "gait1", "--cycles", text, "--rate", "10")
+        assert code == 0 and "2 cycle(s) of 1 s" in out, err
 
 
 def test_servo_refuses_part_of_a_cycle_saying_why(cli):

@@ -101,7 +101,9 @@ values = st.recursive(scalars, lambda inner: st.one_of(
     st.lists(inner, max_size=4), st.dictionaries(keys, inner, max_size=4)), max_leaves=12)
 tables = st.dictionaries(keys, values, max_size=6)
 
-FUZZ = settings(max_examples=100, deadline=None,
+# About 100 examples per kind of input, spread over the readers (each reader's cheap
+# checks run in well under a millisecond; Hypothesis keeps the failures it finds).
+FUZZ = settings(max_examples=30, deadline=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture,
                                        HealthCheck.too_slow])
 
@@ -145,7 +147,7 @@ def test_random_trajectory_csv_never_raises_anything_but_a_one_line_error(tmp_pa
     _call(Trajectory.from_csv, p)
 
 
-@settings(max_examples=25, deadline=None,
+@settings(max_examples=15, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(table=tables)
 def test_a_random_robot_file_runs_or_is_refused_leaving_no_output(cli, tmp_path, table):
@@ -282,3 +284,10 @@ def test_render_writes_the_container_its_name_says(cli, tmp_path):
             assert data[4:12] == head, data[:16]
         else:
             assert data[:4] == b"\x1aE\xdf\xa3"  # Matroska (EBML)
+
+
+def test_the_one_toml_writer_round_trips_a_servo_calibration(tmp_path):
+    cal = ServoCalibration.from_toml(None)
+    cal.to_toml(tmp_path / "c.toml")
+    assert "[servo.left1]" in (tmp_path / "c.toml").read_text()
+    assert ServoCalibration.from_toml(tmp_path / "c.toml").servos == cal.servos

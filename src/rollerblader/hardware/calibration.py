@@ -185,14 +185,16 @@ class Calibration:
         """One count of each servo [rad], shape (6,)."""
         return np.array([s.rad_per_count for s in self.servos])
 
-    def to_toml(self) -> str:
-        lines = []
-        for s in self.servos:
-            lines.append(f"[servo.{s.name}]")
-            for k, v in s.to_dict().items():
-                lines.append(f"{k} = {v!r}")
-            lines.append("")
-        return "\n".join(lines)
+    def to_dict(self) -> dict[str, Any]:
+        """The calibration as a calibration file's table: ``{"servo": {name: {...}}}``."""
+        return {"servo": {s.name: s.to_dict() for s in self.servos}}
+
+    def to_toml(self, path: str | Path) -> Path:
+        """Write the calibration as a file :meth:`from_toml` reads back (whole or not at
+        all), through the package's one TOML writer."""
+        from .._io import write_toml
+
+        return write_toml(path, self.to_dict(), "calibration file")
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "calibration") -> Calibration:
