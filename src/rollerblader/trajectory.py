@@ -19,6 +19,7 @@ import numpy as np
 
 from ._io import atomic_write
 from ._validation import RollerbladerError, read_text, show
+from .frames import body_from_world
 
 Q_NAMES = ("x", "y", "theta", "gamma1", "d1", "gamma2", "d2")
 QDOT_NAMES = ("xdot", "ydot", "thetadot", "gamma1dot", "d1dot", "gamma2dot", "d2dot")
@@ -80,10 +81,7 @@ class Trajectory:
     @property
     def body_velocity(self) -> np.ndarray:
         """Body velocity xi = (xi_x, xi_y, xi_theta) at O, body frame [m/s, rad/s]."""
-        th = self.q[:, 2]
-        c, s = np.cos(th), np.sin(th)
-        xd, yd = self.qdot[:, 0], self.qdot[:, 1]
-        return np.column_stack([c * xd + s * yd, -s * xd + c * yd, self.qdot[:, 2]])
+        return body_from_world(self.q[:, 2], self.qdot[:, :3])
 
     def to_csv(self, path: str | Path, *, meta: dict[str, str] | None = None) -> None:
         """Write the CSV atomically (a failed write leaves no partial file).

@@ -9,6 +9,7 @@ import numpy as np
 from numba import njit
 
 from ..model.kernels import body_terms, fibre_both, fibre_left, fibre_right
+from ..modes import MODE_DOWN, MODES, mode_index  # noqa: F401  (mode_index re-exported)
 
 _jit = njit(cache=True, nogil=True)
 
@@ -19,14 +20,15 @@ N_OBS = len(OBS_NAMES)
 
 @_jit
 def mode_blades(mode):
-    """(left down, right down) for a mode index (0 both, 1 left, 2 right, 3 none)."""
-    return mode == 0 or mode == 1, mode == 0 or mode == 2
+    """(left down, right down) for a mode index (see :data:`rollerblader.modes.MODES`)."""
+    return MODE_DOWN[mode]
 
 
 @_jit
 def fibre_dim(mode):
     """Dimension of S_q: 3 minus the number of blades down."""
-    return 1 if mode == 0 else (2 if mode < 3 else 3)
+    down = MODE_DOWN[mode]
+    return 3 - int(down[0]) - int(down[1])
 
 
 @_jit
@@ -143,13 +145,7 @@ def body_to_world(theta, xi, out):
     out[2] = xi[2]
 
 
-def mode_index(contacts: tuple[bool, bool]) -> int:
-    """Mode index for (left down, right down)."""
-    return {(True, True): 0, (True, False): 1, (False, True): 2,
-            (False, False): 3}[(bool(contacts[0]), bool(contacts[1]))]
-
-
-MODE_NAMES = ("both", "left", "right", "none")
+MODE_NAMES = MODES
 
 
 def kinetic_energy(robot_params: np.ndarray, r: np.ndarray, xi: np.ndarray,

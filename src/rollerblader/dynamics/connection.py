@@ -22,12 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validation import ParameterError, RollerbladerError
+from ..frames import world_from_body
 from ..model.kernels import body_terms
 from ..model.robot import Robot
+from ..modes import MODE_BLADES
 from .common import MODE_NAMES, raw_basis
 from .reduced import momentum_rate as _momentum_rate
-
-MODE_BLADES = {"both": (0, 1), "left": (0,), "right": (1,), "none": ()}
 
 
 @dataclass(frozen=True)
@@ -150,5 +150,4 @@ class ReducedDynamics:
     @staticmethod
     def reconstruct(theta: float, xi) -> np.ndarray:
         """Group velocity (xdot, ydot, thetadot) = (R(theta) xi_xy, xi_theta)."""
-        c, s = np.cos(theta), np.sin(theta)
-        return np.array([c * xi[0] - s * xi[1], s * xi[0] + c * xi[1], xi[2]])
+        return world_from_body(theta, np.asarray(xi[:3], dtype=float))

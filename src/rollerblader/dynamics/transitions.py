@@ -15,18 +15,12 @@ the generated mass matrix and constraint rows.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from ..frames import body_from_world, world_from_body
 from ..model.kernels import body_terms, world_terms
 from .common import mode_blades, normalised_basis
 from .reduced import connection
-
-
-def _rot(theta: float) -> np.ndarray:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
 
 
 def body_momentum(r, xi, rd, P) -> np.ndarray:
@@ -83,11 +77,9 @@ def full_impulse(mode: int, q, gd_minus, rd_minus, rd_plus, P) -> np.ndarray:
 
 def world_velocity(theta: float, xi) -> np.ndarray:
     """Group velocity (xdot, ydot, thetadot) from the body velocity."""
-    v = _rot(theta) @ np.asarray(xi[:2])
-    return np.array([v[0], v[1], xi[2]])
+    return world_from_body(theta, np.asarray(xi[:3], dtype=float))
 
 
 def body_velocity(theta: float, gd) -> np.ndarray:
     """Body velocity from the group velocity (xdot, ydot, thetadot)."""
-    v = _rot(-theta) @ np.asarray(gd[:2])
-    return np.array([v[0], v[1], gd[2]])
+    return body_from_world(theta, np.asarray(gd[:3], dtype=float))

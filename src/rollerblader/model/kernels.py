@@ -34,8 +34,6 @@ def world_terms(q, qd, P, M, h, Om, Omd):
     world_bias(q, qd, P, h, Omd)
 
 
-MODE_INDEX = {"both": 0, "left": 1, "right": 2, "none": 3}
-MODE_DOWN = ((True, True), (True, False), (False, True), (False, False))
 
 
 @_jit

@@ -19,10 +19,10 @@ from functools import cache
 
 import sympy as sp
 
+from ..modes import MODE_BLADES, MODES  # noqa: F401  (the one table of modes)
+
 Q_SYMBOLS = "x y theta gamma1 d1 gamma2 d2"
 PARAM_SYMBOLS = "M Ic Ip m b"
-MODES = ("both", "left", "right", "none")
-MODE_BLADES = {"both": (0, 1), "left": (0,), "right": (1,), "none": ()}
 
 
 @dataclass(frozen=True)

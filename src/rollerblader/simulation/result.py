@@ -12,8 +12,10 @@ from typing import Any
 import numpy as np
 
 from .._io import write_text_atomic
+from ..frames import body_from_world
 from ..gaits.gait import Gait
 from ..model.robot import Robot
+from ..modes import MODES, fibre_dimension
 from ..trajectory import Trajectory
 
 
@@ -90,7 +92,6 @@ class RunStatus(enum.IntEnum):
 
 
 _KINDS = ("start", "touchdown", "liftoff")
-_MODES = ("both", "left", "right", "none")
 # Columns of one event in the log: t, kind, blade (-1 none), mode before, mode after,
 # energy before, energy after, singular, qdot before (7), qdot after (7), momenta before
 # (3, NaN past the mode's dimension), momenta after (3).
@@ -114,7 +115,7 @@ class EventLog:
             self._rows = np.concatenate([self._rows, np.empty_like(self._rows)])
         row = self._rows[self._n]
         row[:8] = (e.t, _KINDS.index(e.kind), -1 if e.blade is None else e.blade,
-                   _MODES.index(e.mode_before), _MODES.index(e.mode_after),
+                   MODES.index(e.mode_before), MODES.index(e.mode_after),
                    e.energy_before, e.energy_after, float(e.singular))
         row[8:15], row[15:22] = e.qdot_before, e.qdot_after
         row[22:28] = np.nan
@@ -133,8 +134,8 @@ class EventLog:
         if not 0 <= i < self._n:
             raise IndexError("event index out of range")
         r = self._rows[i]
-        kb, ka = _MODES[int(r[3])], _MODES[int(r[4])]
-        dim = {"both": 1, "left": 2, "right": 2, "none": 3}
+        kb, ka = MODES[int(r[3])], MODES[int(r[4])]
+        dim = {m: fibre_dimension(m) for m in MODES}
         return ContactChange(
             float(r[0]), _KINDS[int(r[1])], None if r[2] < 0 else int(r[2]), kb, ka,
             float(r[5]), float(r[6]), tuple(float(v) for v in r[8:15]),
@@ -279,10 +280,7 @@ class SimResult:
         """(dx, dy, dtheta) of each whole cycle, (x, y) in the body frame at the cycle's
         start (x forward, y left) [m, m, rad], shape (K - 1, 3)."""
         poses = self.cycle_q
-        d = np.diff(poses, axis=0)
-        c, s_ = np.cos(poses[:-1, 2]), np.sin(poses[:-1, 2])
-        return np.column_stack([c * d[:, 0] + s_ * d[:, 1], -s_ * d[:, 0] + c * d[:, 1],
-                                d[:, 2]])
+        return body_from_world(poses[:-1, 2], np.diff(poses, axis=0))
 
     def periodicity(self, rtol: float = 1e-6) -> dict[str, Any]:
         """Whether and when the motion settled into a periodic pattern.

@@ -1,0 +1,27 @@
+"""The contact modes of the robot, defined once (the model's section 4).
+
+A mode says which blades are on the ground. Everything that names, numbers or counts
+modes (the symbolic derivation, the compiled kernels, the results, the CLI) reads this
+table; the compiled kernels use a mode's position in :data:`MODES` as its index.
+"""
+
+from __future__ import annotations
+
+# name -> indices of the blades that are down (0 left, 1 right), in index order
+MODE_BLADES: dict[str, tuple[int, ...]] = {"both": (0, 1), "left": (0,), "right": (1,),
+                                           "none": ()}
+MODES: tuple[str, ...] = tuple(MODE_BLADES)
+# index -> (left down, right down)
+MODE_DOWN: tuple[tuple[bool, bool], ...] = tuple((0 in b, 1 in b)
+                                                 for b in MODE_BLADES.values())
+
+
+def mode_index(contacts: tuple[bool, bool]) -> int:
+    """Index (into :data:`MODES`) of the mode with blades (left down, right down)."""
+    return MODE_DOWN.index((bool(contacts[0]), bool(contacts[1])))
+
+
+def fibre_dimension(mode: str | int) -> int:
+    """Dimension of S_q in a mode: 3 minus the number of blades down."""
+    name = MODES[mode] if isinstance(mode, int) else mode
+    return 3 - len(MODE_BLADES[name])
