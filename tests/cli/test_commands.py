@@ -153,6 +153,26 @@ def test_servo_and_simulate_read_cycles_alike(cli, text):
 def test_servo_refuses_part_of_a_cycle_saying_why(cli):
     code, _, err = cli("servo", "check", "gait1", "--cycles", "2.5")
     assert code == 2
-    assert err.strip() == ("rollerblader servo: error: --cycles: got 2.5, expected a whole "
+    assert err.strip() == ("rollerblader servo check: error: --cycles: got 2.5, expected a whole "
                            "number of cycles in 1..100000 (playback ends each cycle where it "
                            "began)")
+
+
+# -- the API checks values; the CLI names the flag ------------------------------------
+@pytest.mark.parametrize("argv, says", [
+    (["render", "demo:circle", "--out", "v.mp4", "--noise", "-1"],
+     "rollerblader render: error: --noise: got -1.0, expected a finite number >= 0 and <= 100"),
+    (["servo", "play", "gait1", "--dry-run", "--voltage", "9"],
+     "rollerblader servo play: error: --voltage: got 9.0, expected a finite number >= 4.8 and "
+     "<= 6"),
+    (["simulate", "gait1", "--rate", "0"],
+     "rollerblader simulate: error: --rate: got 0.0, expected a finite number > 0 and <= "
+     "100000"),
+    (["compare", "s.csv", "s.csv", "--align-window", "-1"],
+     "rollerblader compare: error: --align-window: got -1.0, expected a finite number >= 0"),
+])
+def test_api_range_errors_name_the_flag_that_set_the_value(cli, tmp_path, argv, says):
+    (tmp_path / "s.csv").write_text("t,x,y,theta\n0,0,0,0\n1,1,0,0\n")
+    code, _, err = cli(*argv)
+    assert code == 2 and err.strip() == says
+    assert files(tmp_path) == ["s.csv"]

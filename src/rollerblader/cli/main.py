@@ -14,7 +14,7 @@ import importlib
 import re
 import sys
 
-from .._validation import RollerbladerError
+from .._validation import ParameterError, RollerbladerError
 
 PROG = "rollerblader"
 
@@ -143,6 +143,37 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_API_FIELD = re.compile(r"^[a-z][a-z0-9_]*(\.[a-z][a-z0-9_]*)*$")
+
+
+def _command_parser(parser: argparse.ArgumentParser, argv: list[str]):
+    """The (sub)parser that handled ``argv`` (``servo play`` -> the play parser)."""
+    current = parser
+    for token in argv:
+        subs = [a for a in current._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs:
+            break
+        if token in subs[0].choices:
+            current = subs[0].choices[token]
+    return current
+
+
+def as_flag(error: ParameterError, parser: argparse.ArgumentParser) -> ParameterError:
+    """``error`` about an API field (``tracker.max_speed``, ``marker.side``, ``cycles``)
+    renamed to the option of ``parser`` that sets it (``--max-speed``, ``--marker-side``,
+    ``--cycles``), so that the limits live in the API alone; unchanged when no option
+    matches, or when the field is one of a file's (its name has the file's name)."""
+    if not _API_FIELD.match(error.field):
+        return error
+    options = {s for a in parser._actions for s in a.option_strings}
+    parts = error.field.split(".")
+    for candidate in ("-".join(parts[-2:]), parts[-1]):
+        flag = "--" + candidate.replace("_", "-")
+        if flag in options:
+            return error.renamed(flag)
+    return error
+
+
 def _interrupted(command: str) -> int:
     print(f"{PROG} {command}: interrupted", file=sys.stderr)
     return 130
@@ -166,7 +197,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except RollerbladerError as exc:
-        print(f"{PROG} {args.command}: error: {exc}", file=sys.stderr)
+        command = _command_parser(parser, argv)  # e.g. "rollerblader servo play"
+        if isinstance(exc, ParameterError):
+            exc = as_flag(exc, command)
+        print(f"{command.prog}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return _interrupted(args.command)
