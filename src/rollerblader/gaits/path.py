@@ -23,9 +23,10 @@ import numpy as np
 SHAPE_NAMES = ("gamma1", "d1", "gamma2", "d2")
 BLADES = ("left", "right")  # blade 1 is the left leg, blade 2 the right one
 
-# Columns of one row of the segment table used by the compiled evaluator.
-_START, _END, _TAU0, _C0, _C1, _C2, _C3, _AMP, _OMEGA, _PHASE = range(10)
-SEGMENT_COLUMNS = 10
+# Columns of one row of the segment table that the compiled evaluator
+# (rollerblader.model.kernels.shape_eval) reads, in this order.
+SEGMENT_COLUMNS = ("start", "end", "tau0", "c0", "c1", "c2", "c3", "amplitude", "omega",
+                   "phase")
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,7 @@ class Segment:
     phase: float = 0.0
 
     def row(self) -> list[float]:
+        """The piece as one row of the segment table (columns ``SEGMENT_COLUMNS``)."""
         return [self.start, self.end, self.tau0, *self.poly, self.amplitude, self.omega,
                 self.phase]
 

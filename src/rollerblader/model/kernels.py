@@ -38,7 +38,9 @@ def world_terms(q, qd, P, M, h, Om, Omd):
 
 @_jit
 def shape_eval(rows, first, periods, t, out):
-    """r, r', r'' at ``t`` into ``out`` (3, 4); see gaits.path.Segment."""
+    """r, r', r'' at ``t`` into ``out`` (3, 4); ``rows`` has the columns of
+    ``rollerblader.gaits.path.SEGMENT_COLUMNS`` (start, end, tau0, c0..c3, amplitude,
+    omega, phase)."""
     for k in range(4):
         p = periods[k]
         tt = t - p * math.floor(t / p) if math.isfinite(p) else t

@@ -112,6 +112,18 @@ def evaluate_at(pb, t, y, sgn, dy, obs):
 
 
 @_jit
+def lagrange_weights(nodes, t, out):
+    """Weights ``out`` (4,) of the cubic through ``nodes`` (4,) evaluated at ``t``: the
+    interpolant of values v is ``out . v`` (an extrapolation outside the nodes)."""
+    for i in range(4):
+        wt = 1.0
+        for j in range(4):
+            if j != i:
+                wt *= (t - nodes[j]) / (nodes[i] - nodes[j])
+        out[i] = wt
+
+
+@_jit
 def evaluate(pb, t, y, dy, obs):
     """Right-hand side ``dy`` and observation ``obs`` at (t, y), with the problem's
     singular instants treated as the module docstring says."""
@@ -141,11 +153,10 @@ def evaluate(pb, t, y, dy, obs):
     obs[:] = 0.0
     fi = np.empty(n)
     oi = np.empty(obs.shape[0])
+    weights = np.empty(4)
+    lagrange_weights(nodes, t, weights)
     for i in range(4):
-        wt = 1.0
-        for j in range(4):
-            if j != i:
-                wt *= (t - nodes[j]) / (nodes[i] - nodes[j])
+        wt = weights[i]
         sg = signs[near] if nodes[i] < ts else signs[near + 1]
         evaluate_at(pb, nodes[i], y, sg, fi, oi)
         for j in range(n):

@@ -183,10 +183,9 @@ class _HybridRun:
         """lim_{s -> t+} fn(s) by cubic extrapolation from t + w, ..., t + 4w."""
         w = self.opt.window
         nodes = t + w * np.arange(1, 5)
-        vals = np.array([fn(s) for s in nodes])
-        weights = np.array([np.prod([(t - nodes[j]) / (nodes[i] - nodes[j])
-                                     for j in range(4) if j != i]) for i in range(4)])
-        return weights @ vals
+        weights = np.empty(4)
+        rhs.lagrange_weights(nodes, t, weights)
+        return weights @ np.array([fn(s) for s in nodes])
 
     def plan(self, w0: float, w1: float) -> tuple[list, list[float]]:
         """Prepare the window [w0, w1]: its singular instants (and basis flips) into
