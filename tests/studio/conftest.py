@@ -3,11 +3,15 @@ Chromium driven by Playwright (Debian's ``/usr/bin/chromium``)."""
 
 from __future__ import annotations
 
+import json
 import shutil
+import urllib.request
 from pathlib import Path
 
 import pytest
 from studio_support import CHROMIUM, CHROMIUM_ARGS, EXAMPLES, start_server, stop_server
+
+from rollerblader import get_gait
 
 
 @pytest.fixture(scope="session")
@@ -21,6 +25,13 @@ def gait_folder(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def server(gait_folder):
     proc, url = start_server(gait_folder)
+    # the first simulation in a fresh process may compile the kernels (about 30 s when
+    # their cache is stale): do it here, not inside a page's timeout
+    body = json.dumps({"gait": get_gait("symmetric").to_dict(), "cycles": 1}).encode()
+    req = urllib.request.Request(url + "api/simulate", data=body,
+                                 headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=600) as r:
+        assert r.status == 200
     yield url
     stop_server(proc)
 
@@ -47,7 +58,7 @@ def page(browser_context, server):
     errors: list[str] = []
     pg.on("pageerror", lambda e: errors.append(str(e)))
     pg.goto(server)
-    pg.wait_for_function("window.studio && window.studio.state.results > 0", timeout=20000)
+    pg.wait_for_function("window.studio && window.studio.state.results > 0", timeout=60000)
     yield pg
     pg.close()
     assert not errors, f"errors in the page: {errors}"

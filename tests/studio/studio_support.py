@@ -30,7 +30,7 @@ def start_server(folder: Path, *extra: str) -> tuple[subprocess.Popen, str]:
     proc = subprocess.Popen(rollerblader_cmd() + ["studio", "--port", "0", "--dir",
                                                    str(folder), *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 300  # a stale kernel cache is recompiled first
     while time.monotonic() < deadline:
         line = proc.stdout.readline()
         if not line:

@@ -14,7 +14,7 @@ from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
 
-def run(*args, timeout=60, **kw):
+def run(*args, timeout=300, **kw):
     return subprocess.run(rollerblader_cmd() + list(args), capture_output=True, text=True,
                           timeout=timeout, **kw)
 
