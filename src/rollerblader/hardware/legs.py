@@ -43,7 +43,14 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import ParameterError, RollerbladerError, check_keys, finite, read_toml
+from .._validation import (
+    ParameterError,
+    RollerbladerError,
+    check_fields,
+    check_keys,
+    finite,
+    read_toml,
+)
 
 LEGS = ("left", "right")  # leg 1 (pivot at body y = +b) and leg 2 (y = -b)
 JOINTS = ("alpha1", "alpha2", "alpha3")
@@ -135,18 +142,13 @@ class LegGeometry:
     blade_mass: float = 0.35
 
     def __post_init__(self) -> None:
-        for name in ("thigh_mass", "shank_mass", "blade_mass"):
-            object.__setattr__(self, name, finite(f"leg.{name}", getattr(self, name),
-                                                  low=0.0, high=10.0))
-        for name in ("hip_height", "thigh", "shank", "wheel_radius"):
-            object.__setattr__(self, name, finite(f"leg.{name}", getattr(self, name),
-                                                  low=0.0, low_open=True))
-        for name in ("hip_offset", "bracket_length", "bracket_drop"):
-            object.__setattr__(self, name, finite(f"leg.{name}", getattr(self, name),
-                                                  low=0.0))
-        for name in ("alpha1_zero", "alpha2_zero", "beta3_zero"):
-            object.__setattr__(self, name, finite(f"leg.{name}", getattr(self, name),
-                                                  low=-math.pi, high=math.pi))
+        positive = ("hip_height", "thigh", "shank", "wheel_radius")
+        check_fields(self, "leg", {
+            **dict.fromkeys(("thigh_mass", "shank_mass", "blade_mass"), (0.0, 10.0)),
+            **dict.fromkeys(positive, (0.0, None)),
+            **dict.fromkeys(("hip_offset", "bracket_length", "bracket_drop"), (0.0, None)),
+            **dict.fromkeys(("alpha1_zero", "alpha2_zero", "beta3_zero"),
+                            (-math.pi, math.pi))}, open_low=set(positive))
         bounds = {"gamma_limits": (-math.pi / 2, math.pi / 2),
                   "alpha2_limits": (-math.pi / 2, math.pi / 2),
                   "alpha3_limits": (-math.pi, 0.0)}

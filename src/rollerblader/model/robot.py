@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import ParameterError, check_keys, finite, in_file, read_toml
+from .._validation import ParameterError, check_fields, check_keys, finite, in_file, read_toml
 
 
 @dataclass(frozen=True)
@@ -37,11 +37,8 @@ class Robot:
     b: float = 0.12
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            low_open = f.name in ("M", "b")
-            checked = finite(f"robot.{f.name}", value, low=0.0, low_open=low_open)
-            object.__setattr__(self, f.name, checked)
+        check_fields(self, "robot", {f.name: (0.0, None) for f in fields(self)},
+                     open_low={"M", "b"})
         if self.Ic + 2 * self.Ip + 2 * self.m * self.b**2 <= 0.0:
             raise ParameterError("robot.Ic", self.Ic, "Ic > 0 when Ip and m are zero (the "
                                  "platform needs some rotational inertia)")

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import ParameterError, RollerbladerError, finite
+from .._validation import ParameterError, RollerbladerError, check_fields, finite
 from ..analysis.outline import robot_outline
 from ..model.robot import Robot
 from ..trajectory import Trajectory
@@ -79,12 +79,10 @@ class CameraEffects:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        for name, low, high in (("noise", 0.0, 100.0), ("blur", 0.0, 20.0),
-                                ("lighting", 0.0, 0.9), ("occlusion_rate", 0.0, 100.0),
-                                ("occlusion_duration", 0.0, 100.0),
-                                ("occluder_size", 0.0, 10.0), ("exposure", 0.0, 1.0)):
-            object.__setattr__(self, name, finite(f"effects.{name}", getattr(self, name),
-                                                  low=low, high=high))
+        check_fields(self, "effects", {
+            "noise": (0.0, 100.0), "blur": (0.0, 20.0), "lighting": (0.0, 0.9),
+            "occlusion_rate": (0.0, 100.0), "occlusion_duration": (0.0, 100.0),
+            "occluder_size": (0.0, 10.0), "exposure": (0.0, 1.0)})
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ParameterError("effects.seed", self.seed, "a whole number")
 

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import ParameterError, RollerbladerError, finite
+from .._validation import ParameterError, RollerbladerError, check_fields, finite
 from ._optional import cv2 as _cv2
 from .calibration import Calibration
 from .experiment import Experiment, write_experiment
@@ -105,12 +105,10 @@ class TrackerOptions:
             raise ParameterError("tracker.detector", self.detector, "a DetectorOptions")
         object.__setattr__(self, "initial_heading",
                            finite("tracker.initial_heading", self.initial_heading))
-        for name, low, high in (("max_speed", 0.0, 100.0), ("jump_tolerance", 0.0, 10.0),
-                                ("max_angular_acceleration", 0.0, 1e4),
-                                ("branch_margin", 0.0, math.radians(40.0)),
-                                ("side_consistency", 0.0, 1.0)):
-            object.__setattr__(self, name, finite(f"tracker.{name}", getattr(self, name),
-                                                  low=low, high=high, low_open=(name == "max_speed")))
+        check_fields(self, "tracker", {
+            "max_speed": (0.0, 100.0), "jump_tolerance": (0.0, 10.0),
+            "max_angular_acceleration": (0.0, 1e4), "branch_margin": (0.0, math.radians(40.0)),
+            "side_consistency": (0.0, 1.0)}, open_low={"max_speed"})
 
 
 @dataclass(frozen=True)
