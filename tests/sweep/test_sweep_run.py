@@ -258,3 +258,38 @@ def test_the_cli_on_its_own_local_cluster_and_on_a_scheduler_address_gives_the_s
     a, b = rows(tmp_path / "local"), rows(tmp_path / "remote")
     pd.testing.assert_frame_equal(a.drop(columns="wall_s"), b.drop(columns="wall_s"))
     assert (tmp_path / "local" / "_spec.toml").read_text() == spec.read_text()
+
+
+def test_ctrl_c_to_the_whole_process_group_stops_a_local_cluster_promptly(tmp_path):
+    """As a terminal's Ctrl-C: SIGINT to the command and its worker processes at once."""
+    spec = write_spec(tmp_path, 'gait = "asymmetric"\ncycles = 100\n[sample]\nn = 200\n'
+                      'seed = 0\n"robot.M" = [2.0, 6.0]\n')
+    out = tmp_path / "out"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.Popen([sys.executable, "-m", "rollerblader.cli.main", "sweep",
+                             str(spec), "--out", str(out), "--workers", "2",
+                             "--chunk-size", "1"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env,
+                            start_new_session=True)
+    try:
+        t0 = time.monotonic()
+        while not list(out.glob("part-*.parquet")):
+            assert proc.poll() is None and time.monotonic() - t0 < 120
+            time.sleep(0.005)
+        os.killpg(proc.pid, signal.SIGINT)
+        t0 = time.monotonic()
+        _, err = proc.communicate(timeout=60)
+        stop_s = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130
+    assert stop_s < 3.0                 # no wait for running tasks (a graceful close: 4 s)
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err
+    assert "continue with --resume" in err
+    time.sleep(0.5)
+    left = subprocess.run(["ps", "-o", "pid=,stat=", "-g", str(proc.pid)],
+                          capture_output=True, text=True).stdout.split("\n")
+    assert not [line for line in left if line.strip() and "Z" not in line.split()[-1]]
+    df = pd.read_parquet(out)
+    assert 0 < len(df) < 200 and df["key"].is_unique

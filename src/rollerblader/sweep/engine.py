@@ -19,7 +19,9 @@ import logging
 import math
 import os
 import re
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, suppress
@@ -133,6 +135,23 @@ def _quiet_dask() -> Iterator[None]:
 
 
 @contextmanager
+def _workers_ignore_ctrl_c() -> Iterator[None]:
+    """Worker processes started in this block ignore SIGINT (they inherit the ignored
+    disposition): a terminal's Ctrl-C reaches the whole process group, and it is this
+    process that stops the work and closes the cluster, without a traceback from every
+    worker. Only the main thread can change signal handlers; elsewhere this does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextmanager
 def connect(options: EngineOptions = EngineOptions()) -> Iterator[Any]:
     """A ``distributed.Client`` for ``options``: the given client, one connected to the
     given scheduler, or one on a new ``LocalCluster`` (closed when the block ends, also on
@@ -177,9 +196,10 @@ def connect(options: EngineOptions = EngineOptions()) -> Iterator[Any]:
         dash = _dashboard_available()
         # ":0" also without bokeh: the scheduler's HTTP server then takes a free port
         # instead of warning that 8787 is in use
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0",
-                               silence_logs=logging.CRITICAL)
+        with _workers_ignore_ctrl_c():
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0",
+                                   silence_logs=logging.CRITICAL)
         try:
             client = Client(cluster, set_as_default=False)
             if dash:
@@ -190,12 +210,27 @@ def connect(options: EngineOptions = EngineOptions()) -> Iterator[Any]:
                       "bokeh for one)", file=sys.stderr)
             try:
                 yield client
+            except BaseException:
+                _stop_workers_now(cluster)
+                raise
             finally:
                 with suppress(Exception):
                     client.close()
         finally:
             with suppress(Exception):
                 cluster.close()
+
+
+def _stop_workers_now(cluster) -> None:
+    """Kill the worker processes of a LocalCluster this module started (on Ctrl-C or an
+    error): a graceful close would wait up to 4 s for each running task to finish, and
+    their results are not wanted any more. Their nannies are told not to restart them."""
+    for nanny in list(getattr(cluster, "workers", {}).values()):
+        with suppress(Exception):
+            nanny.auto_restart = False
+            pid = nanny.pid
+            if pid:
+                os.kill(pid, signal.SIGKILL)
 
 
 def _n_threads(client) -> int:
