@@ -83,7 +83,14 @@ def mode_equations(mode: str) -> ModeEquations:
 
 
 def cache_dir() -> Path:
-    """The folder of the on-disk derivation cache (see the module's docstring)."""
+    """The folder of the on-disk derivation cache (see the module's docstring).
+
+    Returns
+    -------
+    Path
+        ``$ROLLERBLADER_CACHE_DIR``, else ``$XDG_CACHE_HOME/rollerblader``, else
+        ``~/.cache/rollerblader`` (it need not exist yet).
+    """
     env = os.environ.get("ROLLERBLADER_CACHE_DIR")
     if env:
         return Path(env)
@@ -92,7 +99,19 @@ def cache_dir() -> Path:
 
 
 def derivation_key(sources: tuple[Path, ...] = DERIVING_SOURCES) -> str:
-    """A hash of the deriving ``sources`` and SymPy's version (16 hex digits)."""
+    """The cache key of the derivation.
+
+    Parameters
+    ----------
+    sources : tuple of Path
+        The files whose text determines the equations (default: this module and
+        :mod:`rollerblader.model.symbolic`).
+
+    Returns
+    -------
+    str
+        16 hex digits of a SHA-256 over SymPy's version and the sources' names and bytes.
+    """
     h = hashlib.sha256(sp.__version__.encode())
     for src in sources:
         h.update(src.name.encode())
@@ -114,7 +133,20 @@ def _cache_file(mode: str, fmt: str) -> Path:
 
 
 def is_cached(mode: str, fmt: str = "text") -> bool:
-    """Whether :func:`render` ``(mode, fmt)`` will come from the on-disk cache."""
+    """Whether :func:`render` will read ``(mode, fmt)`` from the on-disk cache.
+
+    Parameters
+    ----------
+    mode : str
+        "both", "left", "right" or "none".
+    fmt : str
+        "text" or "latex".
+
+    Returns
+    -------
+    bool
+        True when the cached document of the current sources exists.
+    """
     _check(mode, fmt)
     try:
         return _cache_file(mode, fmt).is_file()
