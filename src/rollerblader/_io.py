@@ -322,15 +322,20 @@ class Outputs:
     def __enter__(self) -> Outputs:
         return self
 
-    def __exit__(self, exc_type, exc, tb) -> None:
+    def finish(self) -> None:
+        """:meth:`commit`, then print the :meth:`later` messages."""
+        stream = sys.stderr if self.uses_stdout else sys.stdout
+        self.commit()
+        messages, self._later = self._later, []
+        for message in messages:
+            print(message, file=stream)
+
+    def __exit__(self, exc_type, *_exc_info) -> None:
         if exc_type is None:
-            stream = sys.stderr if self.uses_stdout else sys.stdout
-            self.commit()
-            for message in self._later:
-                print(message, file=stream)
+            self.finish()
         else:
             self.discard()
-        self._later = []
+            self._later = []
 
     def report(self, labels: dict[str, str] | None = None) -> str:
         """``wrote <label> <path>`` lines of what was written (labels by flag)."""

@@ -389,7 +389,7 @@ def _emulate(args: argparse.Namespace, outs, csv_out, plot_out) -> int:
     if plot_out:
         _plot_received(emu, cal, plot_out)
         outs.later(f"wrote {args.plot}")
-    outs.__exit__(None, None, None)  # rename into place, then say so
+    outs.finish()  # rename into place, then say so
     if stop.is_set():  # stopped by Ctrl-C or SIGTERM: what was received is written
         _err(f"rollerblader servo emulate: stopped by {stop.reason}")
         return 130
