@@ -1,7 +1,14 @@
 """rollerblader: model, simulate, drive and track the ROLLERBLADER robot.
 
 Chitta, Heger and Kumar, "Design and Gait Control of a Rollerblading Robot", ICRA 2004.
+
+The simulator's names (:func:`simulate`, :func:`simulate_many`, :class:`SimResult`,
+:class:`SolverOptions`, :class:`BatchResult`) are imported from
+:mod:`rollerblader.simulation` on first use, so that ``import rollerblader`` stays fast
+(the simulator loads SciPy and the compiled Numba kernels).
 """
+
+from importlib import import_module
 
 from ._validation import ParameterError, RollerbladerError
 from .gaits import Gait, get_gait, load_gait
@@ -10,5 +17,31 @@ from .trajectory import Trajectory
 
 __version__ = "0.1.0"
 
-__all__ = ["Gait", "ParameterError", "Robot", "RollerbladerError", "Trajectory", "get_gait",
-           "load_gait", "__version__"]
+# name -> module that defines it, imported when the name is first looked up
+_LAZY = {
+    "BatchResult": "rollerblader.simulation",
+    "SimResult": "rollerblader.simulation",
+    "SolverOptions": "rollerblader.simulation",
+    "simulate": "rollerblader.simulation",
+    "simulate_many": "rollerblader.simulation",
+}
+
+__all__ = ["BatchResult", "Gait", "ParameterError", "Robot", "RollerbladerError",
+           "SimResult", "SolverOptions", "Trajectory", "get_gait", "load_gait", "simulate",
+           "simulate_many", "__version__"]
+
+
+def __getattr__(name: str):
+    """Import a simulator name on first use (PEP 562)."""
+    try:
+        module = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'rollerblader' has no attribute {name!r}") from None
+    value = getattr(import_module(module), name)
+    globals()[name] = value        # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    """The module's names, the lazy ones included."""
+    return sorted(set(globals()) | set(_LAZY))
