@@ -71,6 +71,12 @@ def test_bad_engine_options_name_the_field(field, value, match):
         EngineOptions(**{field: value})
 
 
+def test_a_worker_count_with_a_scheduler_address_is_refused():
+    with pytest.raises(ParameterError, match=r"workers: got 2, expected no worker count with "
+                                             r"a scheduler address"):
+        EngineOptions(scheduler="tcp://127.0.0.1:8786", workers=2)
+
+
 def test_an_unreachable_scheduler_is_one_clear_error(monkeypatch):
     from rollerblader import RollerbladerError
     from rollerblader.sweep import engine

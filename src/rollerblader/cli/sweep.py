@@ -50,7 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "LocalCluster on this machine)")
     p.add_argument("--workers", type=_positive_int("--workers"), metavar="N",
                    help="LocalCluster worker processes, >= 1 (default: the number of cores;"
-                   " ignored with --scheduler)")
+                   " not with --scheduler, whose cluster has its own)")
     p.add_argument("--chunk-size", type=_positive_int("--chunk-size"), metavar="N",
                    help="runs per Dask task, >= 1 (default: about 16 tasks per worker, at "
                    "most 64 runs each)")
@@ -101,6 +101,9 @@ def cmd_sweep(args) -> int:
     from ..sweep.spec import load_spec
     from ..sweep.store import SweepStore
 
+    if args.workers is not None and args.scheduler is not None:
+        raise ParameterError("--workers", args.workers, "no --workers with --scheduler (that "
+                             "cluster has its own workers)")
     spec = load_spec(args.spec)
     options = EngineOptions(scheduler=args.scheduler, workers=args.workers,
                             chunk_size=args.chunk_size,

@@ -51,7 +51,7 @@ class EngineOptions:
         ``LocalCluster`` of worker processes for the call and close it at the end.
     workers : int, optional
         Worker processes of the ``LocalCluster`` (>= 1), one thread each; default: the
-        number of cores. Not used with ``scheduler`` or ``client``.
+        number of cores. Not allowed with ``scheduler`` or ``client``.
     chunk_size : int, optional
         Items per task (>= 1); default: enough chunks for about 16 per worker, at most
         64 items each.
@@ -83,6 +83,9 @@ class EngineOptions:
             raise ParameterError("workers", self.workers, "a whole number in 1..1024")
         if not isinstance(self.progress, bool):
             raise ParameterError("progress", self.progress, "true or false")
+        if self.workers is not None and (self.scheduler is not None or self.client is not None):
+            raise ParameterError("workers", self.workers, "no worker count with a scheduler "
+                                 "address or a client (that cluster has its own workers)")
         if self.client is not None and self.scheduler is not None:
             raise ParameterError("scheduler", self.scheduler,
                                  "no scheduler address when a client is given")
