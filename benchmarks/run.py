@@ -6,7 +6,8 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
-BENCHES = ["bench_simulation.py", "bench_tracking.py", "bench_studio.py", "bench_sweep.py"]
+BENCHES = ["bench_simulation.py", "bench_long_runs.py", "bench_tracking.py", "bench_studio.py",
+           "bench_sweep.py"]
 
 
 def main() -> int:
