@@ -4,9 +4,10 @@ Runs go to worker processes through :func:`rollerblader.sweep.engine.map_chunks`
 ``distributed.LocalCluster`` by default, or an existing cluster), in chunks. Processes,
 not threads: the hybrid loop's bookkeeping between compiled pieces is Python and holds
 the GIL, which capped a thread pool at a speed-up of 1.5 on two cores and made it slower
-than one thread on a loaded machine. A kernel vectorised across runs was measured against
-them too (docs/batch.md): runs with different contact events and step sizes cannot share
-steps, so it lost.
+than one thread on a loaded machine (``benchmarks/bench_simulation.py`` measures both).
+One kernel stepping all runs in lockstep was not built: runs with different contact
+events, knots and singular instants cut their pieces at different times, and a shared
+adaptive step would be the smallest any run needs (docs/batch.md).
 
 A run that fails is kept as a :class:`FailedRun` with its status and message, and the
 others are returned as usual: a batch of thousands never loses its finished runs to one
