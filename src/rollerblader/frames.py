@@ -1,4 +1,4 @@
-"""Body and world frames of the platform (the model's section 1): planar vectors turned
+"""Body and world frames of the platform (docs/conventions.md, Configuration): planar vectors turned
 by the heading theta, written once for the whole package (NumPy, any leading shape).
 
 The body frame has x forward and y to the left; a velocity (v_x, v_y[, omega]) in the body

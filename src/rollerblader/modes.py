@@ -1,4 +1,4 @@
-"""The contact modes of the robot, defined once (the model's section 4).
+"""The contact modes of the robot, defined once (docs/conventions.md, Nonholonomic constraints).
 
 A mode says which blades are on the ground. Everything that names, numbers or counts
 modes (the symbolic derivation, the compiled kernels, the results, the CLI) reads this

@@ -1,4 +1,4 @@
-"""Contact transitions and Type I gaits (the model's section 5, paper Eqs. 16-17)."""
+"""Contact transitions and Type I gaits (docs/conventions.md, Contact transitions; paper Eqs. 16-17)."""
 
 import numpy as np
 import pytest

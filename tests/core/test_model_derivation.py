@@ -12,7 +12,7 @@ def test_derived_constraints_equal_the_models_section_4():
     s = S.symbols()
     x, y, th, g1, d1, g2, d2 = s.q
     b = s.params[4]
-    # The two lines of the model's section 4, typed here as the independent reference.
+    # The two lines of docs/conventions.md (Nonholonomic constraints), typed here as the independent reference.
     expected = sp.Matrix([
         [-sp.sin(th + g1), sp.cos(th + g1), b * sp.sin(g1), 0, 1, 0, 0],
         [sp.sin(th + g2), -sp.cos(th + g2), b * sp.sin(g2), 0, 0, 0, 1],
@@ -47,7 +47,7 @@ def test_mass_matrix_is_symmetric_positive_definite_and_invariant():
 
 def test_kinetic_energy_matches_point_masses_and_inertias():
     """The generated mass matrix against an independent finite-difference computation of
-    the blade velocities from the geometry of the model's section 2."""
+    the blade velocities from the geometry of docs/conventions.md (Geometry)."""
     rng = np.random.default_rng(2)
     M_, Ic, Ip, m, b = 3.0, 0.04, 0.005, 0.35, 0.12
     P = np.array([M_, Ic, Ip, m, b])

@@ -17,7 +17,7 @@ ROBOT = Robot(M=3.2, Ic=0.05, Ip=0.004, m=0.3, b=0.13)
 
 
 def closed_form_energy(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """The Lagrangian of the model's section 3, written out from the positions:
+    """The Lagrangian of docs/conventions.md (Lagrangian), written out from the positions:
     B_i = O + R(theta) c_i + d_i w_i, w1 = (-sin(theta+g1), cos(theta+g1)),
     w2 = (sin(theta+g2), -cos(theta+g2)), c1 = (0, b), c2 = (0, -b)."""
     x, y, th, g1, d1, g2, d2 = q.T

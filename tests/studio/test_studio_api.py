@@ -132,7 +132,7 @@ def test_the_simulation_is_the_exact_simulator_and_the_symmetric_gait_goes_strai
                           "theta": float(ref.q[-1, 2])}
     s = out["samples"]
     assert len(s["t"]) == 501 and s["t"][-1] == 5.0
-    # MODEL.md 7: y = 0 and theta = 0 all along, moving forwards
+    # docs/conventions.md, Reference gaits: y = 0 and theta = 0 all along, moving forwards
     assert max(abs(v) for v in s["y"]) < 1e-9 and max(abs(v) for v in s["theta"]) < 1e-9
     assert s["x"][-1] > 1.0 and bool(np.all(np.diff(s["x"]) >= -1e-9))
     # singular instants where gamma1 = gamma2 = 0.3 sin(2 pi t) = 0: every half cycle
@@ -142,7 +142,7 @@ def test_the_simulation_is_the_exact_simulator_and_the_symmetric_gait_goes_strai
 def test_events_are_the_schedule_of_the_type1_gait(client):
     out = client.post("/api/simulate", json={"gait": get_gait("gait1").to_dict(),
                                              "cycles": 2}).json()
-    # MODEL.md 7: leg 1 pushes at 0, lifts at the end of COAST (0.75 T), lands at T;
+    # docs/conventions.md, Reference gaits: leg 1 pushes at 0, lifts at the end of COAST (0.75 T), lands at T;
     # leg 2 runs half a cycle behind
     got = [(round(e["t"], 9), e["kind"], e["blade"]) for e in out["events"]]
     expected = sorted([(0.25, "liftoff", 1), (0.5, "touchdown", 1), (0.75, "liftoff", 0),

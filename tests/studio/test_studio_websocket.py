@@ -144,7 +144,7 @@ def test_backward_is_the_mirror_of_forward_and_left_turns_counter_clockwise():
         right.step(Command(turn=-1.0))
     assert back.pose[0] == pytest.approx(-fwd.pose[0], abs=1e-9)
     assert abs(back.pose[1]) < 1e-9 and abs(back.pose[2]) < 1e-9
-    # turning in place: O stays put (MODEL.md 7, antisymmetric), theta grows to the left
+    # turning in place: O stays put (docs/conventions.md, Reference gaits: antisymmetric), theta grows to the left
     assert np.hypot(*left.pose[:2]) < 1e-8
     assert left.pose[2] > 1.0 and right.pose[2] == pytest.approx(-left.pose[2], abs=1e-9)
 

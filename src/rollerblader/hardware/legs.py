@@ -1,6 +1,6 @@
 """Kinematics of one prototype leg: (gamma, d, blade height) <-> joint angles <-> servo angles.
 
-Each leg of the prototype (MODEL.md section 8) has three joints:
+Each leg of the prototype (docs/hardware.md, section 1) has three joints:
 
 * ``alpha1`` about a vertical axis through the leg's pivot c_i: it *is* the planar leg
   angle gamma_i (same sign convention: counter-clockwise seen from above);
@@ -56,7 +56,7 @@ LEGS = ("left", "right")  # leg 1 (pivot at body y = +b) and leg 2 (y = -b)
 JOINTS = ("alpha1", "alpha2", "alpha3")
 SERVOS_PER_LEG = 3
 SERVO_NAMES = tuple(f"{leg}{k}" for leg in LEGS for k in (1, 2, 3))
-GEAR = 2.0  # servo 3 turns GEAR times as far as beta3 (the 2:1 gear of MODEL.md section 8)
+GEAR = 2.0  # servo 3 turns GEAR times as far as beta3 (the 2:1 gear, docs/hardware.md section 1)
 _DEFAULT_FILE = Path(__file__).resolve().parent.parent / "data" / "leg.toml"
 
 
@@ -115,7 +115,7 @@ class LegGeometry:
         (aluminium bars of the default lengths with their bearings and belt pulleys).
     blade_mass : float
         Mass of link 3 with the blade (bracket, wheel frame, wheels) [kg], a point at the
-        wheel axle; default 0.35 kg, the planar model's blade mass m (MODEL.md section 6).
+        wheel axle; default 0.35 kg, the planar model's blade mass m (docs/conventions.md, Reference robot).
 
     The defaults (see ``docs/hardware.md``) reach d = 0.27 .. 0.42 m with the blade on the
     ground and lift it 0.05 m for RETURN over that whole range, and are proportioned so

@@ -715,7 +715,7 @@ def singular_mismatch(gait: Gait, samples: int = 8192) -> float:
         Grid points over the cycle.
 
     There both blades constrain the same body velocity (their axles lie on one line), so
-    the ideal blades accept only d1' + d2' = 0 (MODEL.md section 4).
+    the ideal blades accept only d1' + d2' = 0 (docs/conventions.md, Nonholonomic constraints).
     """
     from scipy.optimize import minimize_scalar
 

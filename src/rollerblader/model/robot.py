@@ -1,4 +1,4 @@
-"""The robot's physical parameters (MODEL.md section 6), validated and immutable."""
+"""The robot's physical parameters (docs/conventions.md, Reference robot), validated and immutable."""
 
 from __future__ import annotations
 

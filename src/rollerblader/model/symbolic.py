@@ -6,7 +6,7 @@ differentiated from them with SymPy. The numeric kernels are generated from thes
 expressions once (see :mod:`rollerblader.model.codegen`), so SymPy never runs on the
 simulation's hot path.
 
-Conventions (the project's model, section 2):
+Conventions (docs/conventions.md, Geometry):
     q = (x, y, theta, gamma1, d1, gamma2, d2); pivots at body (0, +b) and (0, -b);
     w1 = R(theta + gamma1) (0, 1), w2 = R(theta + gamma2) (0, -1);
     blade i at B_i = O + R(theta) c_i + d_i w_i, rolling along J w_i, axle along w_i.
