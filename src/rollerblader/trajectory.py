@@ -29,8 +29,13 @@ CSV_HEADER = ("t",) + Q_NAMES + QDOT_NAMES + CONTACT_NAMES
 
 def write_csv_rows(fh, data: np.ndarray) -> None:
     """Write the rows of ``data`` as CSV lines (12 significant digits), the one number
-    format of every trajectory file the package writes."""
-    np.savetxt(fh, data, delimiter=",", fmt="%.12g")
+    format of every trajectory file the package writes (the same text as
+    ``np.savetxt(fh, data, delimiter=",", fmt="%.12g")``, formatted in one call)."""
+    data = np.asarray(data, dtype=float)
+    if data.size == 0:
+        return
+    line = ",".join(["%.12g"] * data.shape[1]) + "\n"
+    fh.write((line * data.shape[0]) % tuple(data.ravel().tolist()))
 
 
 @dataclass
