@@ -110,3 +110,20 @@ def test_gaits_faster_than_any_servo_are_refused():
                 SinusoidalLeg(Sinusoid(0.0, -0.3, T), d), T)
     with pytest.raises(ParameterError, match=r"gait.period.*at least"):
         simulate(ROBOT, fast)
+
+
+def test_the_simulate_command_streams_every_sample_of_a_long_run(tmp_path, capsys):
+    from rollerblader.cli import simulate as cli_simulate
+    from rollerblader.cli.main import main
+
+    out = tmp_path / "long.csv"
+    cycles = 600  # 60,001 samples at 100 Hz: more than the command keeps in memory
+    assert cli_simulate.KEEP_SAMPLES < 100 * cycles + 1
+    assert main(["simulate", "symmetric", "--cycles", str(cycles), "--out", str(out),
+                 "--json", str(tmp_path / "long.json"), "--quiet"]) == 0
+    rows = np.loadtxt(out, delimiter=",", skiprows=1, usecols=(0, 1, 2))
+    assert rows.shape[0] == 100 * cycles + 1
+    np.testing.assert_allclose(rows[:, 0], np.arange(rows.shape[0]) / 100.0, atol=1e-9)
+    d = simulate(ROBOT, get_gait("symmetric"), cycles=1).q[-1, 0]
+    assert rows[-1, 1] == pytest.approx(cycles * d, rel=1e-8)
+    assert np.abs(rows[:, 2]).max() < 1e-9

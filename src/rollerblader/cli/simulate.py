@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 
 from .._io import Outputs
 from .._validation import ParameterError, user_names
+from ..modes import MODES
 
 CSV_EXT = (".csv",)
 JSON_EXT = (".json",)
@@ -76,7 +78,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "constraints, basis of S_q, momenta, connection, momentum "
                                    "equation. The derivation is cached in the user cache "
                                    "folder, so only the first run for a mode takes long.")
-    e.add_argument("--mode", choices=("both", "left", "right", "none"), default="both",
+    e.add_argument("--mode", choices=MODES, default="both",
                    help="which blades are down (default both)")
     e.add_argument("--format", choices=("text", "latex"), default="text",
                    help="plain text or LaTeX (default text)")
@@ -91,6 +93,10 @@ def _parse_velocity(text: str) -> tuple[float, float, float]:
     except ValueError:
         pass
     raise ParameterError("--initial-velocity", text, "three numbers XI_X,XI_Y,XI_THETA")
+
+
+# Samples a run keeps in memory for its plots and animation; the CSV gets every one.
+KEEP_SAMPLES = 50_000
 
 
 def cmd_simulate(args) -> int:
@@ -111,15 +117,19 @@ def cmd_simulate(args) -> int:
         gait = load_gait(args.gait)
         xi0 = _parse_velocity(args.initial_velocity) if args.initial_velocity else None
         tol = {} if args.rtol is None else {"rtol": args.rtol}
-        from ..simulation import simulate  # after the inputs: loads (or compiles) kernels
-        with user_names(SIMULATE_FLAGS):
-            res = simulate(robot, gait, cycles=args.cycles, formulation=args.formulation,
-                           rate=args.rate, initial_velocity=xi0,
-                           progress=sys.stderr.isatty(), **tol)
-        if out:
-            _method(res, "to_csv", "save_csv")(out)
+        from ..simulation import CsvSink, simulate  # after the inputs: loads the kernels
+
+        with contextlib.ExitStack() as stack:
+            # the CSV is written as the run goes, so a run of any length needs memory for
+            # the samples the plots use only (at most KEEP_SAMPLES of them)
+            sinks = [CsvSink(stack.enter_context(open(out, "w", newline="")))] if out else []
+            with user_names(SIMULATE_FLAGS):
+                res = simulate(robot, gait, cycles=args.cycles, formulation=args.formulation,
+                               rate=args.rate, initial_velocity=xi0,
+                               progress=sys.stderr.isatty(), output=sinks,
+                               max_samples=KEEP_SAMPLES, **tol)
         if jsn:
-            _method(res, "to_json", "save_json")(jsn)
+            res.to_json(jsn)
         if plot:
             res.plot(plot)
         if gait_plot:
@@ -130,21 +140,12 @@ def cmd_simulate(args) -> int:
             res.animate(anim)
     if not args.quiet:
         # standard output carries a file: the summary goes to standard error
-        text = _method(res, "report", "text_summary")()
+        text = res.report()
         report = outs.report({"--out": "csv", "--json": "json", "--plot": "plot",
                               "--gait-plot": "gait plot", "--animate": "animation"})
         print(text + ("\n" + report if report else ""),
               file=sys.stderr if outs.uses_stdout else sys.stdout)
     return 0
-
-
-def _method(obj, *names):
-    """The first of ``names`` that ``obj`` has (the result's writers are being renamed
-    to to_csv/to_json/report; either spelling works meanwhile)."""
-    for name in names:
-        if hasattr(obj, name):
-            return getattr(obj, name)
-    raise AttributeError(names[0])
 
 
 def cmd_gaits(args) -> int:
