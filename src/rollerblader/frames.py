@@ -10,12 +10,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def rotation(theta) -> np.ndarray:
-    """R(theta), shape (..., 2, 2)."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
-
-
 def world_from_body(theta, v) -> np.ndarray:
     """World components of body-frame vectors ``v`` (..., 2) or (..., 3) at heading
     ``theta`` [rad]; a third (angular) component is passed through."""

@@ -20,7 +20,6 @@ import numpy as np
 from ..frames import body_from_world, world_from_body
 from ..model.kernels import body_terms, world_terms
 from .common import mode_blades, normalised_basis
-from .reduced import connection
 
 
 def body_momentum(r, xi, rd, P) -> np.ndarray:
@@ -36,18 +35,6 @@ def reduced_momenta(mode: int, r, rd, mu, P, sgn: float) -> np.ndarray:
     k, n = normalised_basis(mode, np.asarray(r, float), np.asarray(rd, float), P, sgn, Zt,
                             Ztd)
     return Zt[:, :k].T @ mu
-
-
-def reduced_velocity(mode: int, r, rd, u, P, sgn: float) -> tuple[np.ndarray, float]:
-    """Body velocity from momenta through the connection (Eq. 13); (xi, conditioning)."""
-    Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
-    Zt, Ztd = np.empty((3, 3)), np.empty((3, 3))
-    xi = np.empty(3)
-    uu = np.zeros(3)
-    uu[: len(u)] = u
-    _, cond = connection(mode, np.asarray(r, float), np.asarray(rd, float), uu, P, sgn, Mb,
-                         Ab, Zt, Ztd, xi)
-    return xi, cond
 
 
 def full_impulse(mode: int, q, gd_minus, rd_minus, rd_plus, P) -> np.ndarray:

@@ -13,7 +13,6 @@ Everything downstream (simulator, plots, hardware) reads a gait only through
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -153,8 +152,3 @@ def _mirror_leg(leg: Leg) -> Leg:
     if mirror is None:
         raise ParameterError("gait", type(leg).__name__, "legs that define mirrored()")
     return mirror()
-
-
-def phase_fraction(t: float, period: float) -> float:
-    """``t`` as a fraction of the cycle in [0, 1)."""
-    return (t / period) - math.floor(t / period)

@@ -20,9 +20,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-SHAPE_NAMES = ("gamma1", "d1", "gamma2", "d2")
-BLADES = ("left", "right")  # blade 1 is the left leg, blade 2 the right one
-
 # Columns of one row of the segment table that the compiled evaluator
 # (rollerblader.model.kernels.shape_eval) reads, in this order.
 SEGMENT_COLUMNS = ("start", "end", "tau0", "c0", "c1", "c2", "c3", "amplitude", "omega",

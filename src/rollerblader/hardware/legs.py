@@ -53,8 +53,6 @@ from .._validation import (
 )
 
 LEGS = ("left", "right")  # leg 1 (pivot at body y = +b) and leg 2 (y = -b)
-JOINTS = ("alpha1", "alpha2", "alpha3")
-SERVOS_PER_LEG = 3
 SERVO_NAMES = tuple(f"{leg}{k}" for leg in LEGS for k in (1, 2, 3))
 GEAR = 2.0  # servo 3 turns GEAR times as far as beta3 (the 2:1 gear, docs/hardware.md section 1)
 _DEFAULT_FILE = Path(__file__).resolve().parent.parent / "data" / "leg.toml"

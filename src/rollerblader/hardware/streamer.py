@@ -136,10 +136,6 @@ class StreamResult:
         return self.send_times - self.deadlines
 
     @property
-    def max_late(self) -> float:
-        return float(self.lateness.max()) if self.sent else 0.0
-
-    @property
     def completed(self) -> bool:
         return self.error is None and self.stopped is None and self.plan_sent + self.skipped \
             == self.planned

@@ -165,9 +165,3 @@ def fibre_basis(mode: str) -> sp.Matrix:
     spin = sp.Matrix([B[1], -B[0], 1])  # v_O = -omega J B for a unit rotation about B
     Z = sp.Matrix.hstack(roll, spin).applyfunc(sp.simplify)
     return Z
-
-
-def mode_of(contacts: tuple[bool, bool]) -> str:
-    """The contact mode's name for (left down, right down)."""
-    return {(True, True): "both", (True, False): "left", (False, True): "right",
-            (False, False): "none"}[(bool(contacts[0]), bool(contacts[1]))]

@@ -578,21 +578,6 @@ def find_time_offset(sim: Experiment, exp: Experiment,
                           float(margin), len(near) > 1, how, onset)
 
 
-def estimate_time_offset(sim: Experiment, exp: Experiment,
-                         options: CompareOptions = CompareOptions()
-                         ) -> tuple[float, float, int]:
-    """Estimate tau (experiment time + tau = simulation time) and the 90-degree branch
-    (:func:`find_time_offset` without the confidence).
-
-    Returns
-    -------
-    (tau [s], correlation at tau, k): the experiment's heading must be turned by
-    -k * 90 degrees to match the simulation's body axes
-    """
-    est = find_time_offset(sim, exp, options, _period(sim, options)[0])
-    return est.tau, est.correlation, est.branch
-
-
 def fit_se2(p_from: np.ndarray, th_from: np.ndarray, p_to: np.ndarray, th_to: np.ndarray,
             length_scale: float) -> tuple[float, float, float]:
     """The rigid motion (x0, y0, phi) taking poses ``from`` onto poses ``to`` in the least-
