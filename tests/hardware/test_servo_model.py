@@ -208,3 +208,29 @@ def test_bad_servo_files_name_the_file_and_field(tmp_path):
     with pytest.raises(ParameterError, match=r"rate_limit_deg_s: got 'fast'"):
         ServoDynamics.from_toml(p)
     assert set(SERVO_NAMES) == set(ServoDynamics().to_dict()["tau"])
+
+
+def test_simulate_command_follows_the_servo_model_file(tmp_path, capsys):
+    """A weak left leg (gain 0.85) given to ``simulate --servo-model`` curves the
+    symmetric gait to the left, as the API's follow() + simulate() do."""
+    from rollerblader import Robot, get_gait
+    from rollerblader.cli.main import main
+    from rollerblader.hardware.servo_model import ServoDynamics, follow
+    from rollerblader.simulation import simulate
+
+    f = tmp_path / "weak.toml"
+    f.write_text('[servos]\ngain = { left = 0.85, right = 1.0 }\nspace = "shape"\n')
+    out = tmp_path / "run.json"
+    assert main(["simulate", "symmetric", "--cycles", "2", "--servo-model", str(f),
+                 "--json", str(out)]) == 0
+    assert "servo response" in capsys.readouterr().out
+    import json
+
+    got = json.loads(out.read_text())["final_pose"]
+    ref = simulate(Robot(), follow(get_gait("symmetric"),
+                                   ServoDynamics.from_toml(f)).gait, cycles=2).q[-1]
+    assert got["theta"] == ref[2] and got["theta"] > 0.5 and got["y"] > 0.5
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[servos]\ngainn = 1\n")
+    assert main(["simulate", "symmetric", "--servo-model", str(bad)]) == 2
+    assert "servos.gainn" in capsys.readouterr().err

@@ -52,6 +52,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--initial-velocity", metavar="XI_X,XI_Y,XI_THETA",
                    help="initial body velocity at O, body frame [m/s, m/s, rad/s], three "
                    "finite numbers (default: from rest)")
+    p.add_argument("--servo-model", metavar="FILE", help="simulate what the servos make of "
+                   "the gait: the [servos] table of a TOML file (lag, rate limit, per-leg "
+                   "gain; docs/servo-model.md) (default: ideal servos)")
     p.add_argument("--rtol", type=float, default=None, metavar="TOL",
                    help="integrator relative tolerance, in [1e-14, 1e-2] (default 1e-10)")
     p.add_argument("--out", metavar="CSV", help="write the samples as CSV (.csv, or - for "
@@ -107,7 +110,7 @@ def cmd_simulate(args) -> int:
     # all are renamed into place when the block ends, none are left if it raises.
     # A streamed CSV is one more member: write it to outs.path("--out") as it is made.
     with Outputs() as outs:
-        inputs = [args.robot, args.gait]
+        inputs = [args.robot, args.gait, args.servo_model]
         out = outs.add("--out", args.out, CSV_EXT, stdout=True, inputs=inputs)
         jsn = outs.add("--json", args.json, JSON_EXT, stdout=True, inputs=inputs)
         plot = outs.add("--plot", args.plot, PLOT_EXT, inputs=inputs)
@@ -115,6 +118,12 @@ def cmd_simulate(args) -> int:
         anim = outs.add("--animate", args.animate, ANIM_EXT, inputs=inputs)
         robot = Robot.from_toml(args.robot) if args.robot else Robot()
         gait = load_gait(args.gait)
+        servo_note = None
+        if args.servo_model:
+            from ..hardware.servo_model import ServoDynamics, follow
+
+            response = follow(gait, ServoDynamics.from_toml(args.servo_model))
+            gait, servo_note = response.gait, response.summary()
         xi0 = _parse_velocity(args.initial_velocity) if args.initial_velocity else None
         tol = {} if args.rtol is None else {"rtol": args.rtol}
         from ..simulation import CsvSink, simulate  # after the inputs: loads the kernels
@@ -140,7 +149,7 @@ def cmd_simulate(args) -> int:
             res.animate(anim)
     if not args.quiet:
         # standard output carries a file: the summary goes to standard error
-        text = res.report()
+        text = res.report() if servo_note is None else servo_note + "\n" + res.report()
         report = outs.report({"--out": "csv", "--json": "json", "--plot": "plot",
                               "--gait-plot": "gait plot", "--animate": "animation"})
         print(text + ("\n" + report if report else ""),
