@@ -283,13 +283,18 @@ def test_ctrl_c_to_the_whole_process_group_stops_a_local_cluster_promptly(tmp_pa
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-    assert proc.returncode == 130
-    assert stop_s < 3.0                 # no wait for running tasks (a graceful close: 4 s)
+    assert proc.returncode == 130, err
+    assert stop_s < 3.0, stop_s         # no wait for running tasks (a graceful close: 4 s)
     assert "Traceback" not in err and "KeyboardInterrupt" not in err
     assert "continue with --resume" in err
-    time.sleep(0.5)
-    left = subprocess.run(["ps", "-o", "pid=,stat=", "-g", str(proc.pid)],
-                          capture_output=True, text=True).stdout.split("\n")
-    assert not [line for line in left if line.strip() and "Z" not in line.split()[-1]]
+    t0 = time.monotonic()
+    while True:                          # the workers (and their forkserver) go away
+        ps = subprocess.run(["ps", "-o", "pid=,stat=,args=", "-g", str(proc.pid)],
+                            capture_output=True, text=True).stdout.splitlines()
+        left = [line for line in ps if line.strip() and "Z" not in line.split()[1]]
+        if not left or time.monotonic() - t0 > 10:
+            break
+        time.sleep(0.1)
+    assert not left, left
     df = pd.read_parquet(out)
     assert 0 < len(df) < 200 and df["key"].is_unique

@@ -155,6 +155,33 @@ def _workers_ignore_ctrl_c() -> Iterator[None]:
 
 
 @contextmanager
+def _warm_forkserver() -> Iterator[None]:
+    """While the block runs, Dask forks its local worker processes (also those a nanny
+    restarts) from a forkserver that has imported ``distributed`` and loaded the
+    simulator's kernels once (``rollerblader.sweep._warm``), instead of spawning fresh
+    interpreters that each import and load everything: the workers start warm, and in
+    parallel with the scheduler (about a second saved on two cores, and a faster
+    shut-down). Linux only; elsewhere Dask's default (spawn) stays. The forkserver is
+    started with SIGINT ignored, like the workers (see :func:`_workers_ignore_ctrl_c`).
+    """
+    if not sys.platform.startswith("linux"):
+        yield
+        return
+    import multiprocessing
+    from multiprocessing import forkserver
+
+    import dask
+    from distributed.utils import get_mp_context
+
+    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+        get_mp_context()  # Dask sets its own preload list once; ours replaces it
+        multiprocessing.set_forkserver_preload(["distributed", "rollerblader.sweep._warm"])
+        with _workers_ignore_ctrl_c():
+            forkserver.ensure_running()  # starts loading now, while the scheduler starts
+        yield
+
+
+@contextmanager
 def connect(options: EngineOptions = EngineOptions()) -> Iterator[Any]:
     """A ``distributed.Client`` for ``options``: the given client, one connected to the
     given scheduler, or one on a new ``LocalCluster`` (closed when the block ends, also on
@@ -174,7 +201,7 @@ def connect(options: EngineOptions = EngineOptions()) -> Iterator[Any]:
         yield options.client
         return
     with _quiet_dask():
-        from distributed import Client, LocalCluster
+        from distributed import Client
 
         if options.scheduler is not None:
             try:
@@ -196,32 +223,39 @@ def connect(options: EngineOptions = EngineOptions()) -> Iterator[Any]:
                     client.close()
             return
         workers = options.workers or os.cpu_count() or 1
-        dash = _dashboard_available()
-        # ":0" also without bokeh: the scheduler's HTTP server then takes a free port
-        # instead of warning that 8787 is in use
-        with _workers_ignore_ctrl_c():
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0",
-                                   silence_logs=logging.CRITICAL)
+        with _warm_forkserver():
+            yield from _local_cluster(workers)
+
+
+def _local_cluster(workers: int) -> Iterator[Any]:
+    """The body of :func:`connect` for a LocalCluster started here."""
+    from distributed import Client, LocalCluster
+
+    dash = _dashboard_available()
+    # ":0" also without bokeh: the scheduler's HTTP server then takes a free port
+    # instead of warning that 8787 is in use
+    with _workers_ignore_ctrl_c():
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+    try:
+        client = Client(cluster, set_as_default=False)
+        if dash:
+            print(f"dask LocalCluster of {workers} worker(s), dashboard "
+                  f"{client.dashboard_link}", file=sys.stderr)
+        else:
+            print(f"dask LocalCluster of {workers} worker(s) (no dashboard: install "
+                  "bokeh for one)", file=sys.stderr)
         try:
-            client = Client(cluster, set_as_default=False)
-            if dash:
-                print(f"dask LocalCluster of {workers} worker(s), dashboard "
-                      f"{client.dashboard_link}", file=sys.stderr)
-            else:
-                print(f"dask LocalCluster of {workers} worker(s) (no dashboard: install "
-                      "bokeh for one)", file=sys.stderr)
-            try:
-                yield client
-            except BaseException:
-                _stop_workers_now(cluster)
-                raise
-            finally:
-                with suppress(Exception):
-                    client.close()
+            yield client
+        except BaseException:
+            _stop_workers_now(cluster)
+            raise
         finally:
             with suppress(Exception):
-                cluster.close()
+                client.close()
+    finally:
+        with suppress(Exception):
+            cluster.close()
 
 
 def _stop_workers_now(cluster) -> None:
