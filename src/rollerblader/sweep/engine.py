@@ -171,8 +171,12 @@ def _warm_forkserver() -> Iterator[None]:
     from multiprocessing import forkserver
 
     import dask
-    from distributed.utils import get_mp_context
 
+    try:
+        from distributed.utils import get_mp_context
+    except ImportError:  # pragma: no cover - another distributed: its default method
+        yield
+        return
     with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
         get_mp_context()  # Dask sets its own preload list once; ours replaces it
         multiprocessing.set_forkserver_preload(["distributed", "rollerblader.sweep._warm"])
