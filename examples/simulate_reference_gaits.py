@@ -16,5 +16,5 @@ for name in gait_names():
           f"touchdown loss {res.summary()['energy']['touchdown_loss_per_cycle']:.4f} J/cycle")
     if name in ("symmetric", "gait2"):
         res.plot(out / f"{name}.png")
-        res.save_csv(out / f"{name}.csv")
+        res.to_csv(out / f"{name}.csv")
 print("plots in", out)

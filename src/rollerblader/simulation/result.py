@@ -414,11 +414,6 @@ class SimResult:
 
         animate_result(self, path, **kwargs)
 
-    # Old names (kept for scripts written against 0.1; to be removed in 0.3).
-    save_csv = to_csv
-    save_json = to_json
-    text_summary = report
-
 
 def _json_default(o):
     if isinstance(o, (np.floating, np.integer)):
