@@ -1,6 +1,5 @@
 """The integration loop, on textbook problems, against SciPy's DOP853 and closed forms."""
 
-import math
 
 import numpy as np
 import pytest
