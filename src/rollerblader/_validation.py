@@ -75,6 +75,8 @@ class ParameterError(RollerbladerError):
     allowed : str
         What is allowed, e.g. "a finite number > 0".
 
+    Notes
+    -----
     The message reads ``robot.M: got -1.0, expected a finite number > 0`` (values shown
     by :func:`show`), or ``gait.left: missing, expected a table`` for a missing field.
     """

@@ -96,11 +96,23 @@ class ServoCalibration:
         return min(a), max(a)
 
     def exact_counts(self, angle: np.ndarray) -> np.ndarray:
-        """Unrounded counts of servo angles [rad]."""
+        """Unrounded counts of servo angles [rad].
+
+        Parameters
+        ----------
+        angle : numpy.ndarray
+            Servo angles [rad].
+        """
         return self.neutral + self.direction * np.asarray(angle, dtype=float) / self.rad_per_count
 
     def angle(self, counts: np.ndarray) -> np.ndarray:
-        """Servo angles [rad] of position counts."""
+        """Servo angles [rad] of position counts.
+
+        Parameters
+        ----------
+        counts : numpy.ndarray
+            Position counts (0..254).
+        """
         return (np.asarray(counts, dtype=float) - self.neutral) * self.direction * self.rad_per_count
 
     def to_dict(self) -> dict[str, Any]:
@@ -140,6 +152,13 @@ class Calibration:
         return tuple(s.channel for s in self.servos)
 
     def by_channel(self, channel: int) -> ServoCalibration | None:
+        """The calibration of the servo on MiniSSC II servo number ``channel``, or None.
+
+        Parameters
+        ----------
+        channel : int
+            MiniSSC II servo number (0..254).
+        """
         for s in self.servos:
             if s.channel == channel:
                 return s
@@ -148,6 +167,15 @@ class Calibration:
     def to_counts(self, angles: np.ndarray, t: np.ndarray | None = None,
                   when: str = "") -> np.ndarray:
         """Position counts (n, 6) of servo angles (n, 6) [rad], checked against the limits.
+
+        Parameters
+        ----------
+        angles : numpy.ndarray, shape (n, 6)
+            Servo angles in the order ``left1 .. right3`` [rad].
+        t : numpy.ndarray, shape (n,), optional
+            Time of each sample [s], for messages.
+        when : str, optional
+            What the samples are (e.g. ``"pose 'safe'"``), for messages without ``t``.
 
         Raises
         ------
@@ -177,7 +205,13 @@ class Calibration:
         return counts.astype(np.int64)
 
     def to_angles(self, counts: np.ndarray) -> np.ndarray:
-        """Servo angles (n, 6) [rad] of position counts (n, 6)."""
+        """Servo angles (n, 6) [rad] of position counts (n, 6).
+
+        Parameters
+        ----------
+        counts : numpy.ndarray, shape (n, 6)
+            Position counts (0..254) in the order ``left1 .. right3``.
+        """
         c = np.atleast_2d(np.asarray(counts, dtype=float))
         return np.stack([s.angle(c[:, k]) for k, s in enumerate(self.servos)], -1)
 
@@ -191,13 +225,28 @@ class Calibration:
 
     def to_toml(self, path: str | Path) -> Path:
         """Write the calibration as a file :meth:`from_toml` reads back (whole or not at
-        all), through the package's one TOML writer."""
+        all), through the package's one TOML writer.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The TOML file to write.
+        """
         from .._io import write_toml
 
         return write_toml(path, self.to_dict(), "calibration file")
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "calibration") -> Calibration:
+        """A calibration from the parsed TOML of a calibration file (one ``[servo.NAME]`` table per servo).
+
+        Parameters
+        ----------
+        data : dict
+            The file's contents: a ``servo`` table with the six servos' tables.
+        source : str, optional
+            The file's name in messages (default ``"calibration"``).
+        """
         check_keys("calibration", data, {"servo"}, {"servo"})
         table = data["servo"]
         if not isinstance(table, dict):
@@ -216,7 +265,13 @@ class Calibration:
 
     @classmethod
     def from_toml(cls, path: str | Path | None = None) -> Calibration:
-        """Read a calibration file; without ``path``, the documented default."""
+        """Read a calibration file; without ``path``, the documented default.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path, optional
+            The calibration file (TOML); ``None`` for the shipped ``data/calibration.toml``.
+        """
         p = _DEFAULT_FILE if path is None else Path(path)
         data = read_toml(p, "calibration")
         try:

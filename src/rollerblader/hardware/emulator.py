@@ -42,7 +42,17 @@ POLL = 0.05  # s, how often the server threads look at their stop flag
 
 @dataclass(frozen=True)
 class Record:
-    """One packet as received: arrival time [s, the emulator's clock], servo, position."""
+    """One packet as received: arrival time [s, the emulator's clock], servo, position.
+
+    Parameters
+    ----------
+    t : float
+        Arrival time [s, the emulator's clock].
+    servo : int
+        MiniSSC II servo number.
+    position : int
+        Position count (0..254).
+    """
 
     t: float
     servo: int
@@ -69,7 +79,15 @@ class MiniSSCParser:
         self.other_board = 0     # packets for servo numbers this board does not have
 
     def feed(self, data: bytes, t: float) -> list[Record]:
-        """Parse ``data`` received at time ``t`` [s]; returns the complete packets."""
+        """Parse ``data`` received at time ``t`` [s]; returns the complete packets.
+
+        Parameters
+        ----------
+        data : bytes
+            The bytes received.
+        t : float
+            Their arrival time [s].
+        """
         out: list[Record] = []
         for b in data:
             self.bytes += 1
@@ -112,6 +130,8 @@ class Emulator:
     close_after_bytes : int, optional
         Drop the connection after this many bytes (to test a dropped link).
 
+    Notes
+    -----
     Use as a context manager, or call :meth:`close`.
     """
 
@@ -139,7 +159,15 @@ class Emulator:
 
     # -- receiving ----------------------------------------------------------------------
     def feed(self, data: bytes, t: float | None = None) -> list[Record]:
-        """Take bytes as if they had arrived at time ``t`` (default: now)."""
+        """Take bytes as if they had arrived at time ``t`` (default: now).
+
+        Parameters
+        ----------
+        data : bytes
+            The bytes received.
+        t : float, optional
+            Their arrival time [s, the emulator's clock]; now when None.
+        """
         t = self.clock() if t is None else t
         with self._lock:
             start = max(self._uart_free, t)
@@ -151,7 +179,15 @@ class Emulator:
         return recs
 
     def wait_for(self, packets: int, timeout: float) -> bool:
-        """Wait until ``packets`` packets have been recorded, at most ``timeout`` [s]."""
+        """Wait until ``packets`` packets have been recorded, at most ``timeout`` [s].
+
+        Parameters
+        ----------
+        packets : int
+            Number of packets to wait for.
+        timeout : float
+            Longest wait [s].
+        """
         deadline = time.monotonic() + timeout
         with self._lock:
             while len(self.records) < packets:
@@ -162,7 +198,13 @@ class Emulator:
         return True
 
     def wait_disconnect(self, timeout: float) -> bool:
-        """Wait until a connection has closed, at most ``timeout`` [s]."""
+        """Wait until a connection has closed, at most ``timeout`` [s].
+
+        Parameters
+        ----------
+        timeout : float
+            Longest wait [s].
+        """
         return self.disconnected.wait(timeout)
 
     # -- serving ------------------------------------------------------------------------
@@ -170,7 +212,17 @@ class Emulator:
                    ) -> tuple[str, int]:
         """Listen on ``host:port`` (port 0: any free port) in a background thread;
         returns the address actually bound. Clients are served one after the other
-        (only one while ``once``)."""
+        (only one while ``once``).
+
+        Parameters
+        ----------
+        host : str, optional
+            Address to listen on (default the loopback, ``127.0.0.1``).
+        port : int, optional
+            TCP port; 0 (default) for any free port.
+        once : bool, optional
+            Serve one client only, then stop listening.
+        """
         if not 0 <= port <= 65535:
             raise ParameterError("port", port, "an integer in 0..65535")
         srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -302,7 +354,13 @@ class Emulator:
         return out
 
     def series(self, servo: int) -> tuple[np.ndarray, np.ndarray]:
-        """Arrival times [s] and positions received for one servo."""
+        """Arrival times [s] and positions received for one servo.
+
+        Parameters
+        ----------
+        servo : int
+            MiniSSC II servo number.
+        """
         recs = [r for r in self.snapshot() if r.servo == servo]
         return (np.array([r.t for r in recs], dtype=float),
                 np.array([r.position for r in recs], dtype=np.int64))
@@ -319,13 +377,31 @@ class Emulator:
                 f"last positions {last or '-'}")
 
     def write_csv(self, path: str | Path, calibration: Calibration | None = None) -> Path:
-        """Write what was received (see the module's docstring for the columns)."""
+        """Write what was received (see the module's docstring for the columns).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The CSV file to write.
+        calibration : Calibration, optional
+            With it, each row also names the servo and gives its angle [deg].
+        """
         return write_records(path, self.snapshot(), calibration)
 
 
 def write_records(path: str | Path, records: list[Record],
                   calibration: Calibration | None = None) -> Path:
-    """Write records as CSV: ``t_s,servo,position[,name,angle_deg]``."""
+    """Write records as CSV: ``t_s,servo,position[,name,angle_deg]``.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The CSV file to write.
+    records : list of Record
+        Packets in the order received.
+    calibration : Calibration, optional
+        With it, each row also names the servo and gives its angle [deg].
+    """
     t0 = records[0].t if records else 0.0
 
     def write(fh) -> None:
@@ -345,7 +421,13 @@ def write_records(path: str | Path, records: list[Record],
 
 
 def read_records(path: str | Path) -> list[Record]:
-    """Read an emulator CSV back (times relative to its first packet)."""
+    """Read an emulator CSV back (times relative to its first packet).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The emulator's CSV file.
+    """
     p = Path(path)
     if not p.is_file():
         raise RollerbladerError(f"emulator CSV {str(p)!r}: no such file")
@@ -367,7 +449,15 @@ def read_records(path: str | Path) -> list[Record]:
 
 def received_counts(records: list[Record], channels: tuple[int, ...]) -> np.ndarray:
     """Frames (m, len(channels)) rebuilt from records: a frame is complete once every
-    channel has been received since the previous frame, in any order."""
+    channel has been received since the previous frame, in any order.
+
+    Parameters
+    ----------
+    records : list of Record
+        Packets in the order received.
+    channels : tuple of int
+        Servo numbers of one frame, in the frame's column order.
+    """
     index = {c: k for k, c in enumerate(channels)}
     rows: list[list[int]] = []
     cur: dict[int, int] = {}

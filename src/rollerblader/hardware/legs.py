@@ -62,6 +62,19 @@ class ReachError(RollerbladerError):
     """A target pose the leg cannot take: out of reach of its links or past a joint limit.
 
     The message names the leg, the time and the target (gamma, d, height).
+
+    Parameters
+    ----------
+    leg : str
+        The leg's name (``"left"`` or ``"right"``).
+    when : str
+        When the pose is wanted (a time or a phase), as printed.
+    target : (float, float, float)
+        The target (gamma [rad], d [m], height [m]).
+    reason : str
+        Why it cannot be reached (out of reach, which joint limit).
+    more : str, optional
+        A hint appended to the message.
     """
 
     def __init__(self, leg: str, when: str, target: tuple[float, float, float], reason: str,
@@ -113,8 +126,11 @@ class LegGeometry:
         (aluminium bars of the default lengths with their bearings and belt pulleys).
     blade_mass : float
         Mass of link 3 with the blade (bracket, wheel frame, wheels) [kg], a point at the
-        wheel axle; default 0.35 kg, the planar model's blade mass m (docs/conventions.md, Reference robot).
+        wheel axle; default 0.35 kg, the planar model's blade mass m
+        (docs/conventions.md, Reference robot).
 
+    Notes
+    -----
     The defaults (see ``docs/hardware.md``) reach d = 0.27 .. 0.42 m with the blade on the
     ground and lift it 0.05 m for RETURN over that whole range, and are proportioned so
     that the reference gaits stay within the HS-805BB's rated speed: servo 3 turns twice
@@ -172,7 +188,14 @@ class LegGeometry:
 
     def reach_range(self, height: float = 0.0) -> tuple[float, float]:
         """Smallest and largest reach d [m] at blade height ``height`` [m] within the
-        links and the limits of joints 2 and 3 (to 0.1 mm; NaN if none)."""
+        links and the limits of joints 2 and 3 (to 0.1 mm; NaN if none).
+
+        Parameters
+        ----------
+        height : float, optional
+            Height of the blade's lowest point above the ground [m]; 0 (on the ground) by
+            default.
+        """
         d = np.arange(0.0, self.hip_offset + self.bracket_length + self.thigh + self.shank
                       + 1e-3, 1e-4)
         j = self.inverse(np.zeros_like(d), d, np.full_like(d, height))
@@ -216,7 +239,13 @@ class LegGeometry:
 
     def forward(self, joints: Any) -> np.ndarray:
         """(gamma, d, height) [rad, m, m] of joint angles (..., 3) [rad]; inverse of
-        :meth:`inverse` on the knee-up branch."""
+        :meth:`inverse` on the knee-up branch.
+
+        Parameters
+        ----------
+        joints : array_like, shape (..., 3)
+            Joint angles (alpha1, alpha2, alpha3) [rad].
+        """
         j = np.asarray(joints, dtype=float)
         a1, a2, a3 = j[..., 0], j[..., 1], j[..., 2]
         b3 = a2 + a3
@@ -229,7 +258,13 @@ class LegGeometry:
     def points(self, joints: Any) -> dict[str, np.ndarray]:
         """The leg's joints in its vertical plane as (..., 2) arrays (reach, height) [m]:
         ``pivot`` (joint 1's axis at hip height), ``hip``, ``knee``, ``ankle``, ``axle``,
-        ``contact``."""
+        ``contact``.
+
+        Parameters
+        ----------
+        joints : array_like, shape (..., 3)
+            Joint angles (alpha1, alpha2, alpha3) [rad].
+        """
         j = np.asarray(joints, dtype=float)
         a2, b3 = j[..., 1], j[..., 1] + j[..., 2]
         shape = a2.shape
@@ -248,6 +283,13 @@ class LegGeometry:
 
         Exact (the inverse of the leg's Jacobian), singular only with the knee straight
         or folded flat, which the joint limits exclude.
+
+        Parameters
+        ----------
+        joints : array_like, shape (..., 3)
+            Joint angles (alpha1, alpha2, alpha3) [rad] at which the rates are taken.
+        task_rates : array_like, shape (..., 3)
+            Blade rates (gamma', d', height') [rad/s, m/s, m/s].
         """
         j = np.asarray(joints, dtype=float)
         r = np.asarray(task_rates, dtype=float)
@@ -259,7 +301,15 @@ class LegGeometry:
         return np.stack([r[..., 0], a2d, b3d - a2d], axis=-1)
 
     def task_rates(self, joints: Any, joint_rates: Any) -> np.ndarray:
-        """(gamma', d', height') of joint speeds (..., 3): the leg's Jacobian."""
+        """(gamma', d', height') of joint speeds (..., 3): the leg's Jacobian.
+
+        Parameters
+        ----------
+        joints : array_like, shape (..., 3)
+            Joint angles (alpha1, alpha2, alpha3) [rad] at which the rates are taken.
+        joint_rates : array_like, shape (..., 3)
+            Joint speeds (alpha1', alpha2', alpha3') [rad/s].
+        """
         j = np.asarray(joints, dtype=float)
         w = np.asarray(joint_rates, dtype=float)
         a2, b3 = j[..., 1], j[..., 1] + j[..., 2]
@@ -275,13 +325,24 @@ class LegGeometry:
         s1 = alpha1 - alpha1_zero, s2 = alpha2 - alpha2_zero and, through the 2:1 gear,
         s3 = 2 (beta3 - beta3_zero) with beta3 = alpha2 + alpha3. Each is measured in the
         joint's positive sense; the calibration's ``direction`` maps it to the horn.
+
+        Parameters
+        ----------
+        joints : array_like, shape (..., 3)
+            Joint angles (alpha1, alpha2, alpha3) [rad].
         """
         j = np.asarray(joints, dtype=float)
         return np.stack([j[..., 0] - self.alpha1_zero, j[..., 1] - self.alpha2_zero,
                          GEAR * (j[..., 1] + j[..., 2] - self.beta3_zero)], axis=-1)
 
     def joints_from_servo(self, servo: Any) -> np.ndarray:
-        """Joint angles (alpha1, alpha2, alpha3) [rad] of servo angles (..., 3) [rad]."""
+        """Joint angles (alpha1, alpha2, alpha3) [rad] of servo angles (..., 3) [rad].
+
+        Parameters
+        ----------
+        servo : array_like, shape (..., 3)
+            Servo angles (s1, s2, s3) [rad].
+        """
         s = np.asarray(servo, dtype=float)
         a2 = s[..., 1] + self.alpha2_zero
         b3 = s[..., 2] / GEAR + self.beta3_zero
@@ -290,28 +351,67 @@ class LegGeometry:
     @staticmethod
     def servo_rates(joint_rates: Any) -> np.ndarray:
         """Servo speeds (u1, u2, u3) [rad/s] of joint speeds (..., 3): u1 = alpha1',
-        u2 = alpha2', u3 = 2 (alpha2' + alpha3') (the belt: alpha3' = u3/2 - u2)."""
+        u2 = alpha2', u3 = 2 (alpha2' + alpha3') (the belt: alpha3' = u3/2 - u2).
+
+        Parameters
+        ----------
+        joint_rates : array_like, shape (..., 3)
+            Joint speeds (alpha1', alpha2', alpha3') [rad/s].
+        """
         w = np.asarray(joint_rates, dtype=float)
         return np.stack([w[..., 0], w[..., 1], GEAR * (w[..., 1] + w[..., 2])], axis=-1)
 
     @staticmethod
     def joint_rates_from_servo(servo_rates: Any) -> np.ndarray:
-        """Joint speeds of servo speeds (..., 3): alpha2' = u2, alpha3' = u3/2 - u2."""
+        """Joint speeds of servo speeds (..., 3): alpha2' = u2, alpha3' = u3/2 - u2.
+
+        Parameters
+        ----------
+        servo_rates : array_like, shape (..., 3)
+            Servo speeds (u1, u2, u3) [rad/s].
+        """
         u = np.asarray(servo_rates, dtype=float)
         return np.stack([u[..., 0], u[..., 1], u[..., 2] / GEAR - u[..., 1]], axis=-1)
 
     def servo_angles(self, gamma: Any, d: Any, height: Any) -> np.ndarray:
         """Servo angles (s1, s2, s3) [rad], shape (..., 3), of a blade at (gamma, d,
-        height): :meth:`inverse` then :meth:`servo_from_joints` (limits not checked)."""
+        height): :meth:`inverse` then :meth:`servo_from_joints` (limits not checked).
+
+        Parameters
+        ----------
+        gamma : array_like
+            Leg angle [rad].
+        d : array_like
+            Reach, pivot to blade contact point, horizontally [m].
+        height : array_like
+            Height of the blade's lowest point above the ground [m].
+        """
         return self.servo_from_joints(self.inverse(gamma, d, height))
 
     def blade_pose(self, servo: Any) -> np.ndarray:
-        """(gamma, d, height), shape (..., 3), of servo angles (..., 3) [rad]."""
+        """(gamma, d, height), shape (..., 3), of servo angles (..., 3) [rad].
+
+        Parameters
+        ----------
+        servo : array_like, shape (..., 3)
+            Servo angles (s1, s2, s3) [rad].
+        """
         return self.forward(self.joints_from_servo(servo))
 
     # -- checks ---------------------------------------------------------------------------
     def solve(self, leg: str, task: Any, t: Any = None, when: str = "") -> np.ndarray:
         """Joint angles (N, 3) of task poses (N, 3) = (gamma, d, height), checked.
+
+        Parameters
+        ----------
+        leg : str
+            The leg's name (``"left"`` or ``"right"``), for messages.
+        task : array_like, shape (N, 3)
+            Blade poses (gamma, d, height) [rad, m, m].
+        t : array_like, shape (N,), optional
+            Time of each pose [s], for messages.
+        when : str, optional
+            What the poses are (e.g. ``"ramp to safe"``), for messages without ``t``.
 
         Raises
         ------
@@ -326,7 +426,21 @@ class LegGeometry:
 
     def check(self, leg: str, task: np.ndarray, joints: np.ndarray, t: Any = None,
               when: str = "") -> None:
-        """Raise :class:`ReachError` for the first sample out of reach or limits."""
+        """Raise :class:`ReachError` for the first sample out of reach or limits.
+
+        Parameters
+        ----------
+        leg : str
+            The leg's name (``"left"`` or ``"right"``), for messages.
+        task : numpy.ndarray, shape (N, 3)
+            Target blade poses (gamma, d, height) [rad, m, m].
+        joints : numpy.ndarray, shape (N, 3)
+            Joint angles solved for them [rad] (NaN where out of reach).
+        t : array_like, shape (N,), optional
+            Time of each pose [s], for messages.
+        when : str, optional
+            What the poses are, for messages without ``t``.
+        """
         task = np.atleast_2d(task)
         joints = np.atleast_2d(joints)
         reasons: list[tuple[np.ndarray, Any]] = []
@@ -384,7 +498,16 @@ class LegGeometry:
     @classmethod
     def from_dict(cls, table: dict[str, Any], where: str = "leg") -> LegGeometry:
         """Read the ``[leg]`` table of a leg file (angles in degrees); missing fields take
-        their defaults."""
+        their defaults.
+
+        Parameters
+        ----------
+        table : dict
+            The ``[leg]`` table: field names as in :class:`LegGeometry`, angles in degrees
+            (keys ending in ``_deg``), lengths [m], masses [kg].
+        where : str, optional
+            Name of the table in messages (default ``"leg"``).
+        """
         names = {}
         for f in fields(cls):
             key = f.name + "_deg" if f.name.endswith(("_limits", "_zero")) else f.name
@@ -419,6 +542,11 @@ def read_leg_file(path: str | Path | None = None) -> tuple[LegGeometry, dict[str
     """Read a leg file: the geometry (``[leg]`` table) and the raw ``[poses]`` table.
 
     Without ``path``, the documented default (``data/leg.toml``).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        The leg file (TOML); ``None`` for the shipped ``data/leg.toml``.
     """
     p = default_leg_file() if path is None else Path(path)
     data = read_toml(p, "leg")

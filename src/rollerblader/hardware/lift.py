@@ -50,7 +50,15 @@ class LiftProfile:
 
     def height(self, s: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray]:
         """Height [m] and its time derivative [m/s] at flight fraction ``s`` in [0, 1] of
-        a flight lasting ``duration`` [s]."""
+        a flight lasting ``duration`` [s].
+
+        Parameters
+        ----------
+        s : numpy.ndarray
+            Fraction of the flight elapsed, in [0, 1].
+        duration : float
+            Duration of the flight (the blade-up time) [s].
+        """
         s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
         f = self.rise
         u = np.where(s < 0.5, s / f, (1.0 - s) / f)

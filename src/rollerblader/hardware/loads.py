@@ -68,6 +68,8 @@ class TorqueRating:
     oz_in : (float, float)
         Rated torque at those voltages [oz in] (1 oz in = 0.00706155 N m).
 
+    Notes
+    -----
     The HS-805BB defaults: 275 oz in at 4.8 V (Hitec's figure) and 320 oz in at 6.0 V
     (the figure the ROLLERBLADER paper quotes; Hitec's sheet gives 343), i.e. 1.94 and
     2.26 N m. These are stall figures: a servo that must hold a large fraction of them
@@ -79,7 +81,13 @@ class TorqueRating:
     oz_in: tuple[float, float] = (275.0, 320.0)
 
     def rated_torque(self, voltage: float) -> float:
-        """Rated torque [N m] at ``voltage`` [V] (within the rated range)."""
+        """Rated torque [N m] at ``voltage`` [V] (within the rated range).
+
+        Parameters
+        ----------
+        voltage : float
+            Supply voltage [V], within ``volts``.
+        """
         lo, hi = self.volts
         v = finite("voltage", voltage, low=lo, high=hi)
         a, b = self.oz_in
@@ -91,7 +99,14 @@ HS805BB_TORQUE = TorqueRating()
 
 def generalised(joints: np.ndarray) -> np.ndarray:
     """(gamma, alpha2, beta3) [rad] of ``joints`` = (alpha1, alpha2, alpha3) [rad], shape
-    (..., 3); also maps joint rates and accelerations (the map is linear)."""
+    (..., 3); also maps joint rates and accelerations (the map is linear).
+
+    Parameters
+    ----------
+    joints : numpy.ndarray, shape (..., 3)
+        Joint angles (alpha1, alpha2, alpha3) [rad] (or their rates [rad/s], or
+        accelerations [rad/s^2]).
+    """
     j = np.asarray(joints, dtype=float)
     return np.stack([j[..., 0], j[..., 1], j[..., 1] + j[..., 2]], axis=-1)
 
@@ -150,7 +165,13 @@ def joint_torques(leg: LegGeometry, q: np.ndarray, qd: np.ndarray, qdd: np.ndarr
 def servo_torques(generalised_forces: np.ndarray) -> np.ndarray:
     """Servo shaft torques (servo 1, 2, 3) [N m] of ``generalised_forces`` (Q_gamma,
     Q_alpha2, Q_beta3) (..., 3) [N m]: servo 3 turns GEAR times as far as beta3, so it
-    gives 1/GEAR of Q_beta3."""
+    gives 1/GEAR of Q_beta3.
+
+    Parameters
+    ----------
+    generalised_forces : numpy.ndarray, shape (..., 3)
+        (Q_gamma, Q_alpha2, Q_beta3) [N m].
+    """
     Q = np.asarray(generalised_forces, dtype=float)
     return np.stack([Q[..., 0], Q[..., 1], Q[..., 2] / GEAR], axis=-1)
 
@@ -182,7 +203,13 @@ class Spring:
                                                    low=-1e3, high=1e3))
 
     def torque(self, angle: np.ndarray) -> np.ndarray:
-        """Spring torque [N m] at servo angles ``angle`` [rad]: preload - stiffness * angle."""
+        """Spring torque [N m] at servo angles ``angle`` [rad]: preload - stiffness * angle.
+
+        Parameters
+        ----------
+        angle : numpy.ndarray
+            Servo angles [rad].
+        """
         return self.preload - self.stiffness * np.asarray(angle, dtype=float)
 
 
@@ -221,7 +248,17 @@ class LoadSeries:
     def report(self, voltage: float = 4.8, rating: TorqueRating = HS805BB_TORQUE,
                what: str = "the motion") -> LoadReport:
         """Peak |torque| of each servo against the rated torque at ``voltage`` [V] of
-        ``rating``; ``what`` names the motion in the table's title."""
+        ``rating``; ``what`` names the motion in the table's title.
+
+        Parameters
+        ----------
+        voltage : float, optional
+            Supply voltage [V], within the rating's range (default 4.8 V).
+        rating : TorqueRating, optional
+            The servos' torque rating (default the HS-805BB's).
+        what : str, optional
+            Name of the motion in the report's title.
+        """
         rated = rating.rated_torque(voltage)
         peaks = []
         for k, name in enumerate(SERVO_NAMES):
@@ -233,7 +270,19 @@ class LoadSeries:
 
 @dataclass(frozen=True)
 class ServoLoad:
-    """Peak load of one servo: |torque| [N m], when [s], and its signed value [N m]."""
+    """Peak load of one servo: |torque| [N m], when [s], and its signed value [N m].
+
+    Attributes
+    ----------
+    servo : str
+        Servo name, ``left1`` .. ``right3``.
+    peak : float
+        Largest |torque| [N m].
+    t : float
+        When it occurs [s].
+    signed : float
+        The torque at that time, with its sign [N m].
+    """
 
     servo: str
     peak: float
@@ -270,7 +319,13 @@ class LoadReport:
         return all(p.peak <= self.rated for p in self.peaks)
 
     def peak(self, servo: str) -> ServoLoad:
-        """The peak of ``servo`` (``left1`` .. ``right3``)."""
+        """The peak of ``servo`` (``left1`` .. ``right3``).
+
+        Parameters
+        ----------
+        servo : str
+            Servo name, ``left1`` .. ``right3``.
+        """
         return self.peaks[SERVO_NAMES.index(servo)]
 
     def table(self) -> str:
@@ -357,7 +412,15 @@ def best_spring(loads: LoadSeries, servo: str, method: str = "minimax") -> Sprin
 def spring_advice(loads: LoadSeries, servos: tuple[str, ...] = ("left2", "left3", "right2",
                                                                   "right3")) -> list[str]:
     """One line for each of ``servos``: the minimax spring (:func:`best_spring`) for the
-    torques of ``loads`` and how much it lowers that servo's peak torque."""
+    torques of ``loads`` and how much it lowers that servo's peak torque.
+
+    Parameters
+    ----------
+    loads : LoadSeries
+        Servo torques of a motion.
+    servos : tuple of str, optional
+        Servos to advise on (default those of joints 2 and 3 of both legs).
+    """
     out = []
     before = loads.report()
     for name in servos:
@@ -374,7 +437,15 @@ def spring_advice(loads: LoadSeries, servos: tuple[str, ...] = ("left2", "left3"
 
 def parse_spring(text: str, where: str = "--spring") -> Spring:
     """A spring from ``SERVO:STIFFNESS:PRELOAD`` (e.g. ``left2:1.1:0.64``: stiffness
-    [N m/rad], preload [N m] at the servo's zero); ``where`` names it in errors."""
+    [N m/rad], preload [N m] at the servo's zero); ``where`` names it in errors.
+
+    Parameters
+    ----------
+    text : str
+        ``SERVO:STIFFNESS:PRELOAD``, stiffness [N m/rad], preload [N m].
+    where : str, optional
+        Where the text came from, for messages (default ``"--spring"``).
+    """
     parts = str(text).split(":")
     allowed = "SERVO:STIFFNESS:PRELOAD, e.g. left2:1.1:0.64 (N m/rad, N m)"
     if len(parts) != 3:

@@ -43,6 +43,13 @@ class LinkError(RollerbladerError):
 def packet(servo: int, position: int) -> bytes:
     """The three bytes ``(255, servo, position)`` commanding one servo.
 
+    Parameters
+    ----------
+    servo : int
+        Servo number, 0..254.
+    position : int
+        Position count, 0..254.
+
     Raises
     ------
     ParameterError
@@ -71,34 +78,79 @@ def frame(channels: Sequence[int], positions: Sequence[int]) -> bytes:
 
 
 def check_baud(baud: int) -> int:
-    """The baud rate if the MiniSSC II supports it (9600 or 2400), else ParameterError."""
+    """The baud rate if the MiniSSC II supports it (9600 or 2400), else ParameterError.
+
+    Parameters
+    ----------
+    baud : int
+        Line speed [baud].
+    """
     if isinstance(baud, bool) or baud not in BAUDS:
         raise ParameterError("baud", baud, "9600 or 2400 (the MiniSSC II's two rates)")
     return int(baud)
 
 
 def packet_time(baud: int) -> float:
-    """Time one three-byte packet takes on the line [s] (3.125 ms at 9600 baud)."""
+    """Time one three-byte packet takes on the line [s] (3.125 ms at 9600 baud).
+
+    Parameters
+    ----------
+    baud : int
+        Line speed [baud].
+    """
     return PACKET_BYTES * BITS_PER_BYTE / check_baud(baud)
 
 
 def frame_time(baud: int, servos: int = 6) -> float:
-    """Time a frame of ``servos`` packets takes on the line [s]."""
+    """Time a frame of ``servos`` packets takes on the line [s].
+
+    Parameters
+    ----------
+    baud : int
+        Line speed [baud].
+    servos : int, optional
+        Packets per frame (default 6).
+    """
     return servos * packet_time(baud)
 
 
 def max_rate(baud: int, servos: int = 6, utilisation: float = MAX_UTILISATION) -> float:
-    """Highest frame rate [Hz] the link carries at ``utilisation`` of its capacity."""
+    """Highest frame rate [Hz] the link carries at ``utilisation`` of its capacity.
+
+    Parameters
+    ----------
+    baud : int
+        Line speed [baud].
+    servos : int, optional
+        Packets per frame (default 6).
+    utilisation : float, optional
+        Fraction of the line's capacity allowed, in (0, 1] (default 0.9).
+    """
     return utilisation / frame_time(baud, servos)
 
 
 def default_rate(baud: int) -> float:
-    """The default frame rate [Hz]: 40 Hz at 9600 baud (75 % of the line), 10 Hz at 2400."""
+    """The default frame rate [Hz]: 40 Hz at 9600 baud (75 % of the line), 10 Hz at 2400.
+
+    Parameters
+    ----------
+    baud : int
+        Line speed [baud], 9600 or 2400.
+    """
     return 40.0 if check_baud(baud) == 9600 else 10.0
 
 
 def check_link(baud: int, rate: float, servos: int = 6) -> float:
     """Check that ``rate`` frames per second of ``servos`` packets fit on the line.
+
+    Parameters
+    ----------
+    baud : int
+        Line speed [baud], 9600 or 2400.
+    rate : float
+        Frames per second [Hz].
+    servos : int, optional
+        Packets per frame (default 6).
 
     Returns
     -------
@@ -158,7 +210,13 @@ class SerialLink:
         self.bytes_written = 0
 
     def write(self, data: bytes) -> None:
-        """Send ``data``; raise :class:`LinkError` if the link has dropped."""
+        """Send ``data``; raise :class:`LinkError` if the link has dropped.
+
+        Parameters
+        ----------
+        data : bytes
+            The bytes to send.
+        """
         try:
             n = self._port.write(data)
         except (self._serial_mod.SerialException, OSError) as exc:
@@ -178,7 +236,13 @@ class SerialLink:
             raise LinkError(f"link {self.url!r} dropped: {_one_line(exc)}") from None
 
     def close(self, flush: bool = True) -> None:
-        """Let the last bytes go out (unless ``flush`` is False), then close."""
+        """Let the last bytes go out (unless ``flush`` is False), then close.
+
+        Parameters
+        ----------
+        flush : bool, optional
+            Wait for the last bytes to go out first (default True).
+        """
         try:
             if flush:
                 self._port.flush()
@@ -213,6 +277,13 @@ class DryRunLink:
         self.bytes_written = 0
 
     def write(self, data: bytes) -> None:
+        """Print one frame (its number, time, label, positions and bytes) instead of sending it.
+
+        Parameters
+        ----------
+        data : bytes
+            The frame's packets.
+        """
         k = len(self.frames)
         self.frames.append(bytes(data))
         self.bytes_written += len(data)
@@ -225,6 +296,13 @@ class DryRunLink:
         pass
 
     def close(self, flush: bool = True) -> None:
+        """Nothing to close; the frames printed are the record.
+
+        Parameters
+        ----------
+        flush : bool, optional
+            Ignored (there is nothing to flush).
+        """
         pass
 
 
@@ -234,7 +312,17 @@ def _one_line(exc: BaseException) -> str:
 
 
 def describe_link(baud: int, rate: float, servos: int = 6) -> str:
-    """One line: bytes per frame, time on the line, fraction of capacity."""
+    """One line: bytes per frame, time on the line, fraction of capacity.
+
+    Parameters
+    ----------
+    baud : int
+        Line speed [baud], 9600 or 2400.
+    rate : float
+        Frames per second [Hz].
+    servos : int, optional
+        Packets per frame (default 6).
+    """
     use = check_link(baud, rate, servos)
     return (f"{rate:g} Hz x {servos * PACKET_BYTES} bytes at {baud} baud "
             f"({1000 * frame_time(baud, servos):.2f} ms of every {1000 / rate:.2f} ms, "

@@ -75,12 +75,29 @@ class Rig:
     def load(cls, leg_file: str | Path | None = None,
              calibration_file: str | Path | None = None,
              lift: LiftProfile | None = None) -> Rig:
-        """A rig from a leg file and a calibration file (the documented defaults if None)."""
+        """A rig from a leg file and a calibration file (the documented defaults if None).
+
+        Parameters
+        ----------
+        leg_file : str or pathlib.Path, optional
+            Leg file (TOML); the shipped ``data/leg.toml`` when None.
+        calibration_file : str or pathlib.Path, optional
+            Calibration file (TOML); the shipped ``data/calibration.toml`` when None.
+        lift : LiftProfile, optional
+            How a blade is lifted; the default profile when None.
+        """
         leg, table = read_leg_file(leg_file)
         return cls(leg=leg, calibration=Calibration.from_toml(calibration_file),
                    lift=lift or LiftProfile(), poses=poses_from_dict(table, leg))
 
     def pose(self, name: str) -> Pose:
+        """A named pose of the rig (``safe``, ``lifted``, ...), or a ParameterError listing the known ones.
+
+        Parameters
+        ----------
+        name : str
+            The pose's name.
+        """
         return get_pose(dict(self.poses), name)
 
 
@@ -113,6 +130,19 @@ class ServoSeries:
 
     def speeds(self, model: ServoModel = HS805BB, voltage: float = 4.8,
                speed_fraction: float = 1.0, what: str = "the motion") -> SpeedReport:
+        """Peak speed of each servo against the rated speed (see :func:`~rollerblader.hardware.servos.speed_report`).
+
+        Parameters
+        ----------
+        model : ServoModel, optional
+            The servos' speed rating (default the HS-805BB's).
+        voltage : float, optional
+            Supply voltage [V], within the model's rated range (default 4.8 V).
+        speed_fraction : float, optional
+            Fraction (0, 1] of the no-load rating that is allowed (default 1).
+        what : str, optional
+            Name of the motion in the report's title.
+        """
         return speed_report(self.t, self.servo_rates, SERVO_NAMES, voltage, speed_fraction,
                             model, what)
 
@@ -120,6 +150,21 @@ class ServoSeries:
 def solve_series(leg: LegGeometry, t: np.ndarray, task: np.ndarray, task_rate: np.ndarray,
                  down: np.ndarray | None = None, when: str = "") -> ServoSeries:
     """Joint and servo angles and speeds of task series (n, 2, 3), reach-checked.
+
+    Parameters
+    ----------
+    leg : LegGeometry
+        The legs' geometry (both alike).
+    t : numpy.ndarray, shape (n,)
+        Sample times [s].
+    task : numpy.ndarray, shape (n, 2, 3)
+        (gamma, d, height) of each leg [rad, m, m].
+    task_rate : numpy.ndarray, shape (n, 2, 3)
+        Their rates [rad/s, m/s, m/s].
+    down : numpy.ndarray of bool, shape (n, 2), optional
+        Which blades are down at each sample (all when None).
+    when : str, optional
+        What the series is, for messages.
 
     Raises
     ------
@@ -140,7 +185,17 @@ def solve_series(leg: LegGeometry, t: np.ndarray, task: np.ndarray, task_rate: n
 
 def gait_task(gait: Gait, t: np.ndarray, lift: LiftProfile
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Both legs' (gamma, d, height) and rates at gait times ``t``, and which are down."""
+    """Both legs' (gamma, d, height) and rates at gait times ``t``, and which are down.
+
+    Parameters
+    ----------
+    gait : Gait
+        The gait.
+    t : numpy.ndarray, shape (n,)
+        Gait times [s].
+    lift : LiftProfile
+        How a blade is lifted while it is up.
+    """
     t = np.atleast_1d(np.asarray(t, dtype=float))
     sample = gait.shape(t)
     r, rd = sample.r.reshape(len(t), 4), sample.rdot.reshape(len(t), 4)
@@ -177,7 +232,15 @@ def gait_series(gait: Gait, leg: LegGeometry, lift: LiftProfile, t: np.ndarray
 
 
 def dense_times(duration: float, extra: np.ndarray | None = None) -> np.ndarray:
-    """Sample times over [0, duration] for the checks: DENSE_RATE per second (capped)."""
+    """Sample times over [0, duration] for the checks: DENSE_RATE per second (capped).
+
+    Parameters
+    ----------
+    duration : float
+        Length of the span [s].
+    extra : numpy.ndarray, optional
+        Times [s] to include as well (e.g. contact events).
+    """
     n = int(min(MAX_DENSE, max(200, math.ceil(duration * DENSE_RATE)))) + 1
     t = np.linspace(0.0, duration, n)
     if extra is not None and len(extra):
@@ -199,6 +262,8 @@ class GaitCheck:
         Position counts of those samples (limits already checked).
     speeds : SpeedReport
         Peak speed of each servo against the rating.
+    rig : Rig
+        The prototype the gait was checked on.
     """
 
     gait: Gait
@@ -295,6 +360,15 @@ class RampPath:
     over the last quarter the blade comes down to its end height; each piece eases in and
     out ((1 - cos)/2), so the path starts and ends at rest. A leg whose (gamma, d) stays
     put eases its height over the whole ramp.
+
+    Parameters
+    ----------
+    start : numpy.ndarray, shape (2, 3)
+        Start pose of each leg (gamma [rad], d [m], height [m]).
+    end : numpy.ndarray, shape (2, 3)
+        End pose of each leg, same units.
+    clearance : float
+        Height a stepping blade rises to at least [m].
     """
 
     start: np.ndarray
@@ -348,7 +422,15 @@ class Ramp:
 
     def frames(self, leg: LegGeometry, rate: float) -> tuple[np.ndarray, np.ndarray]:
         """Task (m, 2, 3) and servo angles (m, 6) at ``rate`` [Hz], from the first frame
-        after the start to the end pose inclusive (m = 0 for an empty ramp)."""
+        after the start to the end pose inclusive (m = 0 for an empty ramp).
+
+        Parameters
+        ----------
+        leg : LegGeometry
+            The legs' geometry (both alike).
+        rate : float
+            Frames per second [Hz].
+        """
         if self.duration <= 0.0:
             return np.empty((0, 2, 3)), np.empty((0, 6))
         m = max(1, math.ceil(self.duration * rate - 1e-9))
@@ -468,6 +550,10 @@ class Plan:
         The gait's check (speed report included).
     ramps : (Ramp, Ramp)
         Ramp in and ramp out.
+    rig : Rig
+        The prototype the plan is for.
+    options : PlaybackOptions
+        The options the plan was made with.
     """
 
     rate: float
@@ -498,7 +584,13 @@ class Plan:
         return self.rig.calibration.channels
 
     def frame_label(self, k: int) -> str:
-        """Where frame ``k`` is, for messages: stream time, phase, gait time."""
+        """Where frame ``k`` is, for messages: stream time, phase, gait time.
+
+        Parameters
+        ----------
+        k : int
+            Frame number, from 0.
+        """
         s = f"t={k / self.rate:.3f} s ({self.phase[k]}"
         if self.phase[k] == "gait":
             g = self.gait_time[k]
@@ -509,7 +601,13 @@ class Plan:
     def ramp_to_safe(self, k: int) -> np.ndarray:
         """Counts (m, 6) of a ramp from frame ``k``'s pose to the safe pose at the safe
         speed (the abort path); a straight line in servo space if the stepping path is
-        out of reach."""
+        out of reach.
+
+        Parameters
+        ----------
+        k : int
+            Frame number, from 0, at which the abort starts.
+        """
         rig, opt = self.rig, self.options
         safe = rig.pose(opt.safe_pose).task
         try:
@@ -523,7 +621,13 @@ class Plan:
 
     def write_csv(self, path: str | Path) -> Path:
         """The commanded frames as CSV: ``t_s,phase,gait_time_s`` then, per servo, its
-        position count and angle in degrees."""
+        position count and angle in degrees.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The CSV file to write.
+        """
         names = [s.name for s in self.rig.calibration.servos]
 
         def write(fh) -> None:
@@ -549,7 +653,21 @@ class Plan:
 def servo_line(start: np.ndarray, end: np.ndarray, calibration: Calibration,
                safe_speed: float, rate: float) -> np.ndarray:
     """Counts (m, 6) along a straight line in servo space from counts ``start`` to ``end``
-    at ``safe_speed`` [rad/s]; stays within the limits since both ends do."""
+    at ``safe_speed`` [rad/s]; stays within the limits since both ends do.
+
+    Parameters
+    ----------
+    start : numpy.ndarray, shape (6,)
+        Position counts at the start.
+    end : numpy.ndarray, shape (6,)
+        Position counts at the end.
+    calibration : Calibration
+        Servo angle <-> count of each servo.
+    safe_speed : float
+        Servo speed along the line [rad/s].
+    rate : float
+        Frames per second [Hz].
+    """
     a0, a1 = calibration.to_angles(start)[0], calibration.to_angles(end)[0]
     duration = max(MIN_RAMP, float(np.abs(a1 - a0).max()) / safe_speed)
     m = max(1, math.ceil(duration * rate))
@@ -628,7 +746,15 @@ def plan_playback(gait: Gait, rig: Rig, options: PlaybackOptions = PlaybackOptio
 
 
 def pose_servo(rig: Rig, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Joint angles (2, 3), servo angles (6,) [rad] and counts (6,) of a pose, checked."""
+    """Joint angles (2, 3), servo angles (6,) [rad] and counts (6,) of a pose, checked.
+
+    Parameters
+    ----------
+    rig : Rig
+        The prototype.
+    pose : Pose
+        The pose.
+    """
     joints = np.stack([rig.leg.solve(side, pose.task[i], when=f"pose {pose.name!r}")[0]
                        for i, side in enumerate(LEGS)])
     servo = rig.leg.servo_from_joints(joints).reshape(6)

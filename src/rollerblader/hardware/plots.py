@@ -27,7 +27,15 @@ SERVO_STYLES = ("-", "-", "-", "--", "--", "--")
 
 
 def leg_direction(side: str, gamma: np.ndarray) -> np.ndarray:
-    """Unit leg direction in the body frame (x forward, y left), shape (..., 2)."""
+    """Unit leg direction in the body frame (x forward, y left), shape (..., 2).
+
+    Parameters
+    ----------
+    side : {"left", "right"}
+        The leg.
+    gamma : numpy.ndarray
+        Leg angle [rad].
+    """
     g = np.asarray(gamma, dtype=float)
     if side == "left":
         return np.stack([-np.sin(g), np.cos(g)], -1)
@@ -36,7 +44,19 @@ def leg_direction(side: str, gamma: np.ndarray) -> np.ndarray:
 
 def body_points(side: str, gamma: np.ndarray, planar: np.ndarray, b: float) -> np.ndarray:
     """Points given in a leg's vertical plane (reach, height) (..., 2) as body-frame
-    (x, y, z) (..., 3) [m], for leg ``side`` at angle ``gamma`` [rad]."""
+    (x, y, z) (..., 3) [m], for leg ``side`` at angle ``gamma`` [rad].
+
+    Parameters
+    ----------
+    side : {"left", "right"}
+        The leg.
+    gamma : numpy.ndarray
+        Leg angle [rad].
+    planar : numpy.ndarray, shape (..., 2)
+        Points (reach, height) in the leg's vertical plane [m].
+    b : float
+        Pivot offset from the platform centre O [m].
+    """
     w = leg_direction(side, gamma)
     pivot = np.array([0.0, b if side == "left" else -b])
     xy = pivot + planar[..., :1] * w
@@ -44,7 +64,15 @@ def body_points(side: str, gamma: np.ndarray, planar: np.ndarray, b: float) -> n
 
 
 def blade_paths(series: ServoSeries, b: float) -> dict[str, np.ndarray]:
-    """Each blade's contact point over the series in the body frame, (n, 3) [m]."""
+    """Each blade's contact point over the series in the body frame, (n, 3) [m].
+
+    Parameters
+    ----------
+    series : ServoSeries
+        The sampled motion of both legs.
+    b : float
+        Pivot offset from the platform centre O [m].
+    """
     out = {}
     for i, side in enumerate(LEGS):
         task = series.task[:, i]
@@ -56,7 +84,25 @@ def draw_blade_paths(ax: Axes, series: ServoSeries, leg: LegGeometry, b: float,
                      snapshots: int = 3, title: str = "", z_scale: float = 2.0) -> None:
     """Draw both blade paths in 3D relative to the body, the ground plane, the plate and
     the leg linkage at a few instants, on a 3D axes ``ax``; heights are drawn
-    ``z_scale`` times larger than lengths in the plane (the lift is small)."""
+    ``z_scale`` times larger than lengths in the plane (the lift is small).
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.Axes3D
+        The 3D axes to draw on.
+    series : ServoSeries
+        The sampled motion of both legs.
+    leg : LegGeometry
+        The legs' geometry (both alike), for the linkage.
+    b : float
+        Pivot offset from the platform centre O [m].
+    snapshots : int, optional
+        Number of instants at which the linkage is drawn (default 3).
+    title : str, optional
+        The axes' title.
+    z_scale : float, optional
+        Vertical exaggeration (default 2).
+    """
     paths = blade_paths(series, b)
     allpts = np.concatenate(list(paths.values()))
     # the linkage at a few instants
@@ -122,7 +168,17 @@ def _leg_servos(side: str) -> list[int]:
 
 
 def draw_servo_angles(ax: Axes, series: ServoSeries, side: str) -> None:
-    """Angles [deg] of one leg's three servos against time."""
+    """Angles [deg] of one leg's three servos against time.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    series : ServoSeries
+        The sampled motion of both legs.
+    side : {"left", "right"}
+        The leg whose servos are drawn.
+    """
     for j, k in enumerate(_leg_servos(side)):
         ax.plot(series.t, np.degrees(series.servo[:, k]), color=SERVO_COLOURS_BY_JOINT[j],
                 label=f"{SERVO_NAMES[k]}" + (" (2:1 to the shank)" if j == 2 else ""))
@@ -136,7 +192,21 @@ def draw_servo_speeds(ax: Axes, series: ServoSeries, report: SpeedReport, side: 
                       top: float | None = None) -> None:
     """Speeds [deg/s] of one leg's servos against time, with the rated speed at the
     chosen voltage (solid black), at 4.8 V and 6.0 V (dotted grey) and the allowed speed
-    if lower (dashed)."""
+    if lower (dashed).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    series : ServoSeries
+        The sampled motion of both legs.
+    report : SpeedReport
+        The speed report (voltage and allowed speed).
+    side : {"left", "right"}
+        The leg whose servos are drawn.
+    top : float, optional
+        Upper limit of the speed axis [deg/s].
+    """
     ks = _leg_servos(side)
     for j, k in enumerate(ks):
         ax.plot(series.t, np.degrees(series.servo_rates[:, k]),
@@ -189,7 +259,19 @@ def _speed_top(series: ServoSeries, report: SpeedReport) -> float:
 
 def draw_servo_torques(ax: Axes, loads: LoadSeries, report: LoadReport, side: str) -> None:
     """Torques [N m] of one leg's servos against time (blade-up spans shaded), with the
-    rated torque at the report's voltage (solid black) and the peak circled."""
+    rated torque at the report's voltage (solid black) and the peak circled.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    loads : LoadSeries
+        Servo torques of the motion.
+    report : LoadReport
+        The load report (voltage and peaks).
+    side : {"left", "right"}
+        The leg whose servos are drawn.
+    """
     ks = _leg_servos(side)
     for j, k in enumerate(ks):
         ax.plot(loads.t, loads.torque[:, k], color=SERVO_COLOURS_BY_JOINT[j],
@@ -222,7 +304,17 @@ def check_figure(check: GaitCheck, robot: Robot | None = None,
     """The figure of a gait check: 3D blade paths relative to the body (left), each leg's
     servo angles (top) and speeds with the rated limits (middle), and with ``loads``
     (:func:`~rollerblader.hardware.loads.gait_loads`) the servo torques against the
-    rated torque (bottom)."""
+    rated torque (bottom).
+
+    Parameters
+    ----------
+    check : GaitCheck
+        The gait's check on the prototype.
+    robot : Robot, optional
+        The planar robot (for the pivot offset b); the default robot when None.
+    loads : LoadSeries, optional
+        Servo torques of the gait; adds the torque row.
+    """
     robot = robot or Robot()
     rows = 2 if loads is None else 3
     fig = Figure(figsize=(18, 8.5 if loads is None else 12), layout="constrained")
@@ -256,7 +348,19 @@ def received_figure(t: Sequence[np.ndarray], angles: Sequence[np.ndarray],
                     commanded: tuple[np.ndarray, np.ndarray] | None = None) -> Figure:
     """Servo angles received by the emulator against time: per servo k, arrival times
     ``t[k]`` [s] and angles ``angles[k]`` [rad]; optionally over the commanded ones
-    (times (n,), angles (n, k)) drawn wide and pale."""
+    (times (n,), angles (n, k)) drawn wide and pale.
+
+    Parameters
+    ----------
+    t : sequence of numpy.ndarray
+        Arrival times of each servo's packets [s].
+    angles : sequence of numpy.ndarray
+        The angles received for each servo [rad].
+    names : tuple of str
+        Servo names, one per series.
+    commanded : (numpy.ndarray, numpy.ndarray), optional
+        Commanded times (n,) [s] and angles (n, k) [rad].
+    """
     fig = Figure(figsize=(11, 5), layout="constrained")
     ax = fig.add_subplot()
     for k, name in enumerate(names):

@@ -64,14 +64,28 @@ class Pose:
 
 
 def neutral_pose(leg: LegGeometry) -> Pose:
-    """Every servo at its zero angle (horn centred): forward kinematics of the zeros."""
+    """Every servo at its zero angle (horn centred): forward kinematics of the zeros.
+
+    Parameters
+    ----------
+    leg : LegGeometry
+        The legs' geometry (both alike).
+    """
     task = leg.forward(leg.joints_from_servo(np.zeros(3)))
     t = tuple(float(v) for v in task)
     return Pose("neutral", t, t, "every servo at its zero angle (calibration neutral)")
 
 
 def poses_from_dict(table: dict[str, Any], leg: LegGeometry) -> dict[str, Pose]:
-    """Read the ``[poses]`` table of a leg file; adds ``neutral`` if absent."""
+    """Read the ``[poses]`` table of a leg file; adds ``neutral`` if absent.
+
+    Parameters
+    ----------
+    table : dict
+        The ``[poses]`` table (angles in degrees, lengths [m]).
+    leg : LegGeometry
+        The legs' geometry, for the neutral pose.
+    """
     out: dict[str, Pose] = {}
     for name, entry in table.items():
         w = f"poses.{name}"
@@ -93,7 +107,15 @@ def poses_from_dict(table: dict[str, Any], leg: LegGeometry) -> dict[str, Pose]:
 
 
 def get_pose(poses: dict[str, Pose], name: str) -> Pose:
-    """A pose by name, or a :class:`ParameterError` listing the known ones."""
+    """A pose by name, or a :class:`ParameterError` listing the known ones.
+
+    Parameters
+    ----------
+    poses : dict of str to Pose
+        The known poses.
+    name : str
+        The pose wanted.
+    """
     try:
         return poses[name]
     except KeyError:

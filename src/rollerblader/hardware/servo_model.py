@@ -116,6 +116,8 @@ class ServoDynamics:
         :attr:`ServoResponse.singular_mismatch`); a lag of a sinusoid is then exact
         (closed form).
 
+    Notes
+    -----
     The default (no lag, no limit, gains 1) is ideal: :func:`follow` returns the
     commanded gait unchanged. See :meth:`rated` for the HS-805BB's rated speed.
     """
@@ -198,6 +200,13 @@ class ServoDynamics:
         ``voltage`` [V] and ``speed_fraction`` (for ``"rated"``, defaults 4.8 and 1);
         ``gain`` (a number for both legs, or ``{ left = .., right = .. }``); ``space``
         (``"servo"`` or ``"shape"``).
+
+        Parameters
+        ----------
+        table : mapping
+            The ``[servos]`` table, keys as listed above.
+        where : str, optional
+            The table's name in messages (default ``"servos"``).
         """
         check_keys(where, table, {"tau", "rate_limit_deg_s", "voltage", "speed_fraction",
                                   "gain", "space"})
@@ -238,7 +247,13 @@ class ServoDynamics:
     @classmethod
     def from_toml(cls, path: str | Path) -> ServoDynamics:
         """Read the ``[servos]`` table of the TOML file ``path`` (a servo-model file, or a
-        robot file with such a table); a file without one is the ideal model."""
+        robot file with such a table); a file without one is the ideal model.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The TOML file.
+        """
         data = read_toml(path, "servo model")
         table = data.get("servos", {})
         try:
@@ -272,24 +287,56 @@ class FollowedLeg(Leg):
     switch_times: tuple[float, ...] = ()
 
     def gamma_segments(self, period: float) -> tuple[Segment, ...]:
-        """The pieces of gamma [rad] (the gait ``period`` is not needed)."""
+        """The pieces of gamma [rad] (the gait ``period`` is not needed).
+
+        Parameters
+        ----------
+        period : float
+            The gait's period [s] (unused).
+        """
         return self.gamma
 
     def d_segments(self, period: float) -> tuple[Segment, ...]:
-        """The pieces of d [m] (the gait ``period`` is not needed)."""
+        """The pieces of d [m] (the gait ``period`` is not needed).
+
+        Parameters
+        ----------
+        period : float
+            The gait's period [s] (unused).
+        """
         return self.d
 
     def variable_periods(self, period: float) -> tuple[float, float]:
-        """Periods of (gamma, d) [s] (the gait ``period`` is not needed)."""
+        """Periods of (gamma, d) [s] (the gait ``period`` is not needed).
+
+        Parameters
+        ----------
+        period : float
+            The gait's period [s] (unused).
+        """
         return self.periods
 
     def switches(self, period: float) -> tuple[bool, tuple[float, ...]]:
-        """The commanded leg's contact switches (the gait ``period`` is not needed)."""
+        """The commanded leg's contact switches (the gait ``period`` is not needed).
+
+        Parameters
+        ----------
+        period : float
+            The gait's period [s] (unused).
+        """
         return self.down, self.switch_times
 
     def check(self, where: str, period: float) -> None:
         """Refuse a path out of the planar model's ranges, naming ``where`` (the gait
-        ``period`` is not needed)."""
+        ``period`` is not needed).
+
+        Parameters
+        ----------
+        where : str
+            The leg's name in messages (e.g. ``"gait.left"``).
+        period : float
+            The gait's period [s] (unused).
+        """
         path = ShapePath(periods=(*self.periods, *self.periods),
                          segments=(self.gamma, self.d, self.gamma, self.d))
         r = path(np.linspace(0.0, max(self.periods), 4097)).r
@@ -714,8 +761,11 @@ def singular_mismatch(gait: Gait, samples: int = 8192) -> float:
     samples : int
         Grid points over the cycle.
 
+    Notes
+    -----
     There both blades constrain the same body velocity (their axles lie on one line), so
-    the ideal blades accept only d1' + d2' = 0 (docs/conventions.md, Nonholonomic constraints).
+    the ideal blades accept only d1' + d2' = 0 (docs/conventions.md, Nonholonomic
+    constraints).
     """
     from scipy.optimize import minimize_scalar
 

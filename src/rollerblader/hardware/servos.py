@@ -37,7 +37,13 @@ class ServoModel:
     seconds_per_60deg: tuple[float, float] = (0.19, 0.14)
 
     def transit_time(self, voltage: float) -> float:
-        """Seconds per 60 degrees at ``voltage`` [V], linear between the ratings."""
+        """Seconds per 60 degrees at ``voltage`` [V], linear between the ratings.
+
+        Parameters
+        ----------
+        voltage : float
+            Supply voltage [V], within ``volts``.
+        """
         lo, hi = self.volts
         v = finite("voltage", voltage, low=lo, high=hi)
         t_lo, t_hi = self.seconds_per_60deg
@@ -45,6 +51,11 @@ class ServoModel:
 
     def rated_speed(self, voltage: float) -> float:
         """No-load speed [rad/s] at supply ``voltage`` [V] (4.8 .. 6.0 V for the HS-805BB).
+
+        Parameters
+        ----------
+        voltage : float
+            Supply voltage [V].
 
         Raises
         ------
@@ -55,7 +66,13 @@ class ServoModel:
 
     def voltage_for(self, speed: float) -> float | None:
         """Lowest rated voltage [V] at which the servo reaches ``speed`` [rad/s], or None
-        if not even the highest does."""
+        if not even the highest does.
+
+        Parameters
+        ----------
+        speed : float
+            Servo speed [rad/s].
+        """
         need_t = math.radians(60.0) / speed if speed > 0 else math.inf
         (lo, hi), (t_lo, t_hi) = self.volts, self.seconds_per_60deg
         if need_t >= t_lo:
@@ -166,7 +183,13 @@ class SpeedReport:
 
 
 class SpeedError(RollerbladerError):
-    """A motion needs a servo to turn faster than it can."""
+    """A motion needs a servo to turn faster than it can.
+
+    Parameters
+    ----------
+    report : SpeedReport
+        The report of the motion; its message lists the servos that are too fast.
+    """
 
     def __init__(self, report: SpeedReport):
         self.report = report
@@ -190,6 +213,10 @@ def speed_report(t: np.ndarray, servo_rates: np.ndarray, names: tuple[str, ...],
         Supply voltage [V], within the model's rated range.
     speed_fraction : float
         Fraction (0, 1] of the no-load rating that is allowed.
+    model : ServoModel, optional
+        The servos' speed rating (default the HS-805BB's).
+    what : str, optional
+        Name of the motion in the report's title.
     """
     rated = model.rated_speed(voltage)
     frac = finite("speed_fraction", speed_fraction, low=0.0, high=1.0, low_open=True)

@@ -34,11 +34,28 @@ from .minissc import LinkError, frame
 
 
 class Link(Protocol):
-    def write(self, data: bytes) -> None: ...
+    """What the streamer writes to: a serial link, a dry run, or a test double."""
 
-    def poll(self) -> None: ...
+    def write(self, data: bytes) -> None:
+        """Send one frame.
 
-    def close(self, flush: bool = True) -> None: ...
+        Parameters
+        ----------
+        data : bytes
+            The frame's packets.
+        """
+
+    def poll(self) -> None:
+        """Notice a link the other end has closed before the next write."""
+
+    def close(self, flush: bool = True) -> None:
+        """Close the link.
+
+        Parameters
+        ----------
+        flush : bool, optional
+            Let the last bytes go out first (default True).
+        """
 
 
 class Stop:
@@ -51,6 +68,13 @@ class Stop:
         self.reason: str | None = None
 
     def request(self, reason: str = "stop requested") -> None:
+        """Ask the stream to stop: the first request gracefully (ramp to the safe pose), a second one at once.
+
+        Parameters
+        ----------
+        reason : str, optional
+            Why, as reported in the stream's result.
+        """
         if self.event.is_set():
             self.hard.set()
         else:
@@ -66,7 +90,15 @@ def stop_on_signals(stop: Stop, signals: Sequence[int] = (signal.SIGINT, signal.
                     ) -> Iterator[Stop]:
     """While active, the ``signals`` (default SIGINT and SIGTERM) request ``stop`` instead
     of killing the process mid-frame. Installs nothing outside the main thread (where
-    Python cannot)."""
+    Python cannot).
+
+    Parameters
+    ----------
+    stop : Stop
+        The stop to request.
+    signals : sequence of int, optional
+        Signal numbers to catch (default SIGINT and SIGTERM).
+    """
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return
@@ -280,8 +312,15 @@ class Streamer:
 class VirtualClock:
     """A clock that only moves when slept on: dry runs and tests stream instantly.
 
-    ``cost`` [s] is added to the time by every :meth:`tick` (e.g. called from a link's
-    write, to model a slow write); ``overshoot`` [s] is added to every sleep.
+    Call it for the time [s]; :meth:`tick` advances it (e.g. called from a link's write,
+    to model a slow write).
+
+    Parameters
+    ----------
+    start : float, optional
+        The time it starts at [s] (default 0).
+    overshoot : float, optional
+        Added to every sleep [s], to model a late wake-up (default 0).
     """
 
     def __init__(self, start: float = 0.0, overshoot: float = 0.0):
@@ -292,7 +331,21 @@ class VirtualClock:
         return self.now
 
     def sleep(self, dt: float) -> None:
+        """Advance the time by ``dt`` (never backwards) plus the overshoot.
+
+        Parameters
+        ----------
+        dt : float
+            Time to sleep [s].
+        """
         self.now += max(dt, 0.0) + self.overshoot
 
     def tick(self, dt: float) -> None:
+        """Advance the time by ``dt``, as a slow write would take it.
+
+        Parameters
+        ----------
+        dt : float
+            Time taken [s].
+        """
         self.now += dt

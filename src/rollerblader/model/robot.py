@@ -27,6 +27,8 @@ class Robot:
     b : float
         Offset of each leg pivot from O along the body y axis [m].
 
+    Notes
+    -----
     The defaults are the reference robot of the project's model (``docs/conventions.md``).
     """
 
