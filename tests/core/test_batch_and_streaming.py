@@ -127,3 +127,14 @@ def test_the_simulate_command_streams_every_sample_of_a_long_run(tmp_path, capsy
     d = simulate(ROBOT, get_gait("symmetric"), cycles=1).q[-1, 0]
     assert rows[-1, 1] == pytest.approx(cycles * d, rel=1e-8)
     assert np.abs(rows[:, 2]).max() < 1e-9
+
+
+def test_a_long_run_says_up_front_how_long_it_will_take(monkeypatch, capsys):
+    import sys
+
+    monkeypatch.setattr(sys.modules["rollerblader.simulation.simulate"], "LONG_RUN_S", 0.0)
+    simulate(ROBOT, get_gait("symmetric"), cycles=4, progress=None)
+    err = capsys.readouterr().err
+    assert "4 cycles will take about" in err and "ms per cycle" in err
+    simulate(ROBOT, get_gait("symmetric"), cycles=4, progress=False)
+    assert capsys.readouterr().err == ""

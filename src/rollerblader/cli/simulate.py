@@ -135,7 +135,7 @@ def cmd_simulate(args) -> int:
             with user_names(SIMULATE_FLAGS):
                 res = simulate(robot, gait, cycles=args.cycles, formulation=args.formulation,
                                rate=args.rate, initial_velocity=xi0,
-                               progress=sys.stderr.isatty(), output=sinks,
+                               progress=False if args.quiet else None, output=sinks,
                                max_samples=KEEP_SAMPLES, **tol)
         if jsn:
             res.to_json(jsn)

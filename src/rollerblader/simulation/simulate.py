@@ -403,7 +403,7 @@ class _HybridRun:
 
 def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str = "reduced",
              rate: float = 100.0, initial_velocity=None, options: SolverOptions | None = None,
-             progress: bool = False, output: SampleSink | Sequence[SampleSink] = (),
+             progress: bool | None = False, output: SampleSink | Sequence[SampleSink] = (),
              max_samples: int | None = None, **tolerances) -> SimResult:
     """Simulate ``gait`` on ``robot`` for ``cycles`` cycles, starting at the origin.
 
@@ -427,8 +427,10 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
         gait's shape rate. Default: start from rest (zero momentum along S_q).
     options : SolverOptions, optional
         Integrator settings; ``rtol=...``, ``atol=...`` etc. may be given directly.
-    progress : bool
-        Show a progress bar on stderr, and say up front when the run will take long.
+    progress : bool or None
+        True: show a progress bar on stderr; None: show it only when stderr is a terminal.
+        Either way, a run whose first cycle shows that it will take longer than
+        ``LONG_RUN_S`` says so on stderr, with its estimate. False: print nothing.
     output : SampleSink or sequence of SampleSink
         Where every sample goes as it is made, a cycle at a time (e.g.
         :class:`~rollerblader.simulation.samples.CsvSink`): a long run can be streamed to a
@@ -477,8 +479,11 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
             for sink in sinks:
                 sink.write(chunk)
             bar.update(w1 - w0)
-            if k == 0 and progress and n_windows > 1:
-                _announce(gait, n_windows, time.perf_counter() - wall0)
+            # the second cycle's wall time (the first one also loads the kernels)
+            if k == 0:
+                wall1 = time.perf_counter()
+            elif k == 1 and progress is not False and n_windows > 2:
+                _announce(gait, n_windows, time.perf_counter() - wall1)
     finally:
         bar.close()
     wall = time.perf_counter() - wall0
@@ -496,12 +501,12 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
         options={"solver": asdict(options), "rate": rate, "wall_time": wall})
 
 
-def _announce(gait: Gait, n_windows: int, first_wall: float) -> None:
-    """Say up front when a run will take long (from the first cycle's wall time)."""
-    estimate = first_wall * n_windows
+def _announce(gait: Gait, n_windows: int, cycle_wall: float) -> None:
+    """Say up front when a run will take long (from one cycle's wall time [s])."""
+    estimate = cycle_wall * n_windows
     if estimate > LONG_RUN_S:
         print(f"simulate {gait.name}: {n_windows} cycles will take about "
-              f"{_duration(estimate)} ({1e3 * first_wall:.2g} ms per cycle)",
+              f"{_duration(estimate)} ({1e3 * cycle_wall:.2g} ms per cycle)",
               file=sys.stderr)
 
 
