@@ -94,7 +94,13 @@ class ParameterError(RollerbladerError):
 
     def renamed(self, field: str) -> ParameterError:
         """The same error with the field named ``field`` (e.g. an API field as its
-        command-line flag)."""
+        command-line flag).
+
+        Parameters
+        ----------
+        field : str
+            The new name, e.g. ``"--cycles"``.
+        """
         return ParameterError(field, self.value, self.allowed)
 
 

@@ -12,7 +12,15 @@ import numpy as np
 
 def world_from_body(theta, v) -> np.ndarray:
     """World components of body-frame vectors ``v`` (..., 2) or (..., 3) at heading
-    ``theta`` [rad]; a third (angular) component is passed through."""
+    ``theta`` [rad]; a third (angular) component is passed through.
+
+    Parameters
+    ----------
+    theta : float or numpy.ndarray
+        Heading [rad] (broadcast against ``v``'s leading shape).
+    v : array_like, shape (..., 2) or (..., 3)
+        Body-frame vectors (e.g. velocities [m/s], with [rad/s] as the third).
+    """
     v = np.asarray(v, dtype=float)
     c, s = np.cos(theta), np.sin(theta)
     out = v.copy()
@@ -23,5 +31,13 @@ def world_from_body(theta, v) -> np.ndarray:
 
 def body_from_world(theta, v) -> np.ndarray:
     """Body components of world-frame vectors ``v`` (..., 2) or (..., 3) at heading
-    ``theta`` [rad]; the inverse of :func:`world_from_body`."""
+    ``theta`` [rad]; the inverse of :func:`world_from_body`.
+
+    Parameters
+    ----------
+    theta : float or numpy.ndarray
+        Heading [rad] (broadcast against ``v``'s leading shape).
+    v : array_like, shape (..., 2) or (..., 3)
+        World-frame vectors (e.g. velocities [m/s], with [rad/s] as the third).
+    """
     return world_from_body(-np.asarray(theta, dtype=float), v)

@@ -30,7 +30,15 @@ CSV_HEADER = ("t",) + Q_NAMES + QDOT_NAMES + CONTACT_NAMES
 def write_csv_rows(fh, data: np.ndarray) -> None:
     """Write the rows of ``data`` as CSV lines (12 significant digits), the one number
     format of every trajectory file the package writes (the same text as
-    ``np.savetxt(fh, data, delimiter=",", fmt="%.12g")``, formatted in one call)."""
+    ``np.savetxt(fh, data, delimiter=",", fmt="%.12g")``, formatted in one call).
+
+    Parameters
+    ----------
+    fh : file
+        A text file open for writing.
+    data : numpy.ndarray, shape (n, m)
+        The rows.
+    """
     data = np.asarray(data, dtype=float)
     if data.size == 0:
         return
@@ -66,7 +74,13 @@ class Trajectory:
         return len(self.t)
 
     def column(self, name: str) -> np.ndarray:
-        """One column by its CSV name."""
+        """One column by its CSV name.
+
+        Parameters
+        ----------
+        name : str
+            The column's name in the CSV header (e.g. ``"x"`` or ``"gamma1"``).
+        """
         if name == "t":
             return self.t
         if name in Q_NAMES:
@@ -92,6 +106,13 @@ class Trajectory:
         """Write the CSV atomically (a failed write leaves no partial file).
 
         ``meta`` lines are written first as ``# key: value`` comments.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The CSV file.
+        meta : dict of str to str, optional
+            Metadata written first, as comments.
         """
         cols = [self.column(c) for c in self.columns]
         data = np.column_stack([np.asarray(c, dtype=float) for c in cols])
@@ -109,6 +130,11 @@ class Trajectory:
 
         Only ``t,x,y,theta`` are required; missing shape, velocity or contact columns are
         filled with NaN (velocities) or zeros (shape) and ``contacts`` with True.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The CSV file.
         """
         path = Path(path)
         name = f"trajectory file {str(path)!r}"

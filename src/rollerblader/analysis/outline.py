@@ -12,7 +12,15 @@ from ..model.robot import Robot
 @dataclass(frozen=True)
 class OutlineStyle:
     """Drawing sizes [m]: the hexagonal plate, and the blade's length along its rolling
-    direction. The plate's circumradius defaults to 1.25 b so the pivots lie inside it."""
+    direction. The plate's circumradius defaults to 1.25 b so the pivots lie inside it.
+
+    Parameters
+    ----------
+    plate_radius : float, optional
+        Circumradius of the hexagonal plate [m]; 1.25 b when None.
+    blade_length : float, optional
+        Length of a blade along its rolling direction [m] (default 0.07).
+    """
 
     plate_radius: float | None = None
     blade_length: float = 0.07
@@ -24,6 +32,15 @@ def robot_outline(q: np.ndarray, robot: Robot, style: OutlineStyle = OutlineStyl
     Returns a dict with ``plate`` (7, 2) closed hexagon, ``legs`` (2, 2, 2) pivot->blade
     segments, ``blades`` (2, 2, 2) segments along each blade's rolling direction,
     ``heading`` (2, 2) from O along the body x axis, and ``contacts`` (2, 2) blade points.
+
+    Parameters
+    ----------
+    q : numpy.ndarray, shape (7,)
+        Configuration (x, y, theta, gamma1, d1, gamma2, d2) [m, m, rad, rad, m, rad, m].
+    robot : Robot
+        The robot (its pivot offset b).
+    style : OutlineStyle, optional
+        Drawing sizes.
     """
     x, y, th, g1, d1, g2, d2 = (float(v) for v in q[:7])
     b = robot.b

@@ -131,7 +131,17 @@ def _new_figure(size: tuple[float, float]) -> Figure:
 # --------------------------------------------------------------------------------------
 def blade_polygon(outline: dict, blade: int, width: float = BLADE_WIDTH) -> np.ndarray:
     """The (4, 2) world corners of blade ``blade`` (0 or 1) of a :func:`robot_outline`:
-    a rectangle along the blade's rolling direction, ``width`` [m] across it."""
+    a rectangle along the blade's rolling direction, ``width`` [m] across it.
+
+    Parameters
+    ----------
+    outline : dict
+        A :func:`~rollerblader.analysis.outline.robot_outline`.
+    blade : int
+        0 for the left blade, 1 for the right one.
+    width : float, optional
+        Width across the blade [m] (default 0.022).
+    """
     seg = np.asarray(outline["blades"][blade])
     leg = np.asarray(outline["legs"][blade])
     w = leg[1] - leg[0]
@@ -145,7 +155,13 @@ def blade_polygon(outline: dict, blade: int, width: float = BLADE_WIDTH) -> np.n
 
 
 def blade_style(down: bool) -> dict[str, Any]:
-    """Patch properties of a blade on the ground (solid) or lifted (hollow, grey, dashed)."""
+    """Patch properties of a blade on the ground (solid) or lifted (hollow, grey, dashed).
+
+    Parameters
+    ----------
+    down : bool
+        Whether the blade is on the ground.
+    """
     if down:
         return {"facecolor": BLADE_DOWN, "edgecolor": BLADE_DOWN, "linestyle": "-",
                 "linewidth": 1.0, "fill": True}

@@ -20,13 +20,25 @@ N_OBS = len(OBS_NAMES)
 
 @_jit
 def mode_blades(mode):
-    """(left down, right down) for a mode index (see :data:`rollerblader.modes.MODES`)."""
+    """(left down, right down) for a mode index (see :data:`rollerblader.modes.MODES`).
+
+    Parameters
+    ----------
+    mode : int
+        Contact mode index (into :data:`rollerblader.modes.MODES`).
+    """
     return MODE_DOWN[mode]
 
 
 @_jit
 def fibre_dim(mode):
-    """Dimension of S_q: 3 minus the number of blades down."""
+    """Dimension of S_q: 3 minus the number of blades down.
+
+    Parameters
+    ----------
+    mode : int
+        Contact mode index (into :data:`rollerblader.modes.MODES`).
+    """
     down = MODE_DOWN[mode]
     return 3 - int(down[0]) - int(down[1])
 
@@ -34,7 +46,21 @@ def fibre_dim(mode):
 @_jit
 def raw_basis(mode, r, P, Z, dZ):
     """The model's basis of S_q (see model.symbolic.fibre_basis) into Z (3, 3) and its
-    shape derivative into dZ (3, 3, 4); returns the dimension k (columns used)."""
+    shape derivative into dZ (3, 3, 4); returns the dimension k (columns used).
+
+    Parameters
+    ----------
+    mode : int
+        Contact mode index.
+    r : numpy.ndarray, shape (4,)
+        Shape [rad, m, rad, m].
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    Z : numpy.ndarray, shape (3, 3)
+        Filled with the basis (columns).
+    dZ : numpy.ndarray, shape (3, 3, 4)
+        Filled with its derivative along each shape variable.
+    """
     if mode == 0:
         fibre_both(r, P, Z[:, 0], dZ[:, 0, :])
         return 1
@@ -61,6 +87,23 @@ def normalised_basis(mode, r, rd, P, sgn, Zt, Ztd):
     dimensionless) and by a sign ``sgn`` that flips as the path crosses such a
     configuration, which keeps it continuous along the trajectory. Elsewhere the basis is
     the model's own. Returns (k, norm) with norm = 1 outside the two-blade mode.
+
+    Parameters
+    ----------
+    mode : int
+        Contact mode index.
+    r : numpy.ndarray, shape (4,)
+        Shape [rad, m, rad, m].
+    rd : numpy.ndarray, shape (4,)
+        Shape rate [rad/s, m/s, rad/s, m/s].
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    sgn : float
+        +1 or -1, flipped at each singular configuration crossed.
+    Zt : numpy.ndarray, shape (3, 3)
+        Filled with the basis (columns, k of them used).
+    Ztd : numpy.ndarray, shape (3, 3)
+        Filled with its time derivative [1/s].
     """
     Z = np.empty((3, 3))
     dZ = np.empty((3, 3, 4))
@@ -95,6 +138,21 @@ def observe(mode, q, rd, xi, P, obs):
     The momenta are those of the model's basis of S_q (NaN past its dimension), the
     energy is the kinetic energy [J] and the residual the largest |omega_i qdot| [m/s]
     over the blades that are down.
+
+    Parameters
+    ----------
+    mode : int
+        Contact mode index.
+    q : numpy.ndarray, shape (7,)
+        Configuration (x, y, theta, gamma1, d1, gamma2, d2) [m, m, rad, rad, m, rad, m].
+    rd : numpy.ndarray, shape (4,)
+        Shape rate [rad/s, m/s, rad/s, m/s].
+    xi : numpy.ndarray, shape (3,)
+        Body velocity [m/s, m/s, rad/s].
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    obs : numpy.ndarray, shape (8,)
+        Filled with the observed quantities, in the order of OBS_NAMES.
     """
     r = q[3:7]
     Mb = np.empty((7, 7))
@@ -139,6 +197,17 @@ def observe(mode, q, rd, xi, P, obs):
 
 @_jit
 def body_to_world(theta, xi, out):
+    """World components ``out`` (3,) of the body velocity ``xi`` (3,) at heading ``theta``.
+
+    Parameters
+    ----------
+    theta : float
+        Heading [rad].
+    xi : numpy.ndarray, shape (3,)
+        Body velocity (xi_x, xi_y, xi_theta) [m/s, m/s, rad/s].
+    out : numpy.ndarray, shape (3,)
+        Filled with (xdot, ydot, thetadot) [m/s, m/s, rad/s].
+    """
     c, s = math.cos(theta), math.sin(theta)
     out[0] = c * xi[0] - s * xi[1]
     out[1] = s * xi[0] + c * xi[1]
@@ -150,7 +219,19 @@ MODE_NAMES = MODES
 
 def kinetic_energy(robot_params: np.ndarray, r: np.ndarray, xi: np.ndarray,
                    rd: np.ndarray) -> float:
-    """Kinetic energy [J] at shape r with body velocity xi and shape rate rd."""
+    """Kinetic energy [J] at shape r with body velocity xi and shape rate rd.
+
+    Parameters
+    ----------
+    robot_params : numpy.ndarray, shape (5,)
+        The robot's ``[M, Ic, Ip, m, b]`` (:attr:`Robot.params`) [kg, kg m^2, kg m^2, kg, m].
+    r : numpy.ndarray, shape (4,)
+        Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
+    xi : numpy.ndarray, shape (3,)
+        Body velocity [m/s, m/s, rad/s].
+    rd : numpy.ndarray, shape (4,)
+        Shape rate [rad/s, m/s, rad/s, m/s].
+    """
     Mb = np.empty((7, 7))
     Ab = np.empty((2, 7))
     body_terms(np.asarray(r, float), robot_params, Mb, Ab)

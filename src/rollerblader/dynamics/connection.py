@@ -67,25 +67,58 @@ class ReducedDynamics:
         return r, Mb, Ab, Z[:, :k], dZ[:, :k, :]
 
     def mass_matrix(self, r) -> np.ndarray:
-        """Body-frame mass matrix of l(r, xi, rdot) = 1/2 [xi; rdot]^T M [xi; rdot]."""
+        """Body-frame mass matrix of l(r, xi, rdot) = 1/2 [xi; rdot]^T M [xi; rdot].
+
+        Parameters
+        ----------
+        r : array_like, shape (4,)
+            Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
+        """
         return self._terms(r)[1]
 
     def constraints(self, r) -> np.ndarray:
-        """Rows (one per blade down) of the constraints in (xi, rdot): (n_down, 7)."""
+        """Rows (one per blade down) of the constraints in (xi, rdot): (n_down, 7).
+
+        Parameters
+        ----------
+        r : array_like, shape (4,)
+            Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
+        """
         _, _, Ab, _, _ = self._terms(r)
         return Ab[list(MODE_BLADES[self.mode])]
 
     def basis(self, r) -> np.ndarray:
-        """Z(r), a basis of S_q as body twists (3, k)."""
+        """Z(r), a basis of S_q as body twists (3, k).
+
+        Parameters
+        ----------
+        r : array_like, shape (4,)
+            Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
+        """
         return self._terms(r)[3].copy()
 
     def momenta(self, r, xi, rdot) -> np.ndarray:
-        """p = Z^T (M_xx xi + M_xr rdot) (k,)."""
+        """p = Z^T (M_xx xi + M_xr rdot) (k,).
+
+        Parameters
+        ----------
+        r : array_like, shape (4,)
+            Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
+        xi : array_like, shape (3,)
+            Body velocity (xi_x, xi_y, xi_theta) [m/s, m/s, rad/s].
+        rdot : array_like, shape (4,)
+            Shape rate [rad/s, m/s, rad/s, m/s].
+        """
         _, Mb, _, Z, _ = self._terms(r)
         return Z.T @ (Mb[:3, :3] @ np.asarray(xi, float) + Mb[:3, 3:] @ np.asarray(rdot, float))
 
     def connection(self, r) -> tuple[np.ndarray, np.ndarray]:
         """(A (3, 4), Iinv (3, k)) with xi = -A rdot + Iinv p.
+
+        Parameters
+        ----------
+        r : array_like, shape (4,)
+            Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
 
         Raises
         ------
@@ -107,12 +140,32 @@ class ReducedDynamics:
         return np.linalg.solve(S, Rr), np.linalg.solve(S, Rp)
 
     def body_velocity(self, r, rdot, p) -> np.ndarray:
-        """xi = -A(r) rdot + Iinv(r) p (3,)."""
+        """xi = -A(r) rdot + Iinv(r) p (3,).
+
+        Parameters
+        ----------
+        r : array_like, shape (4,)
+            Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
+        rdot : array_like, shape (4,)
+            Shape rate [rad/s, m/s, rad/s, m/s].
+        p : array_like, shape (k,)
+            Generalised momenta along the basis of S_q.
+        """
         A, B = self.connection(r)
         return -A @ np.asarray(rdot, float) + B @ np.asarray(p, float)
 
     def momentum_rate(self, r, rdot, p) -> np.ndarray:
-        """dp/dt at shape r, shape rate rdot and momenta p (k,) (paper Eq. 11)."""
+        """dp/dt at shape r, shape rate rdot and momenta p (k,) (paper Eq. 11).
+
+        Parameters
+        ----------
+        r : array_like, shape (4,)
+            Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
+        rdot : array_like, shape (4,)
+            Shape rate [rad/s, m/s, rad/s, m/s].
+        p : array_like, shape (k,)
+            Generalised momenta along the basis of S_q.
+        """
         r, Mb, _, Z, dZ = self._terms(r)
         rdot = np.asarray(rdot, float)
         xi = self.body_velocity(r, rdot, p)
@@ -127,7 +180,13 @@ class ReducedDynamics:
     def momentum_coefficients(self, r) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The paper's Eq. 14: (s_rr (k, 4, 4), s_pr (k, k, 4), s_pp (k, k, k)), symmetric
         in the quadratic slots, with dp_j/dt = 1/2 rdot^T s_rr[j] rdot + p^T s_pr[j] rdot
-        + p^T s_pp[j] p. Extracted exactly from the quadratic form by polarisation."""
+        + p^T s_pp[j] p. Extracted exactly from the quadratic form by polarisation.
+
+        Parameters
+        ----------
+        r : array_like, shape (4,)
+            Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
+        """
         k = self.dim
         n = 4 + k
         E = np.eye(n)
@@ -149,5 +208,13 @@ class ReducedDynamics:
 
     @staticmethod
     def reconstruct(theta: float, xi) -> np.ndarray:
-        """Group velocity (xdot, ydot, thetadot) = (R(theta) xi_xy, xi_theta)."""
+        """Group velocity (xdot, ydot, thetadot) = (R(theta) xi_xy, xi_theta).
+
+        Parameters
+        ----------
+        theta : float
+            Heading [rad].
+        xi : array_like, shape (3,)
+            Body velocity (xi_x, xi_y, xi_theta) [m/s, m/s, rad/s].
+        """
         return world_from_body(theta, np.asarray(xi[:3], dtype=float))

@@ -107,7 +107,25 @@ def _gauss_step(X, Sp, k, v, out):
 
 @_jit
 def full_rhs(mode, q, qd_state, rdd, P, dy, xi):
-    """Time derivative of y = (x, y, theta, xdot, ydot, thetadot); q, qd full (7,)."""
+    """Time derivative of y = (x, y, theta, xdot, ydot, thetadot); q, qd full (7,).
+
+    Parameters
+    ----------
+    mode : int
+        Contact mode index (into :data:`rollerblader.modes.MODES`).
+    q : numpy.ndarray, shape (7,)
+        Configuration [m, m, rad, rad, m, rad, m], the prescribed shape in q[3:7].
+    qd_state : numpy.ndarray, shape (7,)
+        Velocity, the prescribed shape rate in qd_state[3:7] [m/s, rad/s].
+    rdd : numpy.ndarray, shape (4,)
+        Prescribed shape acceleration [rad/s^2, m/s^2].
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    dy : numpy.ndarray, shape (6,)
+        Filled with the time derivative of y.
+    xi : numpy.ndarray, shape (3,)
+        Filled with the body velocity [m/s, m/s, rad/s].
+    """
     M = np.empty((7, 7))
     Om = np.empty((2, 7))
     world_mass(q, P, M, Om)

@@ -33,6 +33,31 @@ def connection(mode, r, rd, u, P, sgn, Mb, Ab, Zt, Ztd, xi):
     Fills the body mass matrix ``Mb``, constraint rows ``Ab``, the basis ``Zt`` and its
     rate ``Ztd``; returns (k, conditioning), the conditioning being the smallest pivot
     relative to the largest entry (0 at a singular configuration).
+
+    Parameters
+    ----------
+    mode : int
+        Contact mode index (into :data:`rollerblader.modes.MODES`).
+    r : numpy.ndarray, shape (4,)
+        Shape [rad, m, rad, m].
+    rd : numpy.ndarray, shape (4,)
+        Shape rate [rad/s, m/s, rad/s, m/s].
+    u : numpy.ndarray, shape (3,)
+        Momenta in the simulator's basis (k of them used).
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    sgn : float
+        Sign of the normalised basis (see ``normalised_basis``).
+    Mb : numpy.ndarray, shape (7, 7)
+        Filled with the body-frame mass matrix.
+    Ab : numpy.ndarray, shape (2, 7)
+        Filled with the constraint rows.
+    Zt : numpy.ndarray, shape (3, 3)
+        Filled with the basis.
+    Ztd : numpy.ndarray, shape (3, 3)
+        Filled with its time derivative [1/s].
+    xi : numpy.ndarray, shape (3,)
+        Filled with the body velocity [m/s, m/s, rad/s].
     """
     body_terms(r, P, Mb, Ab)
     k, n = normalised_basis(mode, r, rd, P, sgn, Zt, Ztd)
@@ -69,7 +94,25 @@ def connection(mode, r, rd, u, P, sgn, Mb, Ab, Zt, Ztd, xi):
 
 @_jit
 def momentum_rate(k, xi, rd, Mb, Zt, Ztd, udot):
-    """dp_j/dt = mu . (dZ_j/dt + [xi, Z_j]) for the k basis vectors."""
+    """dp_j/dt = mu . (dZ_j/dt + [xi, Z_j]) for the k basis vectors.
+
+    Parameters
+    ----------
+    k : int
+        Number of basis vectors (momenta).
+    xi : numpy.ndarray, shape (3,)
+        Body velocity [m/s, m/s, rad/s].
+    rd : numpy.ndarray, shape (4,)
+        Shape rate [rad/s, m/s, rad/s, m/s].
+    Mb : numpy.ndarray, shape (7, 7)
+        Body-frame mass matrix.
+    Zt : numpy.ndarray, shape (3, 3)
+        The basis.
+    Ztd : numpy.ndarray, shape (3, 3)
+        Its time derivative [1/s].
+    udot : numpy.ndarray, shape (3,)
+        Filled with dp_j/dt (k of them).
+    """
     mu = np.empty(3)
     for i in range(3):
         acc = 0.0
@@ -93,6 +136,25 @@ def reduced_rhs(mode, q, rd, y, P, sgn, dy, xi):
 
     ``q`` holds the configuration with the prescribed shape in q[3:7]. Writes dy and the
     body velocity xi; returns the connection's conditioning (0 where it is singular).
+
+    Parameters
+    ----------
+    mode : int
+        Contact mode index (into :data:`rollerblader.modes.MODES`).
+    q : numpy.ndarray, shape (7,)
+        Configuration [m, m, rad, rad, m, rad, m], the prescribed shape in q[3:7].
+    rd : numpy.ndarray, shape (4,)
+        Prescribed shape rate [rad/s, m/s, rad/s, m/s].
+    y : numpy.ndarray, shape (3 + k,)
+        The reduced state (x, y, theta, u_1..u_k).
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    sgn : float
+        Sign of the normalised basis (see ``normalised_basis``).
+    dy : numpy.ndarray, shape (3 + k,)
+        Filled with dy/dt.
+    xi : numpy.ndarray, shape (3,)
+        Filled with the body velocity [m/s, m/s, rad/s].
     """
     Mb = np.empty((7, 7))
     Ab = np.empty((2, 7))

@@ -23,14 +23,42 @@ from .common import mode_blades, normalised_basis
 
 
 def body_momentum(r, xi, rd, P) -> np.ndarray:
-    """mu = dl/dxi, the body-frame momentum of the group directions."""
+    """mu = dl/dxi, the body-frame momentum of the group directions.
+
+    Parameters
+    ----------
+    r : array_like, shape (4,)
+        Shape [rad, m, rad, m].
+    xi : array_like, shape (3,)
+        Body velocity [m/s, m/s, rad/s].
+    rd : array_like, shape (4,)
+        Shape rate [rad/s, m/s, rad/s, m/s].
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    """
     Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
     body_terms(np.asarray(r, float), P, Mb, Ab)
     return Mb[:3, :3] @ xi + Mb[:3, 3:] @ rd
 
 
 def reduced_momenta(mode: int, r, rd, mu, P, sgn: float) -> np.ndarray:
-    """Momenta (simulator basis) of body momentum ``mu`` in ``mode``: u = Zt^T mu."""
+    """Momenta (simulator basis) of body momentum ``mu`` in ``mode``: u = Zt^T mu.
+
+    Parameters
+    ----------
+    mode : int
+        Contact mode index.
+    r : array_like, shape (4,)
+        Shape [rad, m, rad, m].
+    rd : array_like, shape (4,)
+        Shape rate [rad/s, m/s, rad/s, m/s].
+    mu : numpy.ndarray, shape (3,)
+        Body momentum dl/dxi [kg m/s, kg m/s, kg m^2/s].
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    sgn : float
+        Sign of the normalised basis (see ``normalised_basis``).
+    """
     Zt, Ztd = np.empty((3, 3)), np.empty((3, 3))
     k, n = normalised_basis(mode, np.asarray(r, float), np.asarray(rd, float), P, sgn, Zt,
                             Ztd)
@@ -42,6 +70,19 @@ def full_impulse(mode: int, q, gd_minus, rd_minus, rd_plus, P) -> np.ndarray:
 
     Solves M_gg gd+ - Omega_g^T Lambda = M_gg gd- + M_gr (rd- - rd+),
     Omega_g gd+ = -Omega_r rd+  (blades down after), in the least-squares sense.
+
+    Parameters
+    ----------
+    mode : int
+        Contact mode index after the event.
+    q : array_like, shape (7,)
+        Configuration at the event [m, m, rad, rad, m, rad, m].
+    gd_minus : array_like, shape (3,)
+        Group velocity just before [m/s, m/s, rad/s].
+    rd_minus, rd_plus : array_like, shape (4,)
+        Shape rate just before and just after [rad/s, m/s, rad/s, m/s].
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
     """
     q = np.asarray(q, float)
     qd = np.zeros(7)
@@ -63,10 +104,26 @@ def full_impulse(mode: int, q, gd_minus, rd_minus, rd_plus, P) -> np.ndarray:
 
 
 def world_velocity(theta: float, xi) -> np.ndarray:
-    """Group velocity (xdot, ydot, thetadot) from the body velocity."""
+    """Group velocity (xdot, ydot, thetadot) from the body velocity.
+
+    Parameters
+    ----------
+    theta : float
+        Heading [rad].
+    xi : array_like, shape (3,)
+        Body velocity (xi_x, xi_y, xi_theta) [m/s, m/s, rad/s].
+    """
     return world_from_body(theta, np.asarray(xi[:3], dtype=float))
 
 
 def body_velocity(theta: float, gd) -> np.ndarray:
-    """Body velocity from the group velocity (xdot, ydot, thetadot)."""
+    """Body velocity from the group velocity (xdot, ydot, thetadot).
+
+    Parameters
+    ----------
+    theta : float
+        Heading [rad].
+    gd : array_like, shape (3,)
+        Group velocity (xdot, ydot, thetadot) [m/s, m/s, rad/s].
+    """
     return body_from_world(theta, np.asarray(gd[:3], dtype=float))

@@ -38,20 +38,57 @@ class Leg(ABC):
     """
 
     @abstractmethod
-    def gamma_segments(self, period: float) -> tuple[Segment, ...]: ...
+    def gamma_segments(self, period: float) -> tuple[Segment, ...]:
+        """The pieces of gamma [rad] over one of its periods.
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s].
+        """
 
     @abstractmethod
-    def d_segments(self, period: float) -> tuple[Segment, ...]: ...
+    def d_segments(self, period: float) -> tuple[Segment, ...]:
+        """The pieces of d [m] over one of its periods.
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s].
+        """
 
     def variable_periods(self, period: float) -> tuple[float, float]:
-        """Periods of (gamma, d) [s]; by default the gait's cycle period."""
+        """Periods of (gamma, d) [s]; by default the gait's cycle period.
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s].
+        """
         return period, period
 
     @abstractmethod
-    def switches(self, period: float) -> tuple[bool, tuple[float, ...]]: ...
+    def switches(self, period: float) -> tuple[bool, tuple[float, ...]]:
+        """``(down at t = 0+, instants of contact change in (0, period])`` [s].
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s].
+        """
 
     @abstractmethod
-    def check(self, where: str, period: float) -> None: ...
+    def check(self, where: str, period: float) -> None:
+        """Raise :class:`~rollerblader._validation.ParameterError` for anything out of
+        range, naming fields as ``where + ".field"``.
+
+        Parameters
+        ----------
+        where : str
+            The leg's name in messages (e.g. ``"gait.left"``).
+        period : float
+            The gait's cycle period T [s].
+        """
 
     def to_dict(self) -> dict:
         """A TOML-ready description (inverse of the family's reader)."""
@@ -72,6 +109,9 @@ class Gait:
         Cycle period T [s]; used for "per cycle" figures and the contact schedule.
     description : str
         One line for listings.
+    family : str
+        The gait's family, for listings (``type1``, ``type2``, ``mixed``, ``file``);
+        not compared.
     """
 
     name: str
@@ -112,15 +152,33 @@ class Gait:
 
     # -- what the rest of the package reads ------------------------------------------------
     def shape(self, t: float | np.ndarray) -> ShapeSample:
-        """r(t), r'(t), r''(t) [rad, m, per s, per s^2]; arrays of shape (..., 4)."""
+        """r(t), r'(t), r''(t) [rad, m, per s, per s^2]; arrays of shape (..., 4).
+
+        Parameters
+        ----------
+        t : float or numpy.ndarray
+            Time [s].
+        """
         return self.path(t)
 
     def contacts(self, t: float) -> tuple[bool, bool]:
-        """Whether (left, right) blades are down just after time ``t`` [s]."""
+        """Whether (left, right) blades are down just after time ``t`` [s].
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        """
         return self.schedule.state(t)
 
     def contact_events(self, t_start: float, t_end: float) -> list[ContactEvent]:
-        """Scheduled contact changes in ``(t_start, t_end]``, in the order they act."""
+        """Scheduled contact changes in ``(t_start, t_end]``, in the order they act.
+
+        Parameters
+        ----------
+        t_start, t_end : float
+            The interval [s].
+        """
         return self.schedule.events(t_start, t_end)
 
     @property

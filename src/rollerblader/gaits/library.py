@@ -107,7 +107,13 @@ def gait_names() -> list[str]:
 
 
 def get_gait(name: str) -> Gait:
-    """A built-in gait by ``name`` (see :func:`gait_names`)."""
+    """A built-in gait by ``name`` (see :func:`gait_names`).
+
+    Parameters
+    ----------
+    name : str
+        The gait's name, e.g. ``"symmetric"`` or ``"gait2"``.
+    """
     try:
         return BUILTIN[name]()
     except KeyError:

@@ -32,6 +32,22 @@ class Segment:
 
     value(t) = c0 + c1 tau + c2 tau^2 + c3 tau^3 + amplitude sin(omega tau + phase),
     tau = t - tau0 (t taken modulo the variable's period).
+
+    Parameters
+    ----------
+    start, end : float
+        Where the piece is valid, ``start <= t mod period < end`` [s].
+    tau0 : float
+        Origin of the local time tau = t - tau0 [s].
+    poly : (float, float, float, float)
+        Polynomial coefficients (c0, c1, c2, c3) in tau, in units of the variable
+        ([rad] or [m]) per s^k.
+    amplitude : float
+        Amplitude of the sine, in units of the variable ([rad] or [m]).
+    omega : float
+        Angular frequency of the sine [rad/s].
+    phase : float
+        Phase of the sine at tau = 0 [rad].
     """
 
     start: float
@@ -48,7 +64,13 @@ class Segment:
                 self.phase]
 
     def evaluate(self, tt: float) -> tuple[float, float, float]:
-        """Value and first two derivatives at ``tt`` (t modulo the period)."""
+        """Value and first two derivatives at ``tt`` (t modulo the period).
+
+        Parameters
+        ----------
+        tt : float
+            Time modulo the variable's period [s].
+        """
         tau = tt - self.tau0
         c0, c1, c2, c3 = self.poly
         a, w, ph = self.amplitude, self.omega, self.phase
@@ -58,7 +80,15 @@ class Segment:
                 2 * c2 + 6 * c3 * tau - a * w * w * s)
 
     def shifted(self, dt: float, period: float) -> list[Segment]:
-        """This piece moved later by ``dt`` and wrapped into ``[0, period)``."""
+        """This piece moved later by ``dt`` and wrapped into ``[0, period)``.
+
+        Parameters
+        ----------
+        dt : float
+            How much later [s].
+        period : float
+            The variable's period [s].
+        """
         start, end, tau0 = self.start + dt, self.end + dt, self.tau0 + dt
         k = math.floor(start / period)
         start, end, tau0 = start - k * period, end - k * period, tau0 - k * period
@@ -71,7 +101,17 @@ class Segment:
 
 
 class ShapeSample(NamedTuple):
-    """The shape r = (gamma1, d1, gamma2, d2) and its first two time derivatives."""
+    """The shape r = (gamma1, d1, gamma2, d2) and its first two time derivatives.
+
+    Attributes
+    ----------
+    r : numpy.ndarray, shape (..., 4)
+        The shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
+    rdot : numpy.ndarray, shape (..., 4)
+        Its time derivative [rad/s, m/s].
+    rddot : numpy.ndarray, shape (..., 4)
+        Its second time derivative [rad/s^2, m/s^2].
+    """
 
     r: np.ndarray
     rdot: np.ndarray
@@ -109,7 +149,13 @@ class ShapePath:
 
     def before(self, t: float) -> ShapeSample:
         """The left limit r(t-), r'(t-), r''(t-) at time ``t`` > 0: the piece that ends at
-        ``t`` rather than the one that starts there (shape rates just before an event)."""
+        ``t`` rather than the one that starts there (shape rates just before an event).
+
+        Parameters
+        ----------
+        t : float
+            Time [s], > 0.
+        """
         out = np.zeros((3, 4))
         for k, (p, segs) in enumerate(zip(self.periods, self.segments, strict=True)):
             tt = t - p * math.floor(t / p) if math.isfinite(p) else t
@@ -135,7 +181,17 @@ class ShapePath:
 
 class ContactEvent(NamedTuple):
     """A scheduled contact change: at time ``t`` [s], ``blade`` (0 left, 1 right) goes
-    ``kind`` ("touchdown" or "liftoff")."""
+    ``kind`` ("touchdown" or "liftoff").
+
+    Attributes
+    ----------
+    t : float
+        Time of the change [s].
+    blade : int
+        0 for the left blade (leg 1), 1 for the right one.
+    kind : {"touchdown", "liftoff"}
+        What happens.
+    """
 
     t: float
     blade: int
@@ -162,7 +218,13 @@ class ContactSchedule:
     switches: tuple[tuple[float, ...], tuple[float, ...]]
 
     def state(self, t: float) -> tuple[bool, bool]:
-        """Which blades are down just after time ``t`` (right-continuous)."""
+        """Which blades are down just after time ``t`` (right-continuous).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        """
         cyc = t - self.period * math.floor(t / self.period)
         out = []
         for blade in (0, 1):
@@ -172,7 +234,13 @@ class ContactSchedule:
 
     def events(self, t_start: float, t_end: float) -> list[ContactEvent]:
         """The switches in ``(t_start, t_end]`` in time order; a liftoff comes before a
-        touchdown at the same instant (the model's ordering rule)."""
+        touchdown at the same instant (the model's ordering rule).
+
+        Parameters
+        ----------
+        t_start, t_end : float
+            The interval [s].
+        """
         evs: list[ContactEvent] = []
         k0 = math.floor(t_start / self.period) - 1
         k1 = math.ceil(t_end / self.period) + 1

@@ -41,6 +41,13 @@ class Sinusoid:
     phase: float = 0.0
 
     def check(self, where: str) -> None:
+        """Raise a ParameterError for a field that is not finite or out of range.
+
+        Parameters
+        ----------
+        where : str
+            The sinusoid's name in messages (e.g. ``"gait.left.gamma"``).
+        """
         finite(where + ".offset", self.offset)
         finite(where + ".amplitude", self.amplitude)
         finite(where + ".period", self.period, low=0.0, low_open=True)
@@ -65,7 +72,18 @@ class Sinusoid:
     @classmethod
     def from_dict(cls, table, where: str, period: float = 1.0) -> Sinusoid:
         """Read a sinusoid from a number (held fixed) or a table; a table without a
-        ``period`` takes ``period`` (the gait's) [s]."""
+        ``period`` takes ``period`` (the gait's) [s].
+
+        Parameters
+        ----------
+        table : float or dict
+            A number (held fixed) or a table of ``offset``, ``amplitude``, ``period`` [s]
+            and ``phase`` [rad].
+        where : str
+            The table's name in messages.
+        period : float, optional
+            The gait's period [s], the default of the sinusoid's.
+        """
         if isinstance(table, (int, float)) and not isinstance(table, bool):
             return cls(offset=finite(where, table), period=period)  # held fixed
         if not isinstance(table, dict):
@@ -96,18 +114,55 @@ class SinusoidalLeg(Leg):
     down: bool = True
 
     def gamma_segments(self, period):
+        """The sinusoid of gamma [rad] as one piece.
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s] (unused: the sinusoid has its own).
+        """
         return self.gamma.segments()
 
     def d_segments(self, period):
+        """The sinusoid of d [m] as one piece.
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s] (unused: the sinusoid has its own).
+        """
         return self.d.segments()
 
     def variable_periods(self, period):
+        """The periods of the gamma and d sinusoids [s].
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s] (unused).
+        """
         return self.gamma.period, self.d.period
 
     def switches(self, period):
+        """The blade is down (or up) all the time: ``(down, ())``.
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s] (unused).
+        """
         return bool(self.down), ()
 
     def check(self, where, period):
+        """Raise a ParameterError for a sinusoid out of range (d within the leg's reach, gamma within its limits).
+
+        Parameters
+        ----------
+        where : str
+            The leg's name in messages (e.g. ``"gait.left"``).
+        period : float
+            The gait's cycle period T [s].
+        """
         for name, s in (("gamma", self.gamma), ("d", self.d)):
             if not isinstance(s, Sinusoid):
                 raise ParameterError(f"{where}.{name}", s, "a Sinusoid")
@@ -132,6 +187,18 @@ class SinusoidalLeg(Leg):
 
     @classmethod
     def from_dict(cls, table: dict, where: str, period: float = 1.0) -> SinusoidalLeg:
+        """A sinusoidal leg from a gait file's leg table (``type = "sinusoidal"``).
+
+        Parameters
+        ----------
+        table : dict
+            The table: ``gamma`` and ``d`` (sinusoids, see :meth:`Sinusoid.from_dict`),
+            optionally ``down`` (bool, default true).
+        where : str
+            The table's name in messages (e.g. ``"gait.left"``).
+        period : float, optional
+            The gait's period [s], the default of the sinusoids'.
+        """
         check_keys(where, table, {"type", "down", "gamma", "d"}, {"gamma", "d"})
         down = table.get("down", True)
         if not isinstance(down, bool):

@@ -32,12 +32,27 @@ DOWN_IN = {"PUSH": True, "COAST": True, "RETURN": False}
 @dataclass(frozen=True)
 class Phase:
     """One phase of a Type I leg: ``kind`` in PUSH, COAST, RETURN, lasting ``duration``
-    (a fraction of the gait period)."""
+    (a fraction of the gait period).
+
+    Attributes
+    ----------
+    kind : {"PUSH", "COAST", "RETURN"}
+        What the leg does.
+    duration : float
+        How long, as a fraction of the gait period, in (0, 1].
+    """
 
     kind: str
     duration: float
 
     def check(self, where: str) -> None:
+        """Raise a ParameterError for an unknown kind or a duration outside (0, 1].
+
+        Parameters
+        ----------
+        where : str
+            The phase's name in messages (e.g. ``"gait.left.phases[0]"``).
+        """
         if self.kind not in PHASE_KINDS:
             raise ParameterError(where + ".kind", self.kind, f"one of {list(PHASE_KINDS)}")
         finite(where + ".duration", self.duration, low=0.0, low_open=True, high=1.0)
@@ -76,6 +91,15 @@ class StrokeLeg(Leg):
 
     # -- the Leg interface -------------------------------------------------------------
     def check(self, where, period):
+        """Raise a ParameterError for a field out of range or phases that do not fill the cycle.
+
+        Parameters
+        ----------
+        where : str
+            The leg's name in messages (e.g. ``"gait.left"``).
+        period : float
+            The gait's cycle period T [s].
+        """
         finite(where + ".gamma", self.gamma, low=-GAMMA_LIMIT, high=GAMMA_LIMIT,
                low_open=True, high_open=True)
         for name in ("d_start", "d_end"):
@@ -123,6 +147,13 @@ class StrokeLeg(Leg):
                                  "starts from (as many PUSHes as RETURNs)")
 
     def gamma_segments(self, period):
+        """gamma [rad], held fixed over the cycle, as one piece.
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s].
+        """
         return (Segment(0.0, period, 0.0, (self.gamma, 0.0, 0.0, 0.0)),)
 
     def _phase_times(self, period):
@@ -132,6 +163,13 @@ class StrokeLeg(Leg):
             t += ph.duration * period
 
     def d_segments(self, period):
+        """The pieces of d [m] over the cycle: PUSH and RETURN eased ((1 - cos)/2), COAST held.
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s].
+        """
         segs: list[Segment] = []
         kinds = [ph.kind for ph in self.phases]
         d = self.d_start if next(k for k in kinds if k != "COAST") == "PUSH" else self.d_end
@@ -149,6 +187,13 @@ class StrokeLeg(Leg):
         return tuple(sorted(segs, key=lambda s: s.start))
 
     def switches(self, period):
+        """Down at t = 0+ and the contact changes in (0, period] [s]: touchdown at the end of RETURN, liftoff at its start.
+
+        Parameters
+        ----------
+        period : float
+            The gait's cycle period T [s].
+        """
         times = []
         phases = list(self._phase_times(period))
         n = len(phases)
@@ -180,6 +225,18 @@ class StrokeLeg(Leg):
 
     @classmethod
     def from_dict(cls, table: dict, where: str, period: float = 1.0) -> StrokeLeg:
+        """A stroke leg from a gait file's leg table (``type = "stroke"``).
+
+        Parameters
+        ----------
+        table : dict
+            The table: ``gamma`` [rad], ``phases`` (a list of ``{ kind, duration }``),
+            optionally ``d_start``, ``d_end`` [m] and ``offset`` (fraction of the cycle).
+        where : str
+            The table's name in messages (e.g. ``"gait.left"``).
+        period : float, optional
+            The gait's period [s].
+        """
         check_keys(where, table, {"type", "gamma", "d_start", "d_end", "offset", "phases"},
                    {"gamma", "phases"})
         phases = table["phases"]

@@ -121,6 +121,13 @@ def generate() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Write the generated kernels' module (``_generated.py``), or with ``--check`` only say whether it is current (exit status 1 if not).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments (``--check``); ``sys.argv[1:]`` when None.
+    """
     argv = sys.argv[1:] if argv is None else argv
     text = generate()
     if "--check" in argv:

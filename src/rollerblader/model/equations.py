@@ -30,7 +30,31 @@ DERIVING_SOURCES = (Path(S.__file__), Path(__file__))
 
 @dataclass(frozen=True)
 class ModeEquations:
-    """Symbolic pieces of the reduced dynamics of one mode (body frame, shape r)."""
+    """Symbolic pieces of the reduced dynamics of one mode (body frame, shape r).
+
+    Attributes
+    ----------
+    mode : str
+        The contact mode (``both``, ``left``, ``right``, ``none``).
+    lagrangian : sympy.Expr
+        The reduced Lagrangian l(r, xi, rdot) [J].
+    constraints : sympy.Matrix
+        The one-forms of the blades down, one row each.
+    basis : sympy.Matrix, shape (3, k)
+        Z(r), the basis of S_q (body twists).
+    momenta : sympy.Matrix, shape (k, 1)
+        p = Z^T dl/dxi.
+    system : sympy.Matrix
+        S(r) in S(r) xi = R(r) rdot + [0; p].
+    system_rhs : sympy.Matrix
+        R(r).
+    determinant : sympy.Expr
+        det S(r); zero at the singular configurations.
+    body_momentum : sympy.Matrix, shape (3, 1)
+        mu = dl/dxi [kg m/s, kg m/s, kg m^2/s].
+    momentum_rate : sympy.Matrix, shape (k, 1)
+        dp_j/dt = mu . (dZ_j/dt + [xi, Z_j]) (paper Eq. 11).
+    """
 
     mode: str
     lagrangian: sp.Expr  # l(r, xi, rdot)

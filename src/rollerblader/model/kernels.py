@@ -29,7 +29,25 @@ blade_points = _jit(G.blade_points)
 @_jit
 def world_terms(q, qd, P, M, h, Om, Omd):
     """World-frame mass matrix M (7, 7), bias h = Mdot qdot - dT/dq (7,), constraint rows
-    Om (2, 7) and their rate times qdot, Omd (2,)."""
+    Om (2, 7) and their rate times qdot, Omd (2,).
+
+    Parameters
+    ----------
+    q : numpy.ndarray, shape (7,)
+        Configuration [m, m, rad, rad, m, rad, m].
+    qd : numpy.ndarray, shape (7,)
+        Velocity [m/s, rad/s].
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    M : numpy.ndarray, shape (7, 7)
+        Filled with the mass matrix.
+    h : numpy.ndarray, shape (7,)
+        Filled with the bias Mdot qdot - dT/dq.
+    Om : numpy.ndarray, shape (2, 7)
+        Filled with the constraint rows.
+    Omd : numpy.ndarray, shape (2,)
+        Filled with their rate times qdot.
+    """
     world_mass(q, P, M, Om)
     world_bias(q, qd, P, h, Omd)
 
@@ -40,7 +58,21 @@ def world_terms(q, qd, P, M, h, Om, Omd):
 def shape_eval(rows, first, periods, t, out):
     """r, r', r'' at ``t`` into ``out`` (3, 4); ``rows`` has the columns of
     ``rollerblader.gaits.path.SEGMENT_COLUMNS`` (start, end, tau0, c0..c3, amplitude,
-    omega, phase)."""
+    omega, phase).
+
+    Parameters
+    ----------
+    rows : numpy.ndarray, shape (n, 10)
+        The segment table (see :meth:`~rollerblader.gaits.path.ShapePath.table`).
+    first : numpy.ndarray of int, shape (5,)
+        Index of each variable's first row, and the row count.
+    periods : numpy.ndarray, shape (4,)
+        Period of each shape variable [s] (``inf``: not periodic).
+    t : float
+        Time [s].
+    out : numpy.ndarray, shape (3, 4)
+        Filled with r, r' and r'' [rad, m and their rates].
+    """
     for k in range(4):
         p = periods[k]
         tt = t - p * math.floor(t / p) if math.isfinite(p) else t
@@ -61,7 +93,21 @@ def shape_eval(rows, first, periods, t, out):
 
 @_jit
 def shape_eval_many(rows, first, periods, t, out):
-    """r, r', r'' at each time of ``t`` (n,) into ``out`` (3, n, 4)."""
+    """r, r', r'' at each time of ``t`` (n,) into ``out`` (3, n, 4).
+
+    Parameters
+    ----------
+    rows : numpy.ndarray, shape (n, 10)
+        The segment table (see :meth:`~rollerblader.gaits.path.ShapePath.table`).
+    first : numpy.ndarray of int, shape (5,)
+        Index of each variable's first row, and the row count.
+    periods : numpy.ndarray, shape (4,)
+        Period of each shape variable [s] (``inf``: not periodic).
+    t : numpy.ndarray, shape (n,)
+        Times [s].
+    out : numpy.ndarray, shape (3, n, 4)
+        Filled with r, r' and r'' at each time.
+    """
     tmp = np.empty((3, 4))
     for i in range(t.shape[0]):
         shape_eval(rows, first, periods, t[i], tmp)
@@ -72,7 +118,17 @@ def shape_eval_many(rows, first, periods, t, out):
 def solve_small(A, b, x):
     """Solve the n x n system A x = b (n <= 6) by Gaussian elimination with partial
     pivoting, without allocating. A and b are overwritten. Returns the smallest pivot's
-    magnitude relative to the largest entry (0 when singular)."""
+    magnitude relative to the largest entry (0 when singular).
+
+    Parameters
+    ----------
+    A : numpy.ndarray, shape (n, n)
+        The matrix (overwritten).
+    b : numpy.ndarray, shape (n,)
+        The right-hand side (overwritten).
+    x : numpy.ndarray, shape (n,)
+        Filled with the solution.
+    """
     n = b.shape[0]
     scale = 0.0
     for i in range(n):

@@ -51,7 +51,13 @@ class Robot:
         return np.array([self.M, self.Ic, self.Ip, self.m, self.b], dtype=np.float64)
 
     def scaled(self, factor: float) -> Robot:
-        """The same robot with every mass and inertia multiplied by ``factor``."""
+        """The same robot with every mass and inertia multiplied by ``factor``.
+
+        Parameters
+        ----------
+        factor : float
+            Scale of every mass and inertia, > 0.
+        """
         factor = finite("factor", factor, low=0.0, low_open=True)
         return replace(self, M=self.M * factor, Ic=self.Ic * factor,
                        Ip=self.Ip * factor, m=self.m * factor)

@@ -27,6 +27,19 @@ PARAM_SYMBOLS = "M Ic Ip m b"
 
 @dataclass(frozen=True)
 class Symbols:
+    """The SymPy symbols of the model.
+
+    Parameters
+    ----------
+    q : tuple of sympy.Symbol
+        Configuration (x, y, theta, gamma1, d1, gamma2, d2).
+    qd : tuple of sympy.Symbol
+        Its time derivatives.
+    params : tuple of sympy.Symbol
+        Robot parameters (M, Ic, Ip, m, b).
+    xi : tuple of sympy.Symbol
+        Body velocity (xi_x, xi_y, xi_theta).
+    """
     q: tuple[sp.Symbol, ...]
     qd: tuple[sp.Symbol, ...]
     params: tuple[sp.Symbol, ...]
@@ -51,6 +64,13 @@ def symbols() -> Symbols:
 
 
 def rot(a) -> sp.Matrix:
+    """The planar rotation matrix R(a).
+
+    Parameters
+    ----------
+    a : sympy.Expr
+        The angle [rad].
+    """
     return sp.Matrix([[sp.cos(a), -sp.sin(a)], [sp.sin(a), sp.cos(a)]])
 
 

@@ -352,7 +352,13 @@ class Calibration:
 
     def distort_pixels(self, uv: Any) -> np.ndarray:
         """Ideal (pinhole) pixels ``uv`` (..., 2) [px] to the pixels a lens with this
-        distortion records (unchanged without a lens model)."""
+        distortion records (unchanged without a lens model).
+
+        Parameters
+        ----------
+        uv : array_like, shape (..., 2)
+            Ideal pixels [px].
+        """
         uv = np.asarray(uv, dtype=float)
         if not self.has_distortion:
             return uv
@@ -369,7 +375,15 @@ class Calibration:
 
     def undistort_pixels(self, uv: Any, iterations: int = 30) -> np.ndarray:
         """Recorded pixels ``uv`` (..., 2) [px] to ideal (pinhole) pixels, by ``iterations``
-        steps of fixed-point iteration (as OpenCV's ``undistortPoints``)."""
+        steps of fixed-point iteration (as OpenCV's ``undistortPoints``).
+
+        Parameters
+        ----------
+        uv : array_like, shape (..., 2)
+            Recorded pixels [px].
+        iterations : int, optional
+            Fixed-point steps (default 30).
+        """
         uv = np.asarray(uv, dtype=float)
         if not self.has_distortion:
             return uv
@@ -389,7 +403,15 @@ class Calibration:
 
     def jacobian(self, xy: Sequence[float], step: float = 1e-4) -> np.ndarray:
         """d(u, v)/d(x, y) [px/m], a (2, 2) matrix, at floor point ``xy`` [m] (central
-        differences of ``step`` [m])."""
+        differences of ``step`` [m]).
+
+        Parameters
+        ----------
+        xy : sequence of float
+            Floor point (x, y) [m].
+        step : float, optional
+            Difference step [m] (default 1e-4).
+        """
         p = np.asarray(xy, dtype=float)
         cols = []
         for e in (np.array([step, 0.0]), np.array([0.0, step])):
@@ -397,19 +419,41 @@ class Calibration:
         return np.column_stack(cols)
 
     def pixels_per_metre(self, xy: Sequence[float] = (0.0, 0.0)) -> float:
-        """Local scale sqrt(|det J|) [px/m] at floor point ``xy`` [m]."""
+        """Local scale sqrt(|det J|) [px/m] at floor point ``xy`` [m].
+
+        Parameters
+        ----------
+        xy : sequence of float, optional
+            Floor point (x, y) [m] (default the origin).
+        """
         return float(math.sqrt(abs(np.linalg.det(self.jacobian(xy)))))
 
     def reprojection_errors(self, floor_points: Any, image_points: Any) -> np.ndarray:
         """Distance [px] between where ``floor_points`` (n, 2) [m] should appear and where
-        they were seen, ``image_points`` (n, 2) [px]."""
+        they were seen, ``image_points`` (n, 2) [px].
+
+        Parameters
+        ----------
+        floor_points : array_like, shape (n, 2)
+            Known floor positions [m].
+        image_points : array_like, shape (n, 2)
+            Where they were seen [px].
+        """
         floor = _points(floor_points, "floor_points")
         image = _points(image_points, "image_points")
         return np.linalg.norm(self.floor_to_image(floor) - image, axis=1)
 
     def floor_errors(self, floor_points: Any, image_points: Any) -> np.ndarray:
         """Distance [m] on the floor between known ``floor_points`` (n, 2) [m] and the floor
-        points of their pixels ``image_points`` (n, 2) [px]."""
+        points of their pixels ``image_points`` (n, 2) [px].
+
+        Parameters
+        ----------
+        floor_points : array_like, shape (n, 2)
+            Known floor positions [m].
+        image_points : array_like, shape (n, 2)
+            Where they were seen [px].
+        """
         floor = _points(floor_points, "floor_points")
         image = _points(image_points, "image_points")
         return np.linalg.norm(self.image_to_floor(image) - floor, axis=1)
@@ -463,6 +507,17 @@ class Calibration:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "calibration") -> Calibration:
+        """A calibration from the parsed contents of a calibration file (see :meth:`save`).
+
+        Parameters
+        ----------
+        data : dict
+            ``homography`` (required), and optionally ``image_size`` [px], ``camera_matrix``,
+            ``distortion``, ``residual_px``, ``floor_points`` [m], ``image_points`` [px],
+            ``kind``, ``format`` and ``version``.
+        where : str, optional
+            The file's name in messages (default ``"calibration"``).
+        """
         allowed = {"format", "version", "kind", "homography", "image_size", "camera_matrix",
                    "distortion", "residual_px", "floor_points", "image_points"}
         check_keys(where, data, allowed, required={"homography"})
@@ -477,7 +532,13 @@ class Calibration:
 
     def save(self, path: str | Path) -> None:
         """Write the calibration to ``path`` atomically: JSON, or TOML if the name ends in
-        ``.toml``."""
+        ``.toml``.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file (``.json`` or ``.toml``).
+        """
         path = Path(path)
         text = dumps_toml(self.to_dict()) if path.suffix.lower() == ".toml" else \
             json.dumps(self.to_dict(), indent=2) + "\n"
@@ -485,7 +546,13 @@ class Calibration:
 
     @classmethod
     def load(cls, path: str | Path) -> Calibration:
-        """Read a calibration written by :meth:`save` (JSON or TOML)."""
+        """Read a calibration written by :meth:`save` (JSON or TOML).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file (``.json`` or ``.toml``).
+        """
         path = Path(path)
         if path.suffix.lower() == ".toml":
             data = read_toml(path, "calibration")
@@ -511,7 +578,18 @@ class Calibration:
 def leave_one_out(floor_points: Any, image_points: Any, **lens: Any) -> np.ndarray:
     """For each point, the RMS residual [px] of the *other* points when it is left out of the
     fit. A mistyped point stands out as the one whose removal makes the others fit; this
-    needs six or more points (with five, any four fit exactly)."""
+    needs six or more points (with five, any four fit exactly).
+
+    Parameters
+    ----------
+    floor_points : array_like, shape (n, 2)
+        Known floor positions [m], n >= 6.
+    image_points : array_like, shape (n, 2)
+        Where they were seen [px].
+    **lens
+        ``camera_matrix``, ``distortion``, ``image_size``: passed to
+        :meth:`Calibration.from_points`.
+    """
     floor = _points(floor_points, "calibration.floor_points")
     image = _points(image_points, "calibration.image_points")
     out = np.full(len(floor), np.nan)

@@ -582,7 +582,21 @@ def fit_se2(p_from: np.ndarray, th_from: np.ndarray, p_to: np.ndarray, th_to: np
             length_scale: float) -> tuple[float, float, float]:
     """The rigid motion (x0, y0, phi) taking poses ``from`` onto poses ``to`` in the least-
     squares sense: minimises sum |R(phi) p_from + (x0, y0) - p_to|^2 +
-    length_scale^2 sum (th_from + phi - th_to)^2."""
+    length_scale^2 sum (th_from + phi - th_to)^2.
+
+    Parameters
+    ----------
+    p_from : numpy.ndarray, shape (n, 2)
+        Positions to move [m].
+    th_from : numpy.ndarray, shape (n,)
+        Their headings [rad].
+    p_to : numpy.ndarray, shape (n, 2)
+        Target positions [m].
+    th_to : numpy.ndarray, shape (n,)
+        Target headings [rad].
+    length_scale : float
+        Weight of the heading error, as a length [m] (0: positions only).
+    """
     from scipy.optimize import minimize_scalar
     a = p_from - p_from.mean(axis=0)
     b = p_to - p_to.mean(axis=0)

@@ -130,7 +130,13 @@ class Experiment:
         return float(np.median(np.diff(self.t)))
 
     def gaps(self, factor: float = 1.5) -> list[tuple[float, float]]:
-        """Intervals (start, end) [s] longer than ``factor`` times the median interval."""
+        """Intervals (start, end) [s] longer than ``factor`` times the median interval.
+
+        Parameters
+        ----------
+        factor : float, optional
+            How many median intervals make a gap (default 1.5).
+        """
         dt = np.diff(self.t)
         k = np.nonzero(dt > factor * self.sample_interval)[0]
         return [(float(self.t[i]), float(self.t[i + 1])) for i in k]
@@ -145,6 +151,13 @@ class Experiment:
 
         Times outside the samples, or inside a gap longer than ``max_gap`` [s], give NaN
         (nothing is invented across a long gap).
+
+        Parameters
+        ----------
+        t : array_like, shape (m,)
+            Times [s].
+        max_gap : float, optional
+            Longest gap to interpolate across [s]; no limit when None.
         """
         tq = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.column_stack([np.interp(tq, self.t, c) for c in (self.x, self.y, self.theta)])
@@ -160,19 +173,39 @@ class Experiment:
     # -- transformations -----------------------------------------------------------------
     def transformed(self, x0: float, y0: float, phi: float) -> Experiment:
         """The path moved rigidly: rotated by ``phi`` [rad] about the origin, then shifted
-        by (x0, y0) [m]."""
+        by (x0, y0) [m].
+
+        Parameters
+        ----------
+        x0, y0 : float
+            The shift [m].
+        phi : float
+            The rotation [rad].
+        """
         c, s = math.cos(phi), math.sin(phi)
         return Experiment(self.t, x0 + c * self.x - s * self.y, y0 + s * self.x + c * self.y,
                           self.theta + phi, dict(self.meta), dict(self.extra), self.dropped,
                           self.source)
 
     def shifted(self, dt: float) -> Experiment:
-        """The same samples, ``dt`` [s] later."""
+        """The same samples, ``dt`` [s] later.
+
+        Parameters
+        ----------
+        dt : float
+            How much later [s].
+        """
         return Experiment(self.t + dt, self.x, self.y, self.theta, dict(self.meta),
                           dict(self.extra), self.dropped, self.source)
 
     def select(self, keep: np.ndarray) -> Experiment:
-        """The samples where ``keep`` (boolean mask) is true."""
+        """The samples where ``keep`` (boolean mask) is true.
+
+        Parameters
+        ----------
+        keep : numpy.ndarray of bool, shape (n,)
+            Which samples to keep.
+        """
         keep = np.asarray(keep, dtype=bool)
         return Experiment(self.t[keep], self.x[keep], self.y[keep], self.theta[keep],
                           dict(self.meta), {k: v[keep] for k, v in self.extra.items()},
@@ -180,7 +213,15 @@ class Experiment:
 
     @classmethod
     def from_trajectory(cls, traj: Any, meta: Mapping[str, Any] | None = None) -> Experiment:
-        """The (t, x, y, theta) part of a :class:`~rollerblader.trajectory.Trajectory`."""
+        """The (t, x, y, theta) part of a :class:`~rollerblader.trajectory.Trajectory`.
+
+        Parameters
+        ----------
+        traj : Trajectory
+            A simulated trajectory.
+        meta : mapping, optional
+            Metadata of the experiment.
+        """
         t = np.asarray(traj.t, dtype=float)
         q = np.asarray(traj.q, dtype=float)
         # a simulation may repeat the time of a contact event (before / after): keep the
@@ -194,7 +235,15 @@ class Experiment:
     # -- files ---------------------------------------------------------------------------
     def to_csv(self, path: str | os.PathLike, *, extra: bool = True) -> None:
         """Write to ``path`` atomically (layout in the module docstring); ``extra`` also
-        writes the further columns."""
+        writes the further columns.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The CSV file.
+        extra : bool, optional
+            Also write the further columns (default True).
+        """
         write_experiment(path, self, extra=extra)
 
 
@@ -233,7 +282,13 @@ def write_experiment(path: str | os.PathLike, exp: Experiment, *, extra: bool = 
 
 
 def side_file(path: str | os.PathLike) -> Path | None:
-    """The metadata side file of an experiment CSV, if there is one."""
+    """The metadata side file of an experiment CSV, if there is one.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The experiment CSV.
+    """
     p = Path(path)
     for suffix in (".meta.json", ".meta.toml"):
         cand = p.with_name(p.stem + suffix)

@@ -59,7 +59,13 @@ STATUSES = {
 
 
 def wrap_quarter(a: Any) -> Any:
-    """Angle modulo 90 degrees, into [-pi/4, pi/4) [rad]."""
+    """Angle modulo 90 degrees, into [-pi/4, pi/4) [rad].
+
+    Parameters
+    ----------
+    a : float or numpy.ndarray
+        Angle [rad].
+    """
     return (np.asarray(a) + 0.25 * math.pi) % QUARTER - 0.25 * math.pi
 
 
@@ -221,6 +227,19 @@ class FrameDetection:
     ``status`` is one of :data:`STATUSES`; ``detail`` says more (numbers) for a person.
     ``apparent_side`` [m] is set when the frame holds a clean marker-coloured square of
     another size than the marker's: the side it appears to have.
+
+    Attributes
+    ----------
+    status : str
+        One of :data:`STATUSES`.
+    detail : str
+        More, for a person (numbers).
+    fit : MarkerFit or None
+        The fit, when the marker was found.
+    candidates : int
+        Number of marker-coloured blobs considered.
+    apparent_side : float or None
+        Side of a clean square of the marker's colour but another size [m].
     """
 
     status: str
@@ -268,7 +287,13 @@ class MarkerDetector:
 
     # -- public --------------------------------------------------------------------------
     def detect(self, frame: np.ndarray) -> FrameDetection:
-        """Detect the marker in one BGR frame (uint8, shape (h, w, 3))."""
+        """Detect the marker in one BGR frame (uint8, shape (h, w, 3)).
+
+        Parameters
+        ----------
+        frame : numpy.ndarray, shape (h, w, 3)
+            The BGR image (uint8).
+        """
         cv2 = _cv2()
         if frame.ndim != 3 or frame.shape[2] != 3:
             raise ParameterError("frame", f"array of shape {frame.shape}",
@@ -404,7 +429,13 @@ class MarkerDetector:
                           f"{100 * side:.1f} cm", apparent_side=fit.side)
 
     def colour_mask(self, frame: np.ndarray) -> np.ndarray:
-        """Binary mask (uint8 0/255) of marker-coloured pixels in a BGR frame."""
+        """Binary mask (uint8 0/255) of marker-coloured pixels in a BGR frame.
+
+        Parameters
+        ----------
+        frame : numpy.ndarray, shape (h, w, 3)
+            The BGR image (uint8).
+        """
         cv2 = _cv2()
         hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
         mask = None

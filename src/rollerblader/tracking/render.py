@@ -180,7 +180,13 @@ class RenderTruth:
 
     def to_experiment(self, meta: dict[str, Any] | None = None) -> Experiment:
         """The truth as an :class:`~.experiment.Experiment` (with ``frame``, ``t_source``
-        and ``visible`` columns), with metadata ``meta``."""
+        and ``visible`` columns), with metadata ``meta``.
+
+        Parameters
+        ----------
+        meta : dict, optional
+            Metadata of the experiment.
+        """
         return Experiment(self.t, self.x, self.y, self.theta, dict(meta or {}),
                           {"frame": np.arange(self.t.size), "t_source": self.t_source,
                            "visible": self.visible})
@@ -188,7 +194,21 @@ class RenderTruth:
 
 @dataclass(frozen=True, eq=False)
 class RenderResult:
-    """A rendered video: where it is, the camera, and the ground truth."""
+    """A rendered video: where it is, the camera, and the ground truth.
+
+    Attributes
+    ----------
+    path : pathlib.Path or None
+        The video file (None when only frames were rendered).
+    calibration : Calibration
+        The camera.
+    truth : RenderTruth
+        The ground truth of every frame.
+    fps : float
+        Frame rate [1/s].
+    codec : str
+        The codec written (``"h264"``, ``"mp4v"``, ``"mjpg"``; empty when no file).
+    """
 
     path: Path | None
     calibration: Calibration
@@ -217,6 +237,8 @@ def auto_camera(traj: Trajectory, options: RenderOptions = RenderOptions(), *,
         Free floor around the robot [m].
     min_view : float
         Smallest floor width to show [m].
+    options : RenderOptions, optional
+        The rendering options (the robot, the marker and how the path is placed).
     """
     q = _placed(traj.q, options.place)
     step = max(1, len(q) // 200)
@@ -351,13 +373,32 @@ class Renderer:
         ``contacts`` says which blades are down (a lifted blade is drawn lighter);
         ``occluder`` is a floor polygon (n, 2) drawn over everything. Returns the frame
         and the fraction of the marker left visible.
+
+        Parameters
+        ----------
+        q : numpy.ndarray, shape (7,)
+            Configuration [m, m, rad, rad, m, rad, m].
+        contacts : (bool, bool), optional
+            Which blades are down (default both).
+        occluder : numpy.ndarray, shape (n, 2), optional
+            A floor polygon [m] drawn over everything.
         """
         return self.draw_blurred(np.asarray(q, dtype=float)[None, :], contacts, occluder)
 
     def draw_blurred(self, qs: np.ndarray, contacts: tuple[bool, bool],
                      occluder: np.ndarray | None = None) -> tuple[np.ndarray, float]:
         """Like :meth:`draw` (same ``contacts`` and ``occluder``), averaging the scene over
-        several configurations ``qs`` (m, 7) seen during one exposure (motion blur)."""
+        several configurations ``qs`` (m, 7) seen during one exposure (motion blur).
+
+        Parameters
+        ----------
+        qs : numpy.ndarray, shape (m, 7)
+            Configurations seen during the exposure.
+        contacts : (bool, bool)
+            Which blades are down.
+        occluder : numpy.ndarray, shape (n, 2), optional
+            A floor polygon [m] drawn over everything.
+        """
         canvas, visible = self._clean(qs[0], contacts, occluder)
         if len(qs) > 1:
             vis = [visible]

@@ -113,7 +113,25 @@ class TrackerOptions:
 
 @dataclass(frozen=True)
 class FrameRecord:
-    """One frame's outcome: ``status`` ``"ok"`` (with ``theta``) or why it is left out."""
+    """One frame's outcome: ``status`` ``"ok"`` (with ``theta``) or why it is left out.
+
+    Attributes
+    ----------
+    frame : int
+        The frame's index.
+    t : float
+        Its time [s].
+    status : str
+        ``"ok"``, or why the frame is left out.
+    detail : str
+        More, for a person.
+    fit : MarkerFit or None
+        The marker's fit, when found.
+    theta : float
+        Heading [rad] (NaN when not ok).
+    apparent_side : float or None
+        Side of a marker-coloured square of another size [m].
+    """
 
     frame: int
     t: float
@@ -277,12 +295,24 @@ class TrackResult:
                            "residual_px": np.array([r.fit.residual for r in rs])})
 
     def write(self, path: str | os.PathLike) -> None:
-        """Write the experiment CSV to ``path`` (atomic)."""
+        """Write the experiment CSV to ``path`` (atomic).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The CSV file.
+        """
         write_experiment(path, self.to_experiment())
 
     def write_lost(self, path: str | os.PathLike) -> None:
         """Write the left-out frames to ``path`` as CSV: frame, t, status, reason
-        (atomic)."""
+        (atomic).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The CSV file.
+        """
         import csv
         import io
 
@@ -344,6 +374,15 @@ class Tracker:
 
         The returned record's ``theta`` is a provisional (online) heading, the nearest
         branch to the previous frame's; :meth:`result` settles it using the whole run.
+
+        Parameters
+        ----------
+        image : numpy.ndarray, shape (h, w, 3)
+            The BGR frame (uint8).
+        t : float
+            Its time [s].
+        frame : int, optional
+            Its index.
         """
         det: FrameDetection = self.detector.detect(image)
         k = len(self._records) if frame is None else int(frame)
@@ -364,6 +403,17 @@ class Tracker:
 
         ``source``, ``fps`` [1/s], ``seconds`` (processing time) and ``meta`` are recorded
         in the result for its metadata.
+
+        Parameters
+        ----------
+        source : str, optional
+            The video's name.
+        fps : float, optional
+            Its frame rate [1/s].
+        seconds : float, optional
+            Processing time [s].
+        meta : dict of str to str, optional
+            Further metadata.
         """
         recs = resolve(self._records, self.options)
         return TrackResult(tuple(recs), self.calibration, self.options, fps, source, seconds,
@@ -371,7 +421,15 @@ class Tracker:
 
 
 def resolve(records: list[FrameRecord], options: TrackerOptions) -> list[FrameRecord]:
-    """Reject jumps and settle the 90-degree heading branches (see the module docstring)."""
+    """Reject jumps and settle the 90-degree heading branches (see the module docstring).
+
+    Parameters
+    ----------
+    records : list of FrameRecord
+        Every frame's record, in order.
+    options : TrackerOptions
+        The tracker's options (jump limits).
+    """
     recs = list(records)
     ok = [i for i, r in enumerate(recs) if r.status == "ok" and r.fit is not None]
     if not ok:
@@ -665,7 +723,21 @@ def measure_marker_side(source: str | int | os.PathLike, calibration: Calibratio
 
 def draw_overlay(image: np.ndarray, rec: FrameRecord, calibration: Calibration,
                  options: TrackerOptions, trail: np.ndarray | None = None) -> np.ndarray:
-    """A copy of the frame with the detection (or the reason for none) drawn on it."""
+    """A copy of the frame with the detection (or the reason for none) drawn on it.
+
+    Parameters
+    ----------
+    image : numpy.ndarray, shape (h, w, 3)
+        The BGR frame.
+    rec : FrameRecord
+        The frame's outcome.
+    calibration : Calibration
+        The camera.
+    options : TrackerOptions
+        The tracker's options (the marker's size).
+    trail : numpy.ndarray, shape (n, 2), optional
+        Recent floor positions [m], drawn as a trail.
+    """
     cv2 = _cv2()
     out = image.copy()
     h, w = out.shape[:2]
@@ -706,7 +778,23 @@ def draw_overlay(image: np.ndarray, rec: FrameRecord, calibration: Calibration,
 def write_preview(source: str | int | os.PathLike, result: TrackResult,
                   out: str | os.PathLike, *, fps: float | None = None,
                   progress: bool = False, trail_seconds: float = 3.0) -> None:
-    """Re-read the video and write it with the settled detections drawn on each frame."""
+    """Re-read the video and write it with the settled detections drawn on each frame.
+
+    Parameters
+    ----------
+    source : str, int or os.PathLike
+        The video (a file, or a camera index).
+    result : TrackResult
+        The settled tracking result.
+    out : str or os.PathLike
+        The video file to write.
+    fps : float, optional
+        Frame rate [1/s]; the source's when None.
+    progress : bool, optional
+        Show a progress bar.
+    trail_seconds : float, optional
+        Length of the drawn trail [s] (default 3).
+    """
     src = VideoSource(source, fps=fps, max_frames=len(result.records))
     by_frame = {r.frame: r for r in result.records}
     writer = None

@@ -27,7 +27,17 @@ WRITE_FORMATS = (".mp4", ".mkv", ".mov", ".avi")
 
 @dataclass(frozen=True)
 class Frame:
-    """One frame: its index in the stream, its time [s] and the BGR image (uint8)."""
+    """One frame: its index in the stream, its time [s] and the BGR image (uint8).
+
+    Attributes
+    ----------
+    index : int
+        Its index in the stream.
+    t : float
+        Its time [s].
+    image : numpy.ndarray, shape (h, w, 3)
+        The BGR image (uint8).
+    """
 
     index: int
     t: float
@@ -35,7 +45,13 @@ class Frame:
 
 
 def parse_source(source: str | int | os.PathLike) -> str | int:
-    """A camera index (an int, or a string of digits) or a file path."""
+    """A camera index (an int, or a string of digits) or a file path.
+
+    Parameters
+    ----------
+    source : str, int or os.PathLike
+        A camera index or a file path.
+    """
     if isinstance(source, int) and not isinstance(source, bool):
         return source
     text = os.fspath(source)
@@ -200,7 +216,13 @@ class VideoWriter:
         self._closed = False
 
     def write(self, frame: np.ndarray) -> None:
-        """Append one BGR uint8 frame of the writer's size."""
+        """Append one BGR uint8 frame of the writer's size.
+
+        Parameters
+        ----------
+        frame : numpy.ndarray, shape (h, w, 3)
+            A BGR uint8 frame of the writer's size.
+        """
         if frame.shape[:2] != (self.size[1], self.size[0]) or frame.dtype != np.uint8:
             raise ParameterError("frame", f"{frame.dtype} array of shape {frame.shape}",
                                  f"uint8 of shape ({self.size[1]}, {self.size[0]}, 3)")
