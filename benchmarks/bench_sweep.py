@@ -7,9 +7,11 @@ whose final pose stays within 1e-6 (m, rad) of a tight run (as bench_simulation.
 * baseline: the same runs one after another in this process (``run_one`` in a loop, on
   the first 200 variants), in simulated seconds per wall second;
 * the engine (``map_chunks``) on a warm ``LocalCluster`` of 1 and of 2 worker processes:
-  throughput, and the parallel efficiency thr(2) / (2 thr(1));
+  throughput, and the parallel efficiency thr(2) / (2 thr(1)) (each the best of two,
+  alternated, so that a burst of load from other processes spoils neither alone);
 * ``rollerblader sweep SPEC --out DIR --quiet`` as a subprocess: the whole command
-  (interpreter start, cluster start, runs, Parquet writes, shut-down).
+  (interpreter start, cluster start, runs, Parquet writes, shut-down); and the same with
+  ``--scheduler`` pointing at a running, warm cluster of 2 workers.
 
 Targets on a 2-core machine: >= 5,000 simulated s per wall s (engine with 2 workers and
 the whole command), efficiency >= 0.8. The exit status is 1 when a target is missed.
@@ -38,6 +40,7 @@ from rollerblader.sweep.spec import load_spec
 N = 1000
 CYCLES = 10
 SERIAL_N = 200
+REPEAT = 2  # best of, for each measurement
 TARGET_THROUGHPUT = 5000.0
 TARGET_EFFICIENCY = 0.8
 
@@ -61,25 +64,32 @@ def spec_text(rtol: float) -> str:
             '"right.gamma.amplitude" = [0.05, 0.2]\n')
 
 
-def engine_throughput(workers: int, items: list, fn) -> tuple[float, float]:
-    """(simulated s per wall s, cluster start-up [s]) with ``workers`` warm workers."""
+def start_cluster(workers: int):
+    """A warm LocalCluster of ``workers`` processes and its client."""
     from distributed import Client, LocalCluster
 
-    t0 = time.perf_counter()
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=":0", silence_logs=logging.CRITICAL)
     client = Client(cluster, set_as_default=False)
     client.run(load_kernels)
-    startup = time.perf_counter() - t0
-    try:
-        t0 = time.perf_counter()
-        rows = map_chunks(fn, items, options=EngineOptions(client=client))
-        wall = time.perf_counter() - t0
-    finally:
-        client.close()
-        cluster.close()
-    assert all(r["status"] == "ok" for r in rows)
-    return len(items) * CYCLES / wall, startup
+    return cluster, client
+
+
+def engine_throughput(client, items: list, fn) -> float:
+    """Simulated s per wall s of ``map_chunks`` over ``items`` on a warm cluster."""
+    t0 = time.perf_counter()
+    rows = map_chunks(fn, items, options=EngineOptions(client=client))
+    wall = time.perf_counter() - t0
+    bad = [r for r in rows if r["status"] != "ok"]
+    if bad:
+        raise SystemExit(f"{len(bad)} runs failed, e.g. {bad[0]['message']}")
+    return len(items) * CYCLES / wall
+
+
+def command() -> list[str]:
+    """The ``rollerblader`` console command of this environment."""
+    exe = Path(sys.executable).with_name("rollerblader")
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "rollerblader.cli.main"]
 
 
 def main() -> int:
@@ -97,32 +107,52 @@ def main() -> int:
               f"average {load} (other processes distort the parallel figures)")
 
         load_kernels()
-        t0 = time.perf_counter()
-        for item in items[:SERIAL_N]:
-            fn(item)
-        serial = SERIAL_N * CYCLES / (time.perf_counter() - t0)
+        best = math.inf
+        for _ in range(REPEAT):
+            t0 = time.perf_counter()
+            for item in items[:SERIAL_N]:
+                fn(item)
+            best = min(best, time.perf_counter() - t0)
+        serial = SERIAL_N * CYCLES / best
         print(f"baseline, one process, serial:  {serial:8.0f} simulated s per wall s")
 
-        thr1, start1 = engine_throughput(1, items, fn)
-        thr2, start2 = engine_throughput(2, items, fn)
+        clusters = {k: start_cluster(k) for k in (1, 2)}
+        thr = {1: 0.0, 2: 0.0}
+        try:
+            for _ in range(REPEAT):        # alternated, best of each: fairer under load
+                for k in (1, 2):
+                    thr[k] = max(thr[k], engine_throughput(clusters[k][1], items, fn))
+            # the whole command against the running (warm) 2-worker cluster
+            address = clusters[2][1].scheduler.address
+            t0 = time.perf_counter()
+            subprocess.run([*command(), "sweep", str(spec_path), "--out",
+                            str(Path(tmp) / "out-sched"), "--quiet", "--scheduler", address],
+                           check=True)
+            sched_wall = time.perf_counter() - t0
+        finally:
+            for cluster, client in clusters.values():
+                client.close()
+                cluster.close()
+        thr1, thr2 = thr[1], thr[2]
         eff = thr2 / (2 * thr1)
         print(f"engine, 1 worker (warm):        {thr1:8.0f} simulated s per wall s "
-              f"({thr1 / serial:.2f} x baseline; cluster start + warm-up {start1:.2f} s)")
+              f"({thr1 / serial:.2f} x baseline)")
         print(f"engine, 2 workers (warm):       {thr2:8.0f} simulated s per wall s "
-              f"({thr2 / serial:.2f} x baseline; cluster start + warm-up {start2:.2f} s)")
+              f"({thr2 / serial:.2f} x baseline)")
         print(f"parallel efficiency thr(2) / (2 thr(1)) = {eff:.2f}")
 
         out = Path(tmp) / "out"
-        exe = Path(sys.executable).with_name("rollerblader")
-        cmd = ([str(exe)] if exe.exists() else [sys.executable, "-m",
-                                                "rollerblader.cli.main"])
         t0 = time.perf_counter()
-        subprocess.run([*cmd, "sweep", str(spec_path), "--out", str(out), "--quiet"],
+        subprocess.run([*command(), "sweep", str(spec_path), "--out", str(out), "--quiet"],
                        check=True)
         wall = time.perf_counter() - t0
         cmd_thr = N * CYCLES / wall
-        print(f"rollerblader sweep (whole command, 2 workers): {wall:.2f} s wall, "
+        print(f"rollerblader sweep (whole command, new LocalCluster of 2): {wall:.2f} s wall, "
               f"{cmd_thr:8.0f} simulated s per wall s ({cmd_thr / serial:.2f} x baseline)")
+        sched_thr = N * CYCLES / sched_wall
+        print(f"rollerblader sweep --scheduler (whole command, running 2-worker cluster): "
+              f"{sched_wall:.2f} s wall, {sched_thr:8.0f} simulated s per wall s "
+              f"({sched_thr / serial:.2f} x baseline)")
 
     missed = []
     for name, value, target in (("engine throughput", thr2, TARGET_THROUGHPUT),
