@@ -361,19 +361,3 @@ def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
             if bar is not None:
                 bar.close()
     return results
-
-
-def warm_up(client, fn: Callable[[], Any]) -> float:
-    """Run ``fn()`` once on every worker of ``client`` (e.g. to load compiled kernels
-    before timing); returns the wall time it took [s].
-
-    Parameters
-    ----------
-    client : distributed.Client
-        The cluster's client.
-    fn : callable
-        A module-level function of no arguments.
-    """
-    t0 = time.perf_counter()
-    client.run(fn, wait=True)
-    return time.perf_counter() - t0
