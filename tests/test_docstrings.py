@@ -6,8 +6,8 @@ no component starting with ``_`` (``_generated.py`` and the private helpers are 
 and in it every name of ``__all__`` and every function or class defined at module level
 whose name does not start with ``_``; in a class, every method it defines whose name does
 not start with ``_``. A class documents its constructor: its ``Parameters`` (and, for a
-dataclass or a NamedTuple, ``Attributes``) must name every argument. Numba kernels count as
-functions.
+dataclass or a NamedTuple, ``Attributes``) must name every argument. Private arguments
+(``_name``) are left out. Numba kernels count as functions.
 """
 
 from __future__ import annotations
@@ -46,8 +46,8 @@ def _signature_names(func) -> tuple[list[str], bool]:
     target = func.py_func if _is_kernel(func) else func
     names, star = [], False
     for p in inspect.signature(target).parameters.values():
-        if p.name in SKIPPED_ARGS:
-            continue
+        if p.name in SKIPPED_ARGS or p.name.startswith("_"):
+            continue                      # private (e.g. a cache passed between calls)
         if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
             star = True
             continue
@@ -121,7 +121,7 @@ def _check_class(qualname: str, cls) -> list[str]:
         if sig is not None:
             params = [p.name for p in sig.parameters.values()
                       if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
-                      and p.name not in SKIPPED_ARGS]
+                      and p.name not in SKIPPED_ARGS and not p.name.startswith("_")]
             star = any(p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
                        for p in sig.parameters.values())
             try:

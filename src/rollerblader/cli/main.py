@@ -162,7 +162,15 @@ def as_flag(error: ParameterError, parser: argparse.ArgumentParser) -> Parameter
     """``error`` about an API field (``tracker.max_speed``, ``marker.side``, ``cycles``)
     renamed to the option of ``parser`` that sets it (``--max-speed``, ``--marker-side``,
     ``--cycles``), so that the limits live in the API alone; unchanged when no option
-    matches, or when the field is one of a file's (its name has the file's name)."""
+    matches, or when the field is one of a file's (its name has the file's name).
+
+    Parameters
+    ----------
+    error : ParameterError
+        The API's error.
+    parser : argparse.ArgumentParser
+        The (sub)command's parser.
+    """
     if not _API_FIELD.match(error.field):
         return error
     options = {s for a in parser._actions for s in a.option_strings}
@@ -181,6 +189,11 @@ def _interrupted(command: str) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the ``rollerblader`` command with ``argv`` (default: ``sys.argv[1:]``).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments.
 
     Returns
     -------

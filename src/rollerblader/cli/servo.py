@@ -54,7 +54,13 @@ def _add_speed_options(p: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``servo`` and its subcommands ``play``, ``pose``, ``emulate``, ``check``."""
+    """Add ``servo`` and its subcommands ``play``, ``pose``, ``emulate``, ``check``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``rollerblader`` command's subparsers.
+    """
     servo = subparsers.add_parser(
         "servo", help="drive the prototype's servos over a MiniSSC II (or an emulator)",
         description="Drive the ROLLERBLADER prototype's six HS-805BB servos over a "
@@ -184,6 +190,13 @@ def _err(msg: str) -> None:
 
 # -- play -----------------------------------------------------------------------------------
 def cmd_play(args: argparse.Namespace) -> int:
+    """Run ``rollerblader servo play``: stream a gait to the servos.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     if not args.dry_run and not args.port:
         raise RollerbladerError("servo play needs --port URL (or --dry-run)")
     if args.record and args.dry_run:
@@ -268,6 +281,13 @@ def _no_log():
 
 # -- pose -----------------------------------------------------------------------------------
 def cmd_pose(args: argparse.Namespace) -> int:
+    """Run ``rollerblader servo pose``: move the servos to a named pose.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     from ..hardware.legs import LEGS
     from ..hardware.minissc import DryRunLink, SerialLink, frame
     from ..hardware.playback import pose_servo, ramp
@@ -346,6 +366,13 @@ def _host_port(text: str) -> tuple[str, int]:
 
 
 def cmd_emulate(args: argparse.Namespace) -> int:
+    """Run ``rollerblader servo emulate``: a MiniSSC II emulator until Ctrl-C.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     outs = Outputs()  # checked before listening; written when stopped
     csv_out = outs.add("--csv", args.csv, (".csv",), inputs=[args.calibration])
     plot_out = outs.add("--plot", args.plot, (".png", ".svg", ".pdf"))
@@ -412,6 +439,13 @@ def _plot_received(emu, cal, path: str) -> None:
 
 # -- check ----------------------------------------------------------------------------------
 def cmd_check(args: argparse.Namespace) -> int:
+    """Run ``rollerblader servo check``: the gait's reach, servo speeds and loads on the prototype.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     with Outputs() as outs:  # the plot checked before the work; not left on an error
         return _check(args, outs, outs.add("--plot", args.plot, (".png", ".svg", ".pdf"),
                                            inputs=[args.gait, args.leg, args.calibration]))

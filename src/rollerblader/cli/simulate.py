@@ -30,7 +30,13 @@ SIMULATE_FLAGS = {
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add ``simulate``, ``gaits`` and ``equations`` to the ``rollerblader`` command."""
+    """Add ``simulate``, ``gaits`` and ``equations`` to the ``rollerblader`` command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``rollerblader`` command's subparsers.
+    """
     p = sub.add_parser(
         "simulate", help="simulate a gait and write its trajectory, summary and plots",
         description="Simulate a built-in gait (see `rollerblader gaits`) or a gait TOML "
@@ -103,6 +109,13 @@ KEEP_SAMPLES = 50_000
 
 
 def cmd_simulate(args) -> int:
+    """Run ``rollerblader simulate``: simulate a gait and write its outputs.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     from ..gaits import load_gait
     from ..model.robot import Robot
 
@@ -158,6 +171,13 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_gaits(args) -> int:
+    """Run ``rollerblader gaits``: list the built-in gaits.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     from ..gaits import BUILTIN
 
     width = max(len(n) for n in BUILTIN)
@@ -168,6 +188,13 @@ def cmd_gaits(args) -> int:
 
 
 def cmd_equations(args) -> int:
+    """Run ``rollerblader equations``: print the reduced equations of a contact mode.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     from ..model.equations import is_cached, render
 
     if not is_cached(args.mode, args.format):

@@ -6,6 +6,13 @@ import argparse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``studio`` to the ``rollerblader`` command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``rollerblader`` command's subparsers.
+    """
     p = sub.add_parser("studio", help="serve the gait studio, a local web page to design, "
                        "watch and drive gaits", description="Serve the gait studio on "
                        "http://HOST:PORT/ until Ctrl-C. It reads and writes gait files only "
@@ -22,6 +29,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_studio(args) -> int:
+    """Run ``rollerblader studio``: serve the gait studio until Ctrl-C.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     try:
         from ..studio import serve
     except ModuleNotFoundError as exc:  # the studio extra is not installed

@@ -36,6 +36,13 @@ def _positive_int(flag: str):
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the sweep commands to the ``rollerblader`` command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``rollerblader`` command's subparsers.
+    """
     p = sub.add_parser(
         "sweep", help="run a study over gait and robot parameters on Dask",
         description="Simulate every run of a sweep spec (a [grid] or a seeded [sample] over "
@@ -95,6 +102,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_sweep(args) -> int:
+    """Run ``rollerblader sweep``: run a parameter sweep.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     _check_extra()
     from ..sweep.engine import EngineOptions
     from ..sweep.run import run_sweep
@@ -141,6 +155,13 @@ def _parse_size(text: str) -> tuple[int, int]:
 
 
 def cmd_sweep_plot(args) -> int:
+    """Run ``rollerblader sweep-plot``: plot a sweep's results.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     _check_extra()
     from ..sweep.plot import plot_sweep
 

@@ -103,6 +103,13 @@ def _first_frame(path: str) -> Any:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
+    """Run ``rollerblader calibrate``: fit a camera calibration from floor points.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     with Outputs() as outs:  # every output checked first; all written, or none
         return _calibrate(args, outs)
 
@@ -224,6 +231,13 @@ def _measured_side(args: argparse.Namespace, cal: Any, detector: Any) -> float |
 
 
 def cmd_track(args: argparse.Namespace) -> int:
+    """Run ``rollerblader track``: track the marker in an overhead video.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     with Outputs() as outs:  # every output checked first; all written, or none
         return _track(args, outs)
 
@@ -280,6 +294,13 @@ def _track(args: argparse.Namespace, outs: Outputs) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    """Run ``rollerblader render``: render a synthetic overhead video of a trajectory.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     from ..tracking.video import WRITE_FORMATS
     with Outputs() as outs:  # every output checked first; all written, or none
         return _render(args, outs, WRITE_FORMATS)
@@ -355,6 +376,13 @@ def _render(args: argparse.Namespace, outs: Outputs, video_ext: tuple[str, ...])
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    """Run ``rollerblader compare``: compare a real run with the simulation.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
     from ..tracking.calibration import write_text_atomic
     from ..tracking.compare import CompareOptions, compare
     from ..tracking.experiment import read_experiment
@@ -431,7 +459,13 @@ class _Help(argparse.HelpFormatter):
 
 def register(subparsers: Any) -> None:
     """Add ``calibrate``, ``track``, ``render`` and ``compare`` to the ``rollerblader``
-    command."""
+    command.
+
+    Parameters
+    ----------
+    subparsers : argparse.ArgumentParser._SubParsersAction
+        The ``rollerblader`` command's subparsers.
+    """
     fmt = _Help
 
     # calibrate

@@ -91,7 +91,13 @@ class FailedRun:
 
 
 def status_of(exc: BaseException) -> RunStatus:
-    """The :class:`RunStatus` that an exception of a run stands for."""
+    """The :class:`RunStatus` that an exception of a run stands for.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception a run raised.
+    """
     if isinstance(exc, SingularConfigurationError):
         return RunStatus.SINGULAR
     if isinstance(exc, SimulationError):
@@ -103,7 +109,13 @@ def status_of(exc: BaseException) -> RunStatus:
 
 def run_one(job: tuple[Robot, Gait, dict[str, Any]]) -> SimResult | FailedRun:
     """Simulate one job ``(robot, gait, simulate keyword arguments)``; a failure is
-    returned as a :class:`FailedRun`, never raised."""
+    returned as a :class:`FailedRun`, never raised.
+
+    Parameters
+    ----------
+    job : (Robot, Gait, dict)
+        The robot, the gait and the keyword arguments of :func:`simulate`.
+    """
     robot, gait, kwargs = job
     try:
         return simulate(robot, gait, **kwargs)
@@ -221,5 +233,11 @@ def simulate_many(robot: Robot | Sequence[Robot], gaits: Sequence[Gait], *,
 
 
 def simulated_seconds(batch: BatchResult) -> float:
-    """Simulated time of the finished runs of a batch [s] (for throughput figures)."""
+    """Simulated time of the finished runs of a batch [s] (for throughput figures).
+
+    Parameters
+    ----------
+    batch : BatchResult
+        The batch.
+    """
     return math.fsum(float(r.t[-1]) for r in batch.ok)

@@ -63,7 +63,25 @@ N_EXTRA = 3  # extra stages of the continuous extension
 class Tableau(NamedTuple):
     """A Runge-Kutta tableau as arrays: ``A`` (N_STAGES, N_STAGES), weights ``B``, nodes
     ``C``, error weights ``E3``/``E5`` (N_STAGES + 1), dense-output matrix ``D``
-    (4, 16), and the extra stages' ``A_extra`` (N_EXTRA, 16) and ``C_extra``."""
+    (4, 16), and the extra stages' ``A_extra`` (N_EXTRA, 16) and ``C_extra``.
+
+    Attributes
+    ----------
+    A : numpy.ndarray, shape (N_STAGES, N_STAGES)
+        Stage coefficients.
+    B : numpy.ndarray, shape (N_STAGES,)
+        Weights of the 8th-order solution.
+    C : numpy.ndarray, shape (N_STAGES,)
+        Nodes.
+    E3, E5 : numpy.ndarray, shape (N_STAGES + 1,)
+        Weights of the 3rd- and 5th-order error estimates.
+    D : numpy.ndarray, shape (4, 16)
+        Dense-output coefficients.
+    A_extra : numpy.ndarray, shape (N_EXTRA, 16)
+        Coefficients of the extra stages of the dense output.
+    C_extra : numpy.ndarray, shape (N_EXTRA,)
+        Their nodes.
+    """
 
     A: np.ndarray
     B: np.ndarray
@@ -123,7 +141,22 @@ class StepControl(NamedTuple):
 def step_control(rtol: float, atol: float, max_step: float = math.inf,
                  first_step: float = 0.0, size=None, n: int = 0) -> StepControl:
     """A :class:`StepControl`; ``size`` defaults to the usual relative control for all
-    ``n`` components."""
+    ``n`` components.
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Relative and absolute tolerance.
+    max_step : float, optional
+        Largest step [s] (default no limit).
+    first_step : float, optional
+        First step to try [s]; 0 (default) chooses it.
+    size : array_like, optional
+        Per component, the fixed size ``rtol`` is relative to (0 for the usual
+        relative control).
+    n : int, optional
+        Number of components, when ``size`` is not given.
+    """
     size = np.zeros(n) if size is None else np.ascontiguousarray(size, dtype=np.float64)
     return StepControl(float(rtol), float(atol), float(max_step), float(first_step), size)
 
@@ -215,6 +248,25 @@ def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
     ``stats`` (N_STATS,) accumulates NFEV, NSTEPS and NREJECTED, and receives T_STOP (the
     time where a failure happened) and LAST_STEP (the last full step, which the next piece
     may start with).
+
+    Parameters
+    ----------
+    pb : Problem
+        The piece to integrate (see :class:`~rollerblader.simulation.rhs.Problem`).
+    y0 : numpy.ndarray, shape (n,)
+        State at ``pb.ta``.
+    t_out : numpy.ndarray, shape (m,)
+        Output times [s], sorted, within [ta, tb].
+    ctl : StepControl
+        Tolerances and step limits.
+    tab : Tableau
+        The Runge-Kutta tableau (DOP853).
+    out_y : numpy.ndarray, shape (m, n)
+        Filled with the states at ``t_out``.
+    out_obs : numpy.ndarray, shape (m, n_obs)
+        Filled with the observations at ``t_out``.
+    stats : numpy.ndarray, shape (N_STATS,)
+        Counters, accumulated (see above).
     """
     ta, tb = pb.ta, pb.tb
     n = y0.shape[0]
@@ -338,7 +390,27 @@ def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
 
 class Solution(NamedTuple):
     """What :func:`solve` returns: status code and message, the time and state reached,
-    the states (and observations) at the requested times, and the counters."""
+    the states (and observations) at the requested times, and the counters.
+
+    Attributes
+    ----------
+    status : int
+        Status code (0 success; see the module's codes).
+    message : str
+        What the status means.
+    t : float
+        Time reached [s].
+    y : numpy.ndarray
+        State reached.
+    y_out : numpy.ndarray, shape (len(t_out), n)
+        States at the requested times.
+    obs_out : numpy.ndarray, shape (len(t_out), n_obs)
+        Observations at the requested times.
+    nfev, nsteps, nrejected : int
+        Right-hand side evaluations, steps taken, steps rejected.
+    last_step : float
+        The last full step [s], which the next piece may start with.
+    """
 
     status: int
     message: str

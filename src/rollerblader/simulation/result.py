@@ -111,6 +111,13 @@ class EventLog:
         self._n = 0
 
     def append(self, e: ContactChange) -> None:
+        """Add one event (in time order).
+
+        Parameters
+        ----------
+        e : ContactChange
+            The event.
+        """
         if self._n == len(self._rows):
             self._rows = np.concatenate([self._rows, np.empty_like(self._rows)])
         row = self._rows[self._n]
@@ -146,13 +153,25 @@ class EventLog:
         return (self[i] for i in range(self._n))
 
     def energy_change(self, kind: str) -> float:
-        """Sum of the energy changes of all events of ``kind`` [J]."""
+        """Sum of the energy changes of all events of ``kind`` [J].
+
+        Parameters
+        ----------
+        kind : str
+            Event kind (``"touchdown"``, ``"liftoff"``, ``"start"``).
+        """
         r = self._rows[:self._n]
         sel = r[:, 1] == _KINDS.index(kind)
         return float(np.sum(r[sel, 6] - r[sel, 5]))
 
     def count(self, kind: str) -> int:
-        """Number of events of ``kind``."""
+        """Number of events of ``kind``.
+
+        Parameters
+        ----------
+        kind : str
+            Event kind (``"touchdown"``, ``"liftoff"``, ``"start"``).
+        """
         return int(np.sum(self._rows[:self._n, 1] == _KINDS.index(kind)))
 
 
@@ -290,6 +309,11 @@ class SimResult:
         (relative to their size, plus 1e-9 absolute). Returns ``settled``,
         ``after_cycles`` (the first settled cycle) and the settled
         ``displacement_per_cycle`` (body frame of the cycle start: x forward, y left).
+
+        Parameters
+        ----------
+        rtol : float, optional
+            Relative tolerance of the comparison (default 1e-6).
         """
         K = len(self.cycle_t) - 1
         if K < 2:
@@ -390,11 +414,23 @@ class SimResult:
     def to_csv(self, path: str | Path) -> None:
         """Write the samples kept atomically; the first line is the header
         ``t,x,y,theta,gamma1,d1,gamma2,d2,xdot,ydot,thetadot,...`` (what was simulated is
-        in the JSON summary)."""
+        in the JSON summary).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The CSV file.
+        """
         self.trajectory.to_csv(path)
 
     def to_json(self, path: str | Path) -> None:
-        """Write :meth:`summary` as JSON atomically."""
+        """Write :meth:`summary` as JSON atomically.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The JSON file.
+        """
         write_text_atomic(path, self.to_json_text())
 
     def to_json_text(self) -> str:
@@ -403,13 +439,29 @@ class SimResult:
 
     def plot(self, path: str | Path | None = None, **kwargs):
         """The overview figure (path with the robot drawn, theta(t), body velocity); saved
-        to ``path`` (PNG, SVG, PDF) when given. Returns the matplotlib figure."""
+        to ``path`` (PNG, SVG, PDF) when given. Returns the matplotlib figure.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path, optional
+            Where to save the figure (PNG, SVG, PDF); not saved when None.
+        **kwargs
+            Passed to the plotting function (:mod:`rollerblader.analysis.plots`).
+        """
         from ..analysis.plots import plot_result
 
         return plot_result(self, path, **kwargs)
 
     def animate(self, path: str | Path, **kwargs) -> None:
-        """An animation of the robot moving, as GIF or MP4."""
+        """An animation of the robot moving, as GIF or MP4.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The GIF or MP4 file.
+        **kwargs
+            Passed to :func:`rollerblader.analysis.animation.animate_result` (e.g. ``fps``).
+        """
         from ..analysis.animation import animate_result
 
         animate_result(self, path, **kwargs)

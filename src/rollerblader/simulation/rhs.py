@@ -68,7 +68,15 @@ class Problem(NamedTuple):
 
 
 def linear_problem(A, ta: float, tb: float) -> Problem:
-    """The test system dy/dt = A y on [ta, tb]."""
+    """The test system dy/dt = A y on [ta, tb].
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        The system matrix [1/s].
+    ta, tb : float
+        The interval [s].
+    """
     A = np.ascontiguousarray(A, dtype=np.float64)
     empty_rows = np.zeros((1, 10))
     return Problem(LINEAR, 0, empty_rows, np.zeros(5, dtype=np.int64), np.ones(4),
@@ -78,7 +86,23 @@ def linear_problem(A, ta: float, tb: float) -> Problem:
 @_jit
 def evaluate_at(pb, t, y, sgn, dy, obs):
     """Right-hand side ``dy`` and (when ``obs`` has N_OBS entries) the observation at
-    (t, y) with basis sign ``sgn``, without singular-instant treatment."""
+    (t, y) with basis sign ``sgn``, without singular-instant treatment.
+
+    Parameters
+    ----------
+    pb : Problem
+        The piece.
+    t : float
+        Time [s].
+    y : numpy.ndarray
+        State.
+    sgn : float
+        Sign of the normalised two-blade basis.
+    dy : numpy.ndarray
+        Filled with dy/dt.
+    obs : numpy.ndarray
+        Filled with the observation when it has N_OBS entries.
+    """
     if pb.kind == LINEAR:
         n = y.shape[0]
         for i in range(n):
@@ -114,7 +138,17 @@ def evaluate_at(pb, t, y, sgn, dy, obs):
 @_jit
 def lagrange_weights(nodes, t, out):
     """Weights ``out`` (4,) of the cubic through ``nodes`` (4,) evaluated at ``t``: the
-    interpolant of values v is ``out . v`` (an extrapolation outside the nodes)."""
+    interpolant of values v is ``out . v`` (an extrapolation outside the nodes).
+
+    Parameters
+    ----------
+    nodes : numpy.ndarray, shape (4,)
+        Interpolation nodes [s], distinct.
+    t : float
+        Where to evaluate [s].
+    out : numpy.ndarray, shape (4,)
+        Filled with the weights.
+    """
     for i in range(4):
         wt = 1.0
         for j in range(4):
@@ -126,7 +160,21 @@ def lagrange_weights(nodes, t, out):
 @_jit
 def evaluate(pb, t, y, dy, obs):
     """Right-hand side ``dy`` and observation ``obs`` at (t, y), with the problem's
-    singular instants treated as the module docstring says."""
+    singular instants treated as the module docstring says.
+
+    Parameters
+    ----------
+    pb : Problem
+        The piece.
+    t : float
+        Time [s].
+    y : numpy.ndarray
+        State (reduced: x, y, theta, momenta; full: x, y, theta and their rates).
+    dy : numpy.ndarray
+        Filled with dy/dt.
+    obs : numpy.ndarray
+        Filled with the observation (see ``OBS_NAMES``), if it has N_OBS entries.
+    """
     sing, signs, w = pb.sing, pb.signs, pb.window
     idx = 0
     near = -1

@@ -59,13 +59,25 @@ class SampleChunk:
                                 self.momenta, self.energy, self.residual])
 
     def take(self, idx: np.ndarray) -> SampleChunk:
-        """The samples at positions ``idx``."""
+        """The samples at positions ``idx``.
+
+        Parameters
+        ----------
+        idx : numpy.ndarray of int
+            Positions of the samples.
+        """
         return SampleChunk(self.t[idx], self.q[idx], self.qdot[idx], self.momenta[idx],
                            self.energy[idx], self.residual[idx], self.contacts[idx])
 
     @staticmethod
     def concatenate(chunks: list[SampleChunk]) -> SampleChunk:
-        """One chunk of all the samples of ``chunks``, in order."""
+        """One chunk of all the samples of ``chunks``, in order.
+
+        Parameters
+        ----------
+        chunks : list of SampleChunk
+            The chunks, in order.
+        """
         if not chunks:
             return SampleChunk(np.empty(0), np.empty((0, 7)), np.empty((0, 7)),
                                np.empty((0, 3)), np.empty(0), np.empty(0),
@@ -79,7 +91,13 @@ class SampleSink(Protocol):
     """Anything that takes a run's samples as they are made."""
 
     def write(self, chunk: SampleChunk) -> None:
-        """Take the next samples (in time order)."""
+        """Take the next samples (in time order).
+
+        Parameters
+        ----------
+        chunk : SampleChunk
+            The next samples.
+        """
 
 
 class CsvSink:
@@ -103,6 +121,13 @@ class CsvSink:
         fh.write(",".join(CSV_HEADER + EXTRA_COLUMNS) + "\n")
 
     def write(self, chunk: SampleChunk) -> None:
+        """Append the chunk's samples to the CSV file.
+
+        Parameters
+        ----------
+        chunk : SampleChunk
+            The next samples, in time order.
+        """
         write_csv_rows(self._fh, chunk.table())
 
 
@@ -129,6 +154,13 @@ class Keeper:
         self.residual_max = 0.0
 
     def write(self, chunk: SampleChunk) -> None:
+        """Keep the samples the result holds (all, or every ``stride``-th and the last) and update the running extremes of energy and residual.
+
+        Parameters
+        ----------
+        chunk : SampleChunk
+            The next samples, in time order.
+        """
         n = len(chunk)
         if n == 0:
             return

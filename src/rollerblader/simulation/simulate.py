@@ -521,6 +521,11 @@ def _duration(seconds: float) -> str:
 def check_shape_rates(gait: Gait) -> None:
     """Refuse a gait whose shape rates no servo could follow (see ``MAX_JOINT_RATE``).
 
+    Parameters
+    ----------
+    gait : Gait
+        The gait.
+
     Raises
     ------
     ParameterError

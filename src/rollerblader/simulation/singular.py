@@ -34,7 +34,15 @@ class SingularConfigurationError(RollerbladerError):
 class SingularInstants:
     """Singular instants of a piece and the basis sign on each sub-piece.
 
-    ``signs`` has one more entry than ``times``: signs[k] holds before times[k]."""
+    ``signs`` has one more entry than ``times``: signs[k] holds before times[k].
+
+    Attributes
+    ----------
+    times : numpy.ndarray, shape (n,)
+        Singular instants [s], sorted.
+    signs : numpy.ndarray, shape (n + 1,)
+        Basis sign (+1 or -1) on each sub-piece.
+    """
 
     times: np.ndarray
     signs: np.ndarray
@@ -48,7 +56,19 @@ def _f(path: ShapePath, t):
 def scan(path: ShapePath, t0: float, t1: float, P: np.ndarray,
          window: float) -> tuple[np.ndarray, np.ndarray]:
     """All instants in [t0, t1] where the shape is singular, and at each the factor (+1 or
-    -1) by which the two-blade basis direction flips as the path crosses it."""
+    -1) by which the two-blade basis direction flips as the path crosses it.
+
+    Parameters
+    ----------
+    path : ShapePath
+        The gait's shape path.
+    t0, t1 : float
+        The interval [s].
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    window : float
+        Half-width of the search around each candidate [s].
+    """
     finite_periods = [p for p in path.periods if math.isfinite(p)]
     base = min(finite_periods) if finite_periods else (t1 - t0)
     n = max(16, int(math.ceil(512 * (t1 - t0) / base)) + 1)
@@ -91,7 +111,21 @@ def scan(path: ShapePath, t0: float, t1: float, P: np.ndarray,
 def check_piece(path: ShapePath, ta: float, tb: float, times: np.ndarray, P: np.ndarray,
                 gait_name: str) -> None:
     """Raise :class:`SingularConfigurationError` if a two-blade piece holds a singular
-    configuration throughout, or reaches one with incompatible shape velocities."""
+    configuration throughout, or reaches one with incompatible shape velocities.
+
+    Parameters
+    ----------
+    path : ShapePath
+        The gait's shape path.
+    ta, tb : float
+        The piece [s].
+    times : numpy.ndarray
+        Its singular instants [s].
+    P : numpy.ndarray, shape (5,)
+        Robot parameters ``[M, Ic, Ip, m, b]``.
+    gait_name : str
+        The gait's name, for messages.
+    """
     if tb - ta > 1e-9 and np.all(_f(path, np.linspace(ta, tb, 9)) < SINGULAR_SIN**2):
         raise SingularConfigurationError(
             f"{gait_name}: both blades are down with both legs along the body y axis "

@@ -87,7 +87,15 @@ class LocalOnly:
     """ASGI middleware for a tool without authentication: requests must name one of
     ``hosts`` in their Host header (defeats DNS rebinding), and a request a browser sends
     from another site's page (its Origin header names another host) is refused, for the
-    WebSocket as for HTTP (defeats cross-site requests). ``hosts`` None: any host."""
+    WebSocket as for HTTP (defeats cross-site requests). ``hosts`` None: any host.
+
+    Parameters
+    ----------
+    app : ASGI application
+        The application to wrap.
+    hosts : tuple of str or None
+        Host names allowed in the Host header; None allows any.
+    """
 
     def __init__(self, app, hosts: tuple[str, ...] | None):
         self.app = app
@@ -118,7 +126,15 @@ class LocalOnly:
 
 class BodyLimit:
     """ASGI middleware refusing HTTP request bodies over ``limit`` bytes with 413, whether
-    they announce their length or not."""
+    they announce their length or not.
+
+    Parameters
+    ----------
+    app : ASGI application
+        The application to wrap.
+    limit : int
+        Largest request body [bytes].
+    """
 
     def __init__(self, app, limit: int):
         self.app, self.limit = app, limit

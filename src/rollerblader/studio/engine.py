@@ -160,7 +160,13 @@ class Command:
 
     @classmethod
     def from_dict(cls, data: object) -> Command:
-        """Read a command from the page's JSON ``{forward, turn, brake}``."""
+        """Read a command from the page's JSON ``{forward, turn, brake}``.
+
+        Parameters
+        ----------
+        data : object
+            The parsed JSON.
+        """
         if not isinstance(data, dict):
             raise ParameterError("command", data, "a table with forward, turn, brake")
         unknown = set(data) - {"forward", "turn", "brake"}
@@ -222,6 +228,14 @@ class Drive:
     ----------
     robot : Robot
         The robot.
+    pose : numpy.ndarray, shape (3,)
+        World pose (x, y, theta) [m, m, rad].
+    xi : numpy.ndarray, shape (3,) or None
+        Body velocity [m/s, m/s, rad/s]; None at rest.
+    half : int
+        Which half of the blend's cycle the shape is in (0 or 1).
+    t : float
+        Time since the drive started [s].
     """
 
     robot: Robot = field(default_factory=Robot)
@@ -237,7 +251,13 @@ class Drive:
 
     def nominal(self, command: Command) -> list[float]:
         """The commanded velocity: the mean body velocity (xi_x, xi_y [m/s], xi_theta
-        [rad/s]) over the first cycle of the command's gait from rest."""
+        [rad/s]) over the first cycle of the command's gait from rest.
+
+        Parameters
+        ----------
+        command : Command
+            The command.
+        """
         if command.coasting:
             return [0.0, 0.0, 0.0]
         key = (round(command.forward, 3), round(command.turn, 3))

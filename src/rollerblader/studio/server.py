@@ -19,7 +19,13 @@ LOOPBACK_NAMES = ("localhost",)
 
 
 def is_loopback(host: str) -> bool:
-    """Whether ``host`` names this machine only (127.0.0.0/8, ::1, localhost)."""
+    """Whether ``host`` names this machine only (127.0.0.0/8, ::1, localhost).
+
+    Parameters
+    ----------
+    host : str
+        A host name or address.
+    """
     if host in LOOPBACK_NAMES:
         return True
     try:

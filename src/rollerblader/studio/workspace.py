@@ -20,7 +20,17 @@ MAX_NAME = 255
 
 
 class PathRefused(ParameterError):
-    """A path from the page that would leave the studio's folder (or is not a gait file)."""
+    """A path from the page that would leave the studio's folder (or is not a gait file).
+
+    Parameters
+    ----------
+    field : str
+        The request's field.
+    value : object
+        The path given.
+    allowed : str
+        What is allowed.
+    """
 
 
 @dataclass(frozen=True)
@@ -95,7 +105,13 @@ class Workspace:
         return out
 
     def read_table(self, name: str) -> dict:
-        """The parsed TOML table of gait file ``name`` (not yet validated)."""
+        """The parsed TOML table of gait file ``name`` (not yet validated).
+
+        Parameters
+        ----------
+        name : str
+            The gait file's name, relative to the studio's folder.
+        """
         path = self.resolve(name, "file")
         if not path.is_file():
             raise RollerbladerError(f"gait file {name!r}: no such file in the studio folder")
@@ -106,7 +122,13 @@ class Workspace:
             raise RollerbladerError(str(exc).replace(str(path), name)) from None
 
     def load(self, name: str) -> Gait:
-        """The gait in file ``name``, validated like any gait file."""
+        """The gait in file ``name``, validated like any gait file.
+
+        Parameters
+        ----------
+        name : str
+            The gait file's name, relative to the studio's folder.
+        """
         return gait_from_dict(self.read_table(name))
 
     def save(self, name: str, gait: Gait) -> Path:

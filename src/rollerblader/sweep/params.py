@@ -87,17 +87,44 @@ def gait_paths(full: dict) -> dict[str, str]:
 
 
 def robot_paths(robot: dict) -> dict[str, str]:
-    """Addressable paths (``robot.M``, ...) of a robot table and their units."""
+    """Addressable paths (``robot.M``, ...) of a robot table and their units.
+
+    Parameters
+    ----------
+    robot : dict
+        The robot table.
+    """
     return {ROBOT_PREFIX + k: ROBOT_UNITS.get(k, "") for k in robot}
 
 
 def unit_of(path: str, gait_full: dict, robot: dict) -> str:
-    """The unit of a parameter path ("" when it has none)."""
+    """The unit of a parameter path ("" when it has none).
+
+    Parameters
+    ----------
+    path : str
+        The parameter path.
+    gait_full : dict
+        The gait table with every default filled in.
+    robot : dict
+        The robot table.
+    """
     return {**gait_paths(gait_full), **robot_paths(robot)}.get(path, "")
 
 
 def check_path(path: str, gait_full: dict, robot: dict, where: str) -> None:
     """Refuse a path that addresses no number of the gait or robot table.
+
+    Parameters
+    ----------
+    path : str
+        The parameter path (e.g. ``robot.M``, ``gait.left.gamma.amplitude``).
+    gait_full : dict
+        The gait table with every default filled in.
+    robot : dict
+        The robot table.
+    where : str
+        The spec's field, for messages.
 
     Raises
     ------
@@ -139,6 +166,13 @@ def build(gait: dict, robot: dict):
     """The :class:`~rollerblader.gaits.Gait` and :class:`~rollerblader.model.Robot` of
     the tables, through the package's validators.
 
+    Parameters
+    ----------
+    gait : dict
+        The gait table (as a gait file holds it).
+    robot : dict
+        The robot table (``M``, ``Ic``, ``Ip``, ``m``, ``b``).
+
     Raises
     ------
     RollerbladerError
@@ -154,6 +188,12 @@ def build(gait: dict, robot: dict):
 
 
 def format_values(values: dict[str, float]) -> str:
-    """``path = value, ...`` for messages."""
+    """``path = value, ...`` for messages.
+
+    Parameters
+    ----------
+    values : dict of str to float
+        Values by parameter path.
+    """
     return ", ".join(f"{k} = {v:.6g}" if math.isfinite(v) else f"{k} = {v}"
                      for k, v in values.items())

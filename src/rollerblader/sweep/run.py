@@ -99,7 +99,15 @@ def _empty_row(key: str, values: dict[str, float]) -> dict[str, Any]:
 
 
 def row_from_summary(row: dict[str, Any], s: dict[str, Any]) -> None:
-    """Fill ``row``'s figures from a :meth:`SimResult.summary` dict (in place)."""
+    """Fill ``row``'s figures from a :meth:`SimResult.summary` dict (in place).
+
+    Parameters
+    ----------
+    row : dict
+        The result row, filled in place.
+    s : dict
+        The run's :meth:`SimResult.summary`.
+    """
     fp, dp, per = s["final_pose"], s["displacement_per_cycle"], s["periodic"]
     row.update(final_x=fp["x"], final_y=fp["y"], final_theta=fp["theta"],
                dx_per_cycle=dp["x"], dy_per_cycle=dp["y"], dtheta_per_cycle=dp["theta"],
@@ -184,18 +192,40 @@ class _RunFailed(Exception):
 
 
 def is_failed(row: dict[str, Any]) -> bool:
-    """Whether a row is a failed run (for progress bars)."""
+    """Whether a row is a failed run (for progress bars).
+
+    Parameters
+    ----------
+    row : dict
+        A result row.
+    """
     return row.get("status") != "ok"
 
 
 def simulated_seconds(row: dict[str, Any], ctx: RunContext) -> float:
-    """The simulated time of a row's run [s] (its ``period`` if varied)."""
+    """The simulated time of a row's run [s] (its ``period`` if varied).
+
+    Parameters
+    ----------
+    row : dict
+        A result row.
+    ctx : RunContext
+        The sweep's run context.
+    """
     period = row.get("period", ctx.gait.get("period", 1.0))
     return float(ctx.cycles) * float(period) if math.isfinite(float(period)) else 0.0
 
 
 def context_of(spec, trajectories: bool = False) -> RunContext:
-    """The :class:`RunContext` of a :class:`~rollerblader.sweep.spec.SweepSpec`."""
+    """The :class:`RunContext` of a :class:`~rollerblader.sweep.spec.SweepSpec`.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    trajectories : bool, optional
+        Whether each run's samples are kept too.
+    """
     return RunContext(spec.gait, spec.robot, spec.cycles, spec.formulation, spec.rate,
                       dict(spec.tolerances), trajectories)
 

@@ -289,6 +289,11 @@ def parse_spec(data: dict, folder: str | Path = ".", text: str = "") -> SweepSpe
 def check_runs(spec: SweepSpec) -> None:
     """Build every run's gait and robot through the validators.
 
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+
     Raises
     ------
     RollerbladerError

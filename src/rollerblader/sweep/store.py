@@ -221,7 +221,15 @@ class SweepStore:
         return path
 
     def write_trajectory(self, key: str, columns: dict) -> Path:
-        """Write one run's samples to ``_trajectories/KEY.parquet`` atomically."""
+        """Write one run's samples to ``_trajectories/KEY.parquet`` atomically.
+
+        Parameters
+        ----------
+        key : str
+            The run's key.
+        columns : dict
+            Column name -> array of the run's samples.
+        """
         import pyarrow as pa
         import pyarrow.parquet as pq
 
