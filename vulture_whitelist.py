@@ -47,10 +47,4 @@ _whitelist = [
     _.linear_problem,         # simulation/rhs.py: the integrator's textbook ODE (test_dop853)
     _.from_trajectory,        # tracking/experiment.py: Experiment from a simulated Trajectory
     _.profiles,               # tracking/marker.py: MarkerFit field, fraction of edge profiles
-
-    # --- old names, still in README.md, docs/ and examples/: issue 8 item 10 wants one
-    # writer convention (to_csv, to_json, report); remove these lines with the aliases.
-    _.save_csv,               # simulation/result.py: alias of to_csv
-    _.save_json,              # simulation/result.py: alias of to_json
-    _.text_summary,           # simulation/result.py: alias of report
 ]
