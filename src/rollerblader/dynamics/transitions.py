@@ -1,4 +1,5 @@
-"""Contact transitions (paper Eqs. 16-17, docs/conventions.md, Contact transitions), in both formulations.
+"""Contact transitions (paper Eqs. 16-17; docs/conventions.md, Contact transitions), in
+both formulations.
 
 * Touchdown (a constraint is added, or a start from given velocities): an impulse acts
   along the constraints and the shape directions only, so the momentum along every

@@ -154,7 +154,8 @@ class SinusoidalLeg(Leg):
         return bool(self.down), ()
 
     def check(self, where, period):
-        """Raise a ParameterError for a sinusoid out of range (d within the leg's reach, gamma within its limits).
+        """Raise a ParameterError for a sinusoid out of range (d must stay within the leg's
+        reach, gamma strictly within -pi/2..pi/2).
 
         Parameters
         ----------

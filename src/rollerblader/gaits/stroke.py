@@ -187,7 +187,8 @@ class StrokeLeg(Leg):
         return tuple(sorted(segs, key=lambda s: s.start))
 
     def switches(self, period):
-        """Down at t = 0+ and the contact changes in (0, period] [s]: touchdown at the end of RETURN, liftoff at its start.
+        """Whether the blade is down at t = 0+, and the contact changes in (0, period] [s]:
+        liftoff at the start of RETURN, touchdown at its end.
 
         Parameters
         ----------

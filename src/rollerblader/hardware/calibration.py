@@ -238,7 +238,8 @@ class Calibration:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "calibration") -> Calibration:
-        """A calibration from the parsed TOML of a calibration file (one ``[servo.NAME]`` table per servo).
+        """A calibration from the parsed TOML of a calibration file (one ``[servo.NAME]``
+        table per servo).
 
         Parameters
         ----------

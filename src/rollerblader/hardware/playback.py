@@ -91,7 +91,8 @@ class Rig:
                    lift=lift or LiftProfile(), poses=poses_from_dict(table, leg))
 
     def pose(self, name: str) -> Pose:
-        """A named pose of the rig (``safe``, ``lifted``, ...), or a ParameterError listing the known ones.
+        """A named pose of the rig (``safe``, ``lifted``, ...), or a ParameterError listing
+        the known ones.
 
         Parameters
         ----------
@@ -130,7 +131,8 @@ class ServoSeries:
 
     def speeds(self, model: ServoModel = HS805BB, voltage: float = 4.8,
                speed_fraction: float = 1.0, what: str = "the motion") -> SpeedReport:
-        """Peak speed of each servo against the rated speed (see :func:`~rollerblader.hardware.servos.speed_report`).
+        """Peak speed of each servo against the rated speed (see
+        :func:`~rollerblader.hardware.servos.speed_report`).
 
         Parameters
         ----------

@@ -68,7 +68,8 @@ class Stop:
         self.reason: str | None = None
 
     def request(self, reason: str = "stop requested") -> None:
-        """Ask the stream to stop: the first request gracefully (ramp to the safe pose), a second one at once.
+        """Ask the stream to stop: the first request gracefully (ramp to the safe pose), a
+        second one at once.
 
         Parameters
         ----------

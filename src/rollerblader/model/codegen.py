@@ -121,7 +121,8 @@ def generate() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Write the generated kernels' module (``_generated.py``), or with ``--check`` only say whether it is current (exit status 1 if not).
+    """Write the generated kernels' module (``_generated.py``), or with ``--check`` only
+    say whether it is current (exit status 1 if not).
 
     Parameters
     ----------

@@ -1,4 +1,5 @@
-"""The robot's physical parameters (docs/conventions.md, Reference robot), validated and immutable."""
+"""The robot's physical parameters (docs/conventions.md, Reference robot), validated and
+immutable."""
 
 from __future__ import annotations
 

@@ -154,7 +154,8 @@ class Keeper:
         self.residual_max = 0.0
 
     def write(self, chunk: SampleChunk) -> None:
-        """Keep the samples the result holds (all, or every ``stride``-th and the last) and update the running extremes of energy and residual.
+        """Keep the samples the result holds (all, or every ``stride``-th and the last) and
+        update the running extremes of energy and residual.
 
         Parameters
         ----------

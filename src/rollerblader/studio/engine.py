@@ -18,11 +18,12 @@ a small amplitude is not slower here, it is faster (near gamma = 0 the blades' c
 turns a small leg swing into a large body motion), which is why amplitudes stay at 0.3. The robot is simulated half a cycle at a time, each piece starting from the
 state where the last ended: every blend passes gamma1 = gamma2 = 0 with the same reach at
 t = 0 and t = T/2, so the shape is continuous from piece to piece (a change of blend is a
-touchdown onto the new gait: momentum along S_q conserved, as docs/conventions.md, Contact transitions). With no
-command (s < 0.1) the robot coasts: the left blade is lifted and the shape held, so it
-rolls on the right blade (both blades down with both legs at gamma = 0 is the model's
-singular configuration, which no gait may hold). The brake stops the robot at the end of
-the piece being played (an ideal brake: the velocity is set to zero).
+touchdown onto the new gait: momentum along S_q conserved, as docs/conventions.md,
+Contact transitions). With no command (s < 0.1) the robot coasts: the left blade is
+lifted and the shape held, so it rolls on the right blade (both blades down with both
+legs at gamma = 0 is the model's singular configuration, which no gait may hold). The
+brake stops the robot at the end of the piece being played (an ideal brake: the velocity
+is set to zero).
 """
 
 from __future__ import annotations

@@ -234,7 +234,8 @@ function requestSimulation() {
 // ---------------------------------------------------------------------------------------
 // Watch: the path with outlines and events, the three plots, the animation.
 function outline(q, b) {
-  // docs/conventions.md, Geometry: pivots at body (0, +-b), legs w1 = R(th+g1)(0,1), w2 = R(th+g2)(0,-1)
+  // docs/conventions.md, Geometry: pivots at body (0, +-b),
+  // legs w1 = R(th+g1)(0,1), w2 = R(th+g2)(0,-1)
   const [x, y, th, g1, d1, g2, d2] = q, c = Math.cos(th), s = Math.sin(th);
   const rad = 1.25 * b, plate = [];
   for (let k = 0; k < 7; k++) { const a = k * Math.PI / 3 + Math.PI / 6;
