@@ -41,3 +41,10 @@ def square_or_die(item):
         Path(marker).write_text(str(os.getpid()))
         os.kill(os.getpid(), signal.SIGKILL)
     return x * x, os.getpid()
+
+
+def die_on_three(x):
+    """x * x, but the worker that gets x == 3 kills itself with SIGKILL, every time."""
+    if x == 3:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return x * x

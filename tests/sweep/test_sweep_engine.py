@@ -4,7 +4,7 @@ worker killed by a signal mid-map costing only a recomputation."""
 import os
 
 import pytest
-from sweep_helpers import slow_square, square, square_or_die
+from sweep_helpers import die_on_three, slow_square, square, square_or_die
 
 from rollerblader import ParameterError
 from rollerblader.sweep.engine import EngineOptions, default_chunk_size, map_chunks
@@ -85,3 +85,25 @@ def test_an_unreachable_scheduler_is_one_clear_error(monkeypatch):
     with pytest.raises(RollerbladerError, match=r"scheduler 'tcp://127.0.0.1:9': cannot "
                                                 r"connect"):
         map_chunks(square, [1], options=EngineOptions(scheduler="tcp://127.0.0.1:9"))
+
+
+def test_a_chunk_that_keeps_killing_its_workers_is_one_clear_error():
+    import logging
+
+    import dask
+    from distributed import Client, LocalCluster
+
+    from rollerblader import RollerbladerError
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+    client = Client(cluster, set_as_default=False)
+    try:
+        with pytest.raises(RollerbladerError, match=r"^runs: the chunk of items 2\.\.3 killed "
+                                                    r"every worker that ran it"):
+            map_chunks(die_on_three, range(6), options=EngineOptions(client=client,
+                                                                     chunk_size=2))
+    finally:
+        client.close()
+        cluster.close()

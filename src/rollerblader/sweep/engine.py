@@ -316,8 +316,8 @@ def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
     Notes
     -----
     A worker killed mid-chunk costs only the recomputation of the chunks it held: Dask
-    reschedules them (a chunk that kills three workers in turn is given up, and
-    ``distributed.KilledWorker`` is raised). On Ctrl-C the pending chunks are cancelled,
+    reschedules them (a chunk that kills three workers in turn is given up: a
+    :class:`~rollerblader.RollerbladerError` names it). On Ctrl-C the pending chunks are cancelled,
     the cluster (if this call started it) is closed and ``KeyboardInterrupt`` is raised;
     every ``on_chunk`` call that returned stands.
     """
@@ -328,7 +328,7 @@ def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
         return results
     bar = None
     with connect(options) as client:
-        from distributed import as_completed
+        from distributed import KilledWorker, as_completed
 
         size = options.chunk_size or default_chunk_size(n, _n_threads(client))
         chunks = [list(range(i, min(i + size, n))) for i in range(0, n, size)]
@@ -341,7 +341,13 @@ def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
             n_failed = 0
             for fut in as_completed([f for f, _ in pending.values()], loop=client.loop):
                 idx = pending[fut.key][1]
-                chunk_results = fut.result()
+                try:
+                    chunk_results = fut.result()
+                except KilledWorker as exc:
+                    raise RollerbladerError(
+                        f"{desc}: the chunk of items {idx[0]}..{idx[-1]} killed every "
+                        f"worker that ran it ({exc}); nothing was lost of the other "
+                        "chunks") from None
                 del pending[fut.key]
                 fut.release()
                 for i, r in zip(idx, chunk_results, strict=True):
