@@ -117,7 +117,7 @@ def get_gait(name: str) -> Gait:
     try:
         return BUILTIN[name]()
     except KeyError:
-        raise ParameterError("gait", name, f"one of {gait_names()} or a .toml gait file") from None
+        raise ParameterError("gait", name, f"one of {', '.join(gait_names())} or a .toml gait file") from None
 
 
 def gait_from_dict(data: dict, where: str = "gait") -> Gait:
@@ -142,7 +142,7 @@ def gait_from_dict(data: dict, where: str = "gait") -> Gait:
             raise ParameterError(w, table, "a table")
         kind = table.get("type", "sinusoidal")
         if kind not in LEG_READERS:
-            raise ParameterError(w + ".type", kind, f"one of {sorted(LEG_READERS)}")
+            raise ParameterError(w + ".type", kind, f"one of {', '.join(sorted(LEG_READERS))}")
         legs.append(LEG_READERS[kind](table, w, period))
     name = data.get("name", "custom")
     if not isinstance(name, str) or not name:

@@ -54,7 +54,7 @@ class Phase:
             The phase's name in messages (e.g. ``"gait.left.phases[0]"``).
         """
         if self.kind not in PHASE_KINDS:
-            raise ParameterError(where + ".kind", self.kind, f"one of {list(PHASE_KINDS)}")
+            raise ParameterError(where + ".kind", self.kind, f"one of {', '.join(PHASE_KINDS)}")
         finite(where + ".duration", self.duration, low=0.0, low_open=True, high=1.0)
 
     @property
