@@ -446,7 +446,8 @@ class SimResult:
         path : str or pathlib.Path, optional
             Where to save the figure (PNG, SVG, PDF); not saved when None.
         **kwargs
-            Passed to the plotting function (:mod:`rollerblader.analysis.plots`).
+            Passed to :func:`rollerblader.analysis.plots.plot_result` (``robot_every``,
+            ``title``, ``dpi``, ``figsize``).
         """
         from ..analysis.plots import plot_result
 

@@ -67,7 +67,8 @@ def scan(path: ShapePath, t0: float, t1: float, P: np.ndarray,
     P : numpy.ndarray, shape (5,)
         Robot parameters ``[M, Ic, Ip, m, b]``.
     window : float
-        Half-width of the search around each candidate [s].
+        Distance either side of each singular instant at which the basis is compared to
+        find its flip [s].
     """
     finite_periods = [p for p in path.periods if math.isfinite(p)]
     base = min(finite_periods) if finite_periods else (t1 - t0)
