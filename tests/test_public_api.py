@@ -7,6 +7,7 @@ import inspect
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 MODULES = ["rollerblader", "rollerblader.simulation", "rollerblader.gaits",
@@ -113,3 +114,25 @@ def public_objects():
 def test_public_object_is_documented(qualname, obj):
     doc = inspect.getdoc(obj)
     assert doc and len(doc) > 20, f"{qualname} has no docstring"
+
+
+def test_simresult_to_pandas_holds_the_csv(tmp_path):
+    # the DataFrame is the CSV's table: same columns, indexed by t, the same numbers (to the
+    # CSV's 12 significant digits), read back here by pandas itself
+    pd = pytest.importorskip("pandas")
+    import rollerblader
+
+    res = rollerblader.simulate(rollerblader.Robot(), rollerblader.get_gait("gait2"), cycles=1)
+    df = res.to_pandas()
+    res.to_csv(tmp_path / "run.csv")
+    csv = pd.read_csv(tmp_path / "run.csv", comment="#").set_index("t")
+    assert df.index.name == "t" and list(df.columns) == list(csv.columns)
+    assert {"x", "y", "theta", "gamma1", "d2", "xdot"} <= set(df.columns)
+    assert len(df) == len(res.t) and len(df) > 10
+    np.testing.assert_allclose(df.index.to_numpy(), res.t, rtol=0, atol=0)
+    np.testing.assert_allclose(df[["x", "y", "theta"]].to_numpy(), res.q[:, :3], rtol=0, atol=0)
+    for name in csv.columns:
+        a = df[name].to_numpy(dtype=float)
+        b = csv[name].to_numpy(dtype=float)
+        np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-12, equal_nan=True,
+                                   err_msg=name)
