@@ -23,6 +23,14 @@ def test_results_come_back_in_item_order_and_each_chunk_once(client):
         assert res == [i * i for i in idx]
 
 
+def test_results_need_not_be_kept_when_on_chunk_stores_them(client):
+    got = {}
+    out = map_chunks(square, range(20), options=EngineOptions(client=client, chunk_size=3),
+                     on_chunk=lambda idx, res: got.update(zip(idx, res, strict=True)),
+                     keep=False)
+    assert out is None and {i: r[0] for i, r in got.items()} == {x: x * x for x in range(20)}
+
+
 def test_work_is_spread_over_both_worker_processes(client):
     out = map_chunks(slow_square, range(40), options=EngineOptions(client=client,
                                                                    chunk_size=2))
@@ -100,8 +108,9 @@ def test_a_chunk_that_keeps_killing_its_workers_is_one_clear_error():
                                dashboard_address=":0", silence_logs=logging.CRITICAL)
     client = Client(cluster, set_as_default=False)
     try:
-        with pytest.raises(RollerbladerError, match=r"^runs: the chunk of items 2\.\.3 killed "
-                                                    r"every worker that ran it"):
+        # the chunk 2..3 kills its worker; a chunk queued on that worker is given up too
+        with pytest.raises(RollerbladerError, match=r"^runs: the workers holding the chunk "
+                                                    r"of items [24]\.\.[35] died too often"):
             map_chunks(die_on_three, range(6), options=EngineOptions(client=client,
                                                                      chunk_size=2))
     finally:

@@ -286,7 +286,8 @@ def _n_threads(client) -> int:
 def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
                options: EngineOptions = EngineOptions(),
                on_chunk: Callable[[list[int], list[Any]], None] | None = None,
-               failed: Callable[[Any], bool] | None = None, desc: str = "runs") -> list[Any]:
+               failed: Callable[[Any], bool] | None = None, desc: str = "runs",
+               keep: bool = True) -> list[Any] | None:
     """``fn(item)`` for every item, in parallel on Dask; results in the order of ``items``.
 
     Parameters
@@ -307,11 +308,14 @@ def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
         ``failed(result) -> bool``: which results count as failures on the progress bar.
     desc : str
         Label of the progress bar.
+    keep : bool
+        Keep the results and return them; False (when ``on_chunk`` stores them) returns
+        None and holds no more than one chunk's results at a time.
 
     Returns
     -------
-    list
-        ``[fn(item) for item in items]``.
+    list or None
+        ``[fn(item) for item in items]`` (None if not ``keep``).
 
     Notes
     -----
@@ -323,7 +327,7 @@ def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
     """
     items = list(items)
     n = len(items)
-    results: list[Any] = [None] * n
+    results: list[Any] | None = [None] * n if keep else None
     if n == 0:
         return results
     bar = None
@@ -345,13 +349,14 @@ def map_chunks(fn: Callable[[Any], Any], items: Sequence[Any], *,
                     chunk_results = fut.result()
                 except KilledWorker as exc:
                     raise RollerbladerError(
-                        f"{desc}: the chunk of items {idx[0]}..{idx[-1]} killed every "
-                        f"worker that ran it ({exc}); nothing was lost of the other "
-                        "chunks") from None
+                        f"{desc}: the workers holding the chunk of items {idx[0]}.."
+                        f"{idx[-1]} died too often, so Dask gave it up ({exc}); the "
+                        "chunks finished before stand") from None
                 del pending[fut.key]
                 fut.release()
-                for i, r in zip(idx, chunk_results, strict=True):
-                    results[i] = r
+                if results is not None:
+                    for i, r in zip(idx, chunk_results, strict=True):
+                        results[i] = r
                 if on_chunk is not None:
                     on_chunk(idx, chunk_results)
                 if failed is not None:

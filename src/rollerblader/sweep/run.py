@@ -315,7 +315,7 @@ def run_sweep(spec, out, *, options=None, resume: bool = False,
     todo = [i for i, k in enumerate(keys) if k not in done]
     writer = _ChunkWriter(store, todo, ctx)
     map_chunks(partial(run_one, ctx), [(keys[i], runs[i]) for i in todo], options=options,
-               on_chunk=writer, failed=is_failed, desc="sweep")
+               on_chunk=writer, failed=is_failed, desc="sweep", keep=False)
     return SweepReport(str(out), len(runs), len(runs) - len(todo), writer.ok, writer.failed,
                        time.perf_counter() - t0, writer.simulated_s)
 
@@ -331,7 +331,7 @@ class _ChunkWriter:
     def __call__(self, indices: list[int], rows: list[dict]) -> None:
         self.store.write_chunk(rows, self.todo[indices[0]])
         for row in rows:
-            row.pop(TRAJECTORY_KEY, None)  # written; do not keep it in memory
+            row.pop(TRAJECTORY_KEY, None)
             if is_failed(row):
                 self.failed += 1
             else:
