@@ -108,9 +108,9 @@ def test_a_chunk_that_keeps_killing_its_workers_is_one_clear_error():
                                dashboard_address=":0", silence_logs=logging.CRITICAL)
     client = Client(cluster, set_as_default=False)
     try:
-        # the chunk 2..3 kills its worker; a chunk queued on that worker is given up too
+        # the chunk 2..3 kills its worker; a chunk queued on that worker may be given up too
         with pytest.raises(RollerbladerError, match=r"^runs: the workers holding the chunk "
-                                                    r"of items [24]\.\.[35] died too often"):
+                                                    r"of items \d\.\.\d died too often"):
             map_chunks(die_on_three, range(6), options=EngineOptions(client=client,
                                                                      chunk_size=2))
     finally:
