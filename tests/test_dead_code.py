@@ -7,6 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytest.importorskip("vulture")   # the dev (and all) extra
+
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "rollerblader"
 WHITELIST = ROOT / "vulture_whitelist.py"
