@@ -11,6 +11,7 @@ import hardware_support as hs  # the tests' own derivations (tests/hardware)
 import numpy as np
 import pytest
 
+from rollerblader._numba_cache import COMPILING
 from rollerblader.cli.main import main
 from rollerblader.gaits import get_gait
 from rollerblader.hardware import PlaybackOptions, plan_playback
@@ -75,7 +76,7 @@ def test_check_of_a_gait_too_fast_for_the_servos_exits_1_saying_why(capsys):
     (["--baud", "2400", "--rate", "20"], "expected at most 12 Hz at 2400 baud"),
     (["--cycles", "0"], "--cycles: got 0"),
     (["--speed-fraction", "0.3"], "needs servo left3 to turn at 115 deg/s"),
-    (["--clearance", "0.3"], "lift.clearance: got 0.3"),
+    (["--clearance", "0.3"], "--clearance: got 0.3"),
     (["--calibration", "/nonexistent.toml"], "calibration file '/nonexistent.toml': no such"),
 ])
 def test_play_refusals_are_one_line_exit_2_and_send_nothing(capsys, emulator, argv, message):
@@ -154,6 +155,8 @@ def test_ctrl_c_in_a_real_process_ramps_to_the_safe_pose_and_exits_130(emulator,
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=TIMEOUT)
     assert proc.returncode == 130, err
+    # one line (after the first-run notice, when this process had to compile the kernels)
+    err = err.replace(COMPILING + "\n", "")
     assert err.count("\n") == 1
     assert "SIGINT at t=" in err and "(gait, gait time" in err
     assert "ramped to pose 'safe'" in err and "port closed" in err
