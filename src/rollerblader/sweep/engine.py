@@ -120,8 +120,9 @@ def _dashboard_available() -> bool:
 
 @contextmanager
 def _quiet_dask() -> Iterator[None]:
-    """Silence the cluster's start-up and shut-down chatter (warnings and errors still
-    reach the log handlers of the caller)."""
+    """Silence Dask's log messages below CRITICAL while a cluster runs: its start-up and
+    shut-down chatter, and the nannies' warnings about a worker that died (the engine
+    survives those, and reports what it cannot survive as an error of its own)."""
     names = ("distributed", "distributed.nanny", "distributed.scheduler",
              "distributed.worker", "distributed.core", "distributed.comm",
              "distributed.batched", "tornado", "asyncio")
