@@ -10,6 +10,7 @@ import sys
 import threading
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -298,3 +299,15 @@ def test_ctrl_c_to_the_whole_process_group_stops_a_local_cluster_promptly(tmp_pa
     assert not left, left
     df = pd.read_parquet(out)
     assert 0 < len(df) < 200 and df["key"].is_unique
+
+
+def test_an_output_folder_that_cannot_be_written_is_one_clear_error(tmp_path):
+    if os.geteuid() == 0:
+        locked = Path("/proc/rollerblader-sweep-test")       # root may write anywhere else
+    else:
+        locked = tmp_path / "ro" / "out"
+        locked.parent.mkdir()
+        locked.parent.chmod(0o555)
+    spec = parse_spec({"gait": "asymmetric", "cycles": 1, "grid": {"robot.M": [3.0]}})
+    with pytest.raises(RollerbladerError, match=r"^--out '.*': cannot create it \("):
+        run_sweep(spec, locked)

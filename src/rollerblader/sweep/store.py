@@ -148,10 +148,17 @@ class SweepStore:
             if not parent.is_dir():
                 raise RollerbladerError(f"--out {str(p)!r}: folder {str(parent)!r} does "
                                         "not exist")
-            p.mkdir()
-        write_text_atomic(p / SPEC_FILE, spec_text, "sweep spec copy")
-        write_text_atomic(meta, json.dumps(doc, indent=1, allow_nan=True) + "\n",
-                          "sweep description")
+            try:
+                p.mkdir()
+            except OSError as exc:
+                raise RollerbladerError(f"--out {str(p)!r}: cannot create it ({exc})") \
+                    from None
+        try:
+            write_text_atomic(p / SPEC_FILE, spec_text, "sweep spec copy")
+            write_text_atomic(meta, json.dumps(doc, indent=1, allow_nan=True) + "\n",
+                              "sweep description")
+        except OSError as exc:
+            raise RollerbladerError(f"--out {str(p)!r}: cannot write there ({exc})") from None
         return cls(p, paths)
 
     def _remove_stale_temporaries(self) -> None:
@@ -216,8 +223,13 @@ class SweepStore:
             clean.append({k: row.get(k) for k in self.schema.names})
         table = pa.Table.from_pylist(clean, schema=self.schema)
         path = self.folder / f"part-{first_index:07d}-{secrets.token_hex(4)}.parquet"
-        with atomic_output(path, "sweep part file") as tmp:
-            pq.write_table(table, tmp)
+        try:
+            with atomic_output(path, "sweep part file") as tmp:
+                pq.write_table(table, tmp)
+        except OSError as exc:
+            raise RollerbladerError(f"{str(path)!r}: cannot write the chunk's rows ({exc}); "
+                                    "the chunks written before stand (--resume continues)") \
+                from None
         return path
 
     def write_trajectory(self, key: str, columns: dict) -> Path:
@@ -234,11 +246,15 @@ class SweepStore:
         import pyarrow.parquet as pq
 
         d = self.folder / TRAJECTORY_DIR
-        d.mkdir(exist_ok=True)
         path = d / f"{key}.parquet"
         table = pa.table({k: pa.array(v) for k, v in columns.items()})
-        with atomic_output(path, "trajectory file") as tmp:
-            pq.write_table(table, tmp)
+        try:
+            d.mkdir(exist_ok=True)
+            with atomic_output(path, "trajectory file") as tmp:
+                pq.write_table(table, tmp)
+        except OSError as exc:
+            raise RollerbladerError(f"{str(path)!r}: cannot write the trajectory ({exc})") \
+                from None
         return path
 
 
