@@ -151,6 +151,13 @@ class Gait:
         return ContactSchedule(self.period, (down1, down2), (tuple(sw1), tuple(sw2)))
 
     # -- what the rest of the package reads ------------------------------------------------
+    @cached_property
+    def peak_shape_rates(self) -> tuple[float, float]:
+        """The largest |gamma_i dot| [rad/s] and |d_i dot| [m/s] over a cycle (sampled at
+        2048 points per period)."""
+        rd = np.abs(self.shape(np.linspace(0.0, self.period, 2049)).rdot)
+        return float(rd[:, [0, 2]].max()), float(rd[:, [1, 3]].max())
+
     def shape(self, t: float | np.ndarray) -> ShapeSample:
         """r(t), r'(t), r''(t) [rad, m, per s, per s^2]; arrays of shape (..., 4).
 

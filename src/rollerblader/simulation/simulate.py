@@ -23,6 +23,7 @@ from ..dynamics import transitions as tr
 from ..dynamics.common import MODE_NAMES, N_OBS, fibre_dim, kinetic_energy, mode_index
 from ..gaits.gait import Gait
 from ..gaits.path import ContactEvent, ShapePath
+from ..model.kernels import shape_eval_many
 from ..model.robot import Robot
 from . import dop853, rhs, singular
 from .result import ContactChange, EventLog, RunStatus, SimResult
@@ -311,14 +312,11 @@ class _HybridRun:
                 _momenta(obs_b, old_mode), _momenta(obs_a, new_mode), sstart))
         return obs_a
 
-    def record_boundary(self, t: float, piece: tuple[float, float] | None = None,
-                        obs=None) -> None:
-        """Keep the pose and body velocity at the cycle boundary ``t`` (after its events)
-        as evaluated on ``piece``, or as the observation ``obs`` says."""
-        if obs is None:
-            obs = self.observe(t, piece)
+    def record_boundary(self, t: float, pose: np.ndarray, obs: np.ndarray) -> None:
+        """Keep the pose and the body velocity (from the observation ``obs``) at the cycle
+        boundary ``t``, after its events."""
         self.cycle_t.append(t)
-        self.cycle_q.append(self.y[:3].copy())
+        self.cycle_q.append(np.array(pose[:3], dtype=float))
         self.cycle_xi.append(tr.body_velocity(float(self.y[2]), obs[:3]))
 
     def integrate(self, ta: float, tb: float, t_out: np.ndarray, same_mode: bool):
@@ -370,12 +368,20 @@ class _HybridRun:
                 self.apply_events(ta, tb)
                 self.sing = self.singular(self.mode, ta, tb)
             same_mode = not (first and ia == 0) and len(self.log) == n_before
-            if ia == 0:
-                self.record_boundary(ta, (ta, tb))
             end_piece = last and ia == len(cuts) - 2
             sel = (t_w >= ta - 1e-12) & ((t_w < tb - 1e-12) | end_piece)
             idx = np.nonzero(sel)[0]
-            out_y, out_obs = self.integrate(ta, tb, np.clip(t_w[idx], ta, tb), same_mode)
+            t_out = np.clip(t_w[idx], ta, tb)
+            # the cycle boundary's state comes with the piece's outputs
+            extra = ia == 0 and not (len(t_out) and t_out[0] == ta)
+            if extra:
+                t_out = np.concatenate([[ta], t_out])
+            y_start = self.y[:3].copy()
+            out_y, out_obs = self.integrate(ta, tb, t_out, same_mode)
+            if ia == 0:
+                self.record_boundary(ta, y_start, out_obs[0])
+            if extra:
+                out_y, out_obs = out_y[1:], out_obs[1:]
             Q[idx, :3] = out_y[:, :3]
             QD[idx, :3] = out_obs[:, :3]
             OBS[idx] = out_obs
@@ -388,16 +394,18 @@ class _HybridRun:
                 OBS[-1] = obs_end
                 CON[-1] = self.contacts
             if self.whole_cycles:
-                self.record_boundary(self.t_end, obs=obs_end)
+                obs = obs_end if obs_end is not None else self.observe(self.t_end)
+                self.record_boundary(self.t_end, self.y[:3], obs)
         bad = ~np.isfinite(OBS[:, :3])
         if bad.any():
             k = int(np.argmax(bad.any(axis=1)))
             raise SimulationError(f"{self.gait.name}: velocities are not finite at t = "
                                   f"{t_w[k]:.6g} s (a singular configuration the "
                                   "simulator did not detect)")
-        shape = self.gait.shape(t_w)
-        Q[:, 3:] = shape.r
-        QD[:, 3:] = shape.rdot
+        shape = np.empty((3, n, 4))
+        shape_eval_many(*self.table, t_w, shape)
+        Q[:, 3:] = shape[0]
+        QD[:, 3:] = shape[1]
         return SampleChunk(t_w, Q, QD, OBS[:, 3:6], OBS[:, 6], OBS[:, 7], CON)
 
 
@@ -531,16 +539,14 @@ def check_shape_rates(gait: Gait) -> None:
     ParameterError
         Naming ``gait.period``, with the shortest period the gait's amplitudes allow.
     """
-    t = np.linspace(0.0, gait.period, 2049)
-    rd = np.abs(gait.shape(t).rdot)
-    need = max(float(rd[:, [0, 2]].max()) / MAX_JOINT_RATE,
-               float(rd[:, [1, 3]].max()) / MAX_REACH_RATE)
+    joint, reach = gait.peak_shape_rates
+    need = max(joint / MAX_JOINT_RATE, reach / MAX_REACH_RATE)
     if need > 1.0:
         raise ParameterError(
             "gait.period", gait.period,
             f"a period the legs can follow: at {gait.period:g} s this gait needs joint "
-            f"rates up to {rd[:, [0, 2]].max():.3g} rad/s and reach rates up to "
-            f"{rd[:, [1, 3]].max():.3g} m/s, beyond any servo (limits {MAX_JOINT_RATE:g} "
+            f"rates up to {joint:.3g} rad/s and reach rates up to "
+            f"{reach:.3g} m/s, beyond any servo (limits {MAX_JOINT_RATE:g} "
             f"rad/s and {MAX_REACH_RATE:g} m/s; the prototype's HS-805BB turns at most "
             f"about 7.5 rad/s); with these amplitudes the period must be at least "
             f"{gait.period * need:.3g} s")
