@@ -315,9 +315,11 @@ class _HybridRun:
     def record_boundary(self, t: float, pose: np.ndarray, obs: np.ndarray) -> None:
         """Keep the pose and the body velocity (from the observation ``obs``) at the cycle
         boundary ``t``, after its events."""
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        c, s = math.cos(th), math.sin(th)  # body_from_world, for one vector
         self.cycle_t.append(t)
-        self.cycle_q.append(np.array(pose[:3], dtype=float))
-        self.cycle_xi.append(tr.body_velocity(float(self.y[2]), obs[:3]))
+        self.cycle_q.append((x, y, th))
+        self.cycle_xi.append((c * obs[0] + s * obs[1], -s * obs[0] + c * obs[1], obs[2]))
 
     def integrate(self, ta: float, tb: float, t_out: np.ndarray, same_mode: bool):
         """Integrate one piece in the current mode; a piece that continues the previous one
