@@ -21,6 +21,7 @@ from .._progress import progress_bar
 from .._validation import ParameterError, RollerbladerError, finite
 from ..dynamics import transitions as tr
 from ..dynamics.common import MODE_NAMES, N_OBS, fibre_dim, kinetic_energy, mode_index
+from ..frames import body_from_world
 from ..gaits.gait import Gait
 from ..gaits.path import ContactEvent, ShapePath
 from ..model.kernels import shape_eval_many
@@ -166,8 +167,8 @@ class _HybridRun:
         self._cycle_plan = None
         self._checked: set[tuple[int, int]] = set()
         self.cycle_t: list[float] = []
-        self.cycle_q: list[np.ndarray] = []
-        self.cycle_xi: list[np.ndarray] = []
+        self.cycle_q: list[tuple[float, float, float]] = []
+        self.cycle_gd: list[tuple[float, float, float]] = []  # world-frame velocities
 
     # -- evaluation helpers ------------------------------------------------------------
     def problem(self, mode: int, sing: SingularInstants, ta: float, tb: float) -> rhs.Problem:
@@ -315,11 +316,9 @@ class _HybridRun:
     def record_boundary(self, t: float, pose: np.ndarray, obs: np.ndarray) -> None:
         """Keep the pose and the body velocity (from the observation ``obs``) at the cycle
         boundary ``t``, after its events."""
-        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        c, s = math.cos(th), math.sin(th)  # body_from_world, for one vector
         self.cycle_t.append(t)
-        self.cycle_q.append((x, y, th))
-        self.cycle_xi.append((c * obs[0] + s * obs[1], -s * obs[0] + c * obs[1], obs[2]))
+        self.cycle_q.append((float(pose[0]), float(pose[1]), float(pose[2])))
+        self.cycle_gd.append((float(obs[0]), float(obs[1]), float(obs[2])))
 
     def integrate(self, ta: float, tb: float, t_out: np.ndarray, same_mode: bool):
         """Integrate one piece in the current mode; a piece that continues the previous one
@@ -498,11 +497,13 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
         bar.close()
     wall = time.perf_counter() - wall0
     kept = keeper.kept()
+    cycle_q = np.array(run.cycle_q).reshape(-1, 3)
     return SimResult(
         t=kept.t, q=kept.q, qdot=kept.qdot, momenta=kept.momenta, energy=kept.energy,
         residual=kept.residual, contacts=kept.contacts, event_log=run.log,
-        cycle_t=np.array(run.cycle_t), cycle_q=np.array(run.cycle_q).reshape(-1, 3),
-        cycle_xi=np.array(run.cycle_xi).reshape(-1, 3), robot=robot, gait=gait,
+        cycle_t=np.array(run.cycle_t), cycle_q=cycle_q,
+        cycle_xi=body_from_world(cycle_q[:, 2], np.array(run.cycle_gd).reshape(-1, 3)),
+        robot=robot, gait=gait,
         formulation=formulation, cycles=cycles, status=RunStatus.OK, message="ok", nfev=run.nfev,
         nsteps=run.nsteps, nrejected=run.nrejected, sample_stride=keeper.stride,
         n_samples=keeper.total,
