@@ -90,7 +90,7 @@ class ParameterError(RollerbladerError):
     def _text(self) -> str:
         got = "missing" if self.value is None or self.value is MISSING \
             else f"got {show(self.value)}"
-        return f"{self.field}: {got}, expected {self.allowed}"
+        return _one_line(f"{self.field}: {got}, expected {self.allowed}")
 
     def renamed(self, field: str) -> ParameterError:
         """The same error with the field named ``field`` (e.g. an API field as its
@@ -190,6 +190,15 @@ def check_keys(where: str, table: Mapping[str, Any], allowed: set[str],
     for key in sorted(required):
         if key not in table:
             raise ParameterError(f"{where}.{key}", MISSING, "this field to be present")
+
+
+def _one_line(text: str) -> str:
+    """``text`` with its control characters (a newline in a TOML key, say) escaped, so
+    that a message stays one line."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
+                   for c in text)
 
 
 # First bytes of common binary files, to say what a file that is not text seems to be.

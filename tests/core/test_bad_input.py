@@ -147,3 +147,13 @@ def test_sinusoids_in_a_file_take_the_gaits_period_by_default(tmp_path):
 def test_a_robot_without_rotational_inertia_is_refused():
     with pytest.raises(ParameterError, match=r"robot\.Ic"):
         Robot(Ic=0.0, Ip=0.0, m=0.0)
+
+
+def test_a_key_with_a_newline_is_named_on_one_line(tmp_path, capsys):
+    from rollerblader.cli.main import main
+
+    f = tmp_path / "robot.toml"
+    f.write_text('"a\\nb" = 1\n')
+    assert main(["simulate", "symmetric", "--robot", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "a\\nb" in err
