@@ -180,9 +180,36 @@ def _warm_forkserver() -> Iterator[None]:
     with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
         get_mp_context()  # Dask sets its own preload list once; ours replaces it
         multiprocessing.set_forkserver_preload(["distributed", "rollerblader.sweep._warm"])
-        with _workers_ignore_ctrl_c():
+        with _workers_ignore_ctrl_c(), _forkserver_environment():
             forkserver.ensure_running()  # starts loading now, while the scheduler starts
         yield
+
+
+@contextmanager
+def _forkserver_environment() -> Iterator[None]:
+    """The environment the forkserver (and so every worker forked from it) starts with:
+    this process's, with Dask's one-thread-per-library settings (``OMP_NUM_THREADS=1``
+    and the like, from ``distributed.nanny.pre-spawn-environ``), which a forked worker
+    would otherwise miss. Dask's ``MALLOC_TRIM_THRESHOLD_=65536`` is left out: it made a
+    plain loop of the benchmark's runs about 10 % slower here (three paired trials; no
+    difference was measurable between workers, under other load), and a sweep's workers
+    hold only small rows, which is not the fragmentation it guards against.
+    """
+    import dask
+
+    env = {k: str(v) for k, v in
+           (dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {}).items()
+           if k != "MALLOC_TRIM_THRESHOLD_"}
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 @contextmanager
