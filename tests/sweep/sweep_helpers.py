@@ -48,3 +48,11 @@ def die_on_three(x):
     if x == 3:
         os.kill(os.getpid(), signal.SIGKILL)
     return x * x
+
+
+def worker_state():
+    """What a test wants to know about a worker process: whether the simulator is loaded
+    and whether SIGINT is ignored."""
+    return {"simulator": "rollerblader.simulation" in sys.modules,
+            "sigint_ignored": signal.getsignal(signal.SIGINT) == signal.SIG_IGN,
+            "omp_threads": os.environ.get("OMP_NUM_THREADS")}

@@ -2,12 +2,13 @@
 worker killed by a signal mid-map costing only a recomputation."""
 
 import os
+import sys
 
 import pytest
-from sweep_helpers import die_on_three, slow_square, square, square_or_die
+from sweep_helpers import die_on_three, slow_square, square, square_or_die, worker_state
 
 from rollerblader import ParameterError
-from rollerblader.sweep.engine import EngineOptions, default_chunk_size, map_chunks
+from rollerblader.sweep.engine import EngineOptions, connect, default_chunk_size, map_chunks
 
 
 def test_results_come_back_in_item_order_and_each_chunk_once(client):
@@ -116,3 +117,10 @@ def test_a_chunk_that_keeps_killing_its_workers_is_one_clear_error():
     finally:
         client.close()
         cluster.close()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forkserver on Linux only")
+def test_local_workers_start_warm_and_leave_ctrl_c_to_the_command():
+    with connect(EngineOptions(workers=1)) as c:
+        states = list(c.run(worker_state).values())
+    assert states == [{"simulator": True, "sigint_ignored": True, "omp_threads": "1"}]
