@@ -106,6 +106,13 @@ def test_run_keys_are_stable_and_depend_on_every_input():
     assert out == k
 
 
+def test_the_row_figures_are_the_batch_engine_summary_columns():
+    from rollerblader.simulation.batch import SUMMARY_COLUMNS
+    from rollerblader.sweep.run import RESULT_COLUMNS
+
+    assert list(RESULT_COLUMNS) == ["key", "status", "message", *SUMMARY_COLUMNS, "wall_s"]
+
+
 def test_the_spec_lists_the_simulator_formulations():
     from rollerblader.simulation import FORMULATIONS as SIM
 

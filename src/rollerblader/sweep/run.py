@@ -18,7 +18,9 @@ from typing import Any
 
 from . import params
 
-# the output columns after the varied parameters, in order, with their units
+# the output columns after the varied parameters, in order, with their units; the
+# figures are the batch engine's SUMMARY_COLUMNS (rollerblader.simulation.batch, not
+# imported here so that planning a sweep does not load the kernels; a test checks)
 RESULT_COLUMNS: dict[str, str] = {
     "key": "",
     "status": "",
@@ -98,27 +100,6 @@ def _empty_row(key: str, values: dict[str, float]) -> dict[str, Any]:
     return row
 
 
-def row_from_summary(row: dict[str, Any], s: dict[str, Any]) -> None:
-    """Fill ``row``'s figures from a :meth:`SimResult.summary` dict (in place).
-
-    Parameters
-    ----------
-    row : dict
-        The result row, filled in place.
-    s : dict
-        The run's :meth:`SimResult.summary`.
-    """
-    fp, dp, per = s["final_pose"], s["displacement_per_cycle"], s["periodic"]
-    row.update(final_x=fp["x"], final_y=fp["y"], final_theta=fp["theta"],
-               dx_per_cycle=dp["x"], dy_per_cycle=dp["y"], dtheta_per_cycle=dp["theta"],
-               periodic=bool(per["settled"]), energy_final=s["energy"]["final"],
-               max_constraint_residual=s["max_constraint_residual"])
-    settled = per.get("displacement_per_cycle") if per["settled"] else None
-    if settled is not None:
-        row.update(settled_dx=settled["x"], settled_dy=settled["y"],
-                   settled_dtheta=settled["theta"])
-
-
 def run_one(ctx: RunContext, item: tuple[str, dict[str, float]]) -> dict[str, Any]:
     """Simulate one run of a sweep; a failure is a row, never an exception.
 
@@ -139,7 +120,7 @@ def run_one(ctx: RunContext, item: tuple[str, dict[str, float]]) -> dict[str, An
     """
     key, values = item
     row = _empty_row(key, values)
-    simulate = _simulator(ctx.formulation)
+    simulate, summary_figures = _simulator(ctx.formulation)
     t0 = time.perf_counter()
     try:
         g, r = params.build(*params.apply(ctx.gait, ctx.robot, values))
@@ -147,7 +128,7 @@ def run_one(ctx: RunContext, item: tuple[str, dict[str, float]]) -> dict[str, An
                        rate=ctx.rate, **ctx.tolerances)
         if not getattr(res, "success", True):
             raise _RunFailed(str(getattr(res, "message", "the run failed")))
-        row_from_summary(row, res.summary())
+        row.update(summary_figures(res.summary()))
         row["status"], row["message"] = "ok", ""
         if ctx.trajectories:
             tr = res.trajectory
@@ -164,15 +145,17 @@ def run_one(ctx: RunContext, item: tuple[str, dict[str, float]]) -> dict[str, An
 
 @functools.cache
 def _simulator(formulation: str):
-    """:func:`~rollerblader.simulation.simulate`, with the compiled kernels of
-    ``formulation`` loaded (once per process, so that ``wall_s`` is the run's own time)."""
+    """(:func:`~rollerblader.simulation.simulate`, the batch engine's
+    ``summary_figures``), with the compiled kernels of ``formulation`` loaded (once per
+    process, so that ``wall_s`` is the run's own time)."""
     from ..gaits.library import get_gait
     from ..model.robot import Robot
     from ..simulation import simulate
+    from ..simulation.batch import summary_figures
 
     with contextlib.suppress(Exception):
         simulate(Robot(), get_gait("asymmetric"), cycles=0.01, formulation=formulation)
-    return simulate
+    return simulate, summary_figures
 
 
 def load_kernels(formulation: str = "reduced") -> None:
