@@ -138,3 +138,26 @@ def test_a_long_run_says_up_front_how_long_it_will_take(monkeypatch, capsys):
     assert "4 cycles will take about" in err and "ms per cycle" in err
     simulate(ROBOT, get_gait("symmetric"), cycles=4, progress=False)
     assert capsys.readouterr().err == ""
+
+
+def test_the_event_log_reads_back_what_was_appended_across_blocks():
+    from rollerblader.simulation.result import ContactChange, EventLog
+
+    log = EventLog()
+    made = []
+    for i in range(2 * EventLog._BLOCK + 5):
+        mode = ("both", "left", "right", "none")[i % 4]
+        k = {"both": 1, "left": 2, "right": 2, "none": 3}[mode]
+        p = tuple(float(i + j) for j in range(k))
+        e = ContactChange(0.01 * i, ("touchdown", "liftoff")[i % 2], i % 2, mode, mode,
+                          float(i), float(i) + 0.5, tuple(range(7)), tuple(range(1, 8)),
+                          p, p[::-1], bool(i % 3 == 0))
+        log.append(e)
+        made.append(e)
+    log.trim()
+    assert len(log) == len(made)
+    for i in (0, 1, 17, EventLog._BLOCK - 1, EventLog._BLOCK, len(made) - 1):
+        assert log[i] == made[i]
+    assert log.count("touchdown") == sum(e.kind == "touchdown" for e in made)
+    assert log.energy_change("liftoff") == pytest.approx(
+        sum(e.energy_change for e in made if e.kind == "liftoff"))

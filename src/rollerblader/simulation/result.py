@@ -106,9 +106,25 @@ class EventLog:
 
     Behaves as a read-only sequence of :class:`ContactChange`."""
 
+    _BLOCK = 4096  # rows per full storage block: a long log grows by blocks, never copied
+
     def __init__(self) -> None:
-        self._rows = np.empty((16, _EV_COLS))
+        self._blocks: list[np.ndarray] = [np.empty((16, _EV_COLS))]
         self._n = 0
+
+    def _row(self, i: int) -> np.ndarray:
+        b, k = divmod(i, self._BLOCK)
+        return self._blocks[b][k]
+
+    def _used(self):
+        """(block, rows used in it) for every block."""
+        for b, blk in enumerate(self._blocks):
+            yield blk, max(0, min(len(blk), self._n - b * self._BLOCK))
+
+    def trim(self) -> None:
+        """Release the unused rows of the last block (at the end of a run)."""
+        blk, used = list(self._used())[-1]
+        self._blocks[-1] = blk[:used].copy()
 
     def append(self, e: ContactChange) -> None:
         """Add one event (in time order).
@@ -118,9 +134,15 @@ class EventLog:
         e : ContactChange
             The event.
         """
-        if self._n == len(self._rows):
-            self._rows = np.concatenate([self._rows, np.empty_like(self._rows)])
-        row = self._rows[self._n]
+        b, k = divmod(self._n, self._BLOCK)
+        if b == len(self._blocks):
+            self._blocks.append(np.empty((16, _EV_COLS)))
+        last = self._blocks[b]
+        if k == len(last):  # a small block: double it, up to a full block
+            grown = np.empty((min(2 * len(last), self._BLOCK), _EV_COLS))
+            grown[:k] = last[:k]
+            self._blocks[b] = last = grown
+        row = last[k]
         row[:8] = (e.t, _KINDS.index(e.kind), -1 if e.blade is None else e.blade,
                    MODES.index(e.mode_before), MODES.index(e.mode_after),
                    e.energy_before, e.energy_after, float(e.singular))
@@ -140,7 +162,7 @@ class EventLog:
             i += self._n
         if not 0 <= i < self._n:
             raise IndexError("event index out of range")
-        r = self._rows[i]
+        r = self._row(i)
         kb, ka = MODES[int(r[3])], MODES[int(r[4])]
         dim = {m: fibre_dimension(m) for m in MODES}
         return ContactChange(
@@ -160,9 +182,13 @@ class EventLog:
         kind : str
             Event kind (``"touchdown"``, ``"liftoff"``, ``"start"``).
         """
-        r = self._rows[:self._n]
-        sel = r[:, 1] == _KINDS.index(kind)
-        return float(np.sum(r[sel, 6] - r[sel, 5]))
+        k = _KINDS.index(kind)
+        total = 0.0
+        for blk, used in self._used():
+            r = blk[:used]
+            sel = r[:, 1] == k
+            total += float(np.sum(r[sel, 6] - r[sel, 5]))
+        return total
 
     def count(self, kind: str) -> int:
         """Number of events of ``kind``.
@@ -172,7 +198,8 @@ class EventLog:
         kind : str
             Event kind (``"touchdown"``, ``"liftoff"``, ``"start"``).
         """
-        return int(np.sum(self._rows[:self._n, 1] == _KINDS.index(kind)))
+        k = _KINDS.index(kind)
+        return sum(int(np.sum(blk[:used, 1] == k)) for blk, used in self._used())
 
 
 @dataclass

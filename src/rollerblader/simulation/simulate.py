@@ -497,6 +497,7 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
         bar.close()
     wall = time.perf_counter() - wall0
     kept = keeper.kept()
+    run.log.trim()
     cycle_q = np.array(run.cycle_q).reshape(-1, 3)
     return SimResult(
         t=kept.t, q=kept.q, qdot=kept.qdot, momenta=kept.momenta, energy=kept.energy,
