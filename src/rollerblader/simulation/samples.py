@@ -70,6 +70,20 @@ class SampleChunk:
                            self.energy[idx], self.residual[idx], self.contacts[idx])
 
     @staticmethod
+    def from_table(rows: np.ndarray) -> SampleChunk:
+        """The inverse of :meth:`table`.
+
+        Parameters
+        ----------
+        rows : ndarray (n, 22)
+            Rows with the columns of ``CSV_HEADER`` then ``EXTRA_COLUMNS``.
+        """
+        rows = np.asarray(rows, dtype=float)
+        return SampleChunk(rows[:, 0].copy(), rows[:, 1:8].copy(), rows[:, 8:15].copy(),
+                           rows[:, 17:20].copy(), rows[:, 20].copy(), rows[:, 21].copy(),
+                           rows[:, 15:17] > 0.5)
+
+    @staticmethod
     def concatenate(chunks: list[SampleChunk]) -> SampleChunk:
         """One chunk of all the samples of ``chunks``, in order.
 
@@ -148,6 +162,8 @@ class Keeper:
         self.stride = 1 if not max_samples or total <= max_samples else \
             math.ceil((total - 1) / (max_samples - 1))
         self._chunks: list[SampleChunk] = []
+        self._table: np.ndarray | None = None  # the thinned samples, as table() rows
+        self._n_kept = 0
         self._seen = 0
         self.energy_min = math.inf
         self.energy_max = -math.inf
@@ -177,8 +193,15 @@ class Keeper:
             return
         keep = (index % self.stride == 0) | (index == self.total - 1)
         if keep.any():
-            self._chunks.append(chunk.take(np.nonzero(keep)[0]))
+            # thinned samples go into one preallocated table (no per-chunk objects)
+            rows = chunk.table()[keep]
+            if self._table is None:
+                self._table = np.empty((self.total // self.stride + 2, rows.shape[1]))
+            self._table[self._n_kept:self._n_kept + len(rows)] = rows
+            self._n_kept += len(rows)
 
     def kept(self) -> SampleChunk:
         """The samples kept, as one chunk."""
-        return SampleChunk.concatenate(self._chunks)
+        if self.stride == 1:
+            return SampleChunk.concatenate(self._chunks)
+        return SampleChunk.from_table(self._table[:self._n_kept])

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import sys
+from array import array
 import time
 from collections import deque
 from collections.abc import Sequence
@@ -166,9 +167,9 @@ class _HybridRun:
                            for p in self.path.periods)
         self._cycle_plan = None
         self._checked: set[tuple[int, int]] = set()
-        self.cycle_t: list[float] = []
-        self.cycle_q: list[tuple[float, float, float]] = []
-        self.cycle_gd: list[tuple[float, float, float]] = []  # world-frame velocities
+        self.cycle_t = array("d")  # compact: a long run has one entry per cycle
+        self.cycle_q = array("d")
+        self.cycle_gd = array("d")  # world-frame velocities
 
     # -- evaluation helpers ------------------------------------------------------------
     def problem(self, mode: int, sing: SingularInstants, ta: float, tb: float) -> rhs.Problem:
@@ -317,8 +318,8 @@ class _HybridRun:
         """Keep the pose and the body velocity (from the observation ``obs``) at the cycle
         boundary ``t``, after its events."""
         self.cycle_t.append(t)
-        self.cycle_q.append((float(pose[0]), float(pose[1]), float(pose[2])))
-        self.cycle_gd.append((float(obs[0]), float(obs[1]), float(obs[2])))
+        self.cycle_q.extend((float(pose[0]), float(pose[1]), float(pose[2])))
+        self.cycle_gd.extend((float(obs[0]), float(obs[1]), float(obs[2])))
 
     def integrate(self, ta: float, tb: float, t_out: np.ndarray, same_mode: bool):
         """Integrate one piece in the current mode; a piece that continues the previous one
