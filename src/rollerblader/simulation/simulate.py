@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import math
 import sys
-from array import array
 import time
+from array import array
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
