@@ -22,12 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validation import ParameterError, RollerbladerError
-from ..frames import world_from_body
 from ..model.kernels import body_terms
 from ..model.robot import Robot
 from ..modes import MODE_BLADES
 from .common import MODE_NAMES, raw_basis
 from .reduced import momentum_rate as _momentum_rate
+from .transitions import world_velocity
 
 
 @dataclass(frozen=True)
@@ -217,4 +217,4 @@ class ReducedDynamics:
         xi : array_like, shape (3,)
             Body velocity (xi_x, xi_y, xi_theta) [m/s, m/s, rad/s].
         """
-        return world_from_body(theta, np.asarray(xi[:3], dtype=float))
+        return world_velocity(theta, xi)

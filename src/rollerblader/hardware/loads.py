@@ -50,6 +50,7 @@ import numpy as np
 
 from .._validation import ParameterError, finite
 from .legs import GEAR, LEGS, SERVO_NAMES, LegGeometry
+from .servos import between_ratings
 
 G = 9.81                 # gravity [m/s^2]
 OZ_IN = 0.00706155       # N m per oz in
@@ -88,10 +89,7 @@ class TorqueRating:
         voltage : float
             Supply voltage [V], within ``volts``.
         """
-        lo, hi = self.volts
-        v = finite("voltage", voltage, low=lo, high=hi)
-        a, b = self.oz_in
-        return OZ_IN * (a + (v - lo) * (b - a) / (hi - lo))
+        return OZ_IN * between_ratings(self.volts, self.oz_in, voltage)
 
 
 HS805BB_TORQUE = TorqueRating()

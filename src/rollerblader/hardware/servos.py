@@ -18,6 +18,26 @@ import numpy as np
 from .._validation import RollerbladerError, finite
 
 
+def between_ratings(volts: tuple[float, float], rated: tuple[float, float],
+                    voltage: float) -> float:
+    """A servo figure at supply ``voltage`` [V], linear between its ratings ``rated`` at the
+    two rated voltages ``volts`` (a voltage outside them is refused).
+
+    Parameters
+    ----------
+    volts : (float, float)
+        The rated supply voltages [V], low then high.
+    rated : (float, float)
+        The figure at those voltages (any unit).
+    voltage : float
+        Supply voltage [V].
+    """
+    lo, hi = volts
+    v = finite("voltage", voltage, low=lo, high=hi)
+    a, b = rated
+    return a + (v - lo) * (b - a) / (hi - lo)
+
+
 @dataclass(frozen=True)
 class ServoModel:
     """A hobby servo's no-load speed rating at two supply voltages.
@@ -44,10 +64,7 @@ class ServoModel:
         voltage : float
             Supply voltage [V], within ``volts``.
         """
-        lo, hi = self.volts
-        v = finite("voltage", voltage, low=lo, high=hi)
-        t_lo, t_hi = self.seconds_per_60deg
-        return t_lo + (v - lo) * (t_hi - t_lo) / (hi - lo)
+        return between_ratings(self.volts, self.seconds_per_60deg, voltage)
 
     def rated_speed(self, voltage: float) -> float:
         """No-load speed [rad/s] at supply ``voltage`` [V] (4.8 .. 6.0 V for the HS-805BB).

@@ -58,17 +58,6 @@ class SampleChunk:
         return np.column_stack([self.t, self.q, self.qdot, self.contacts.astype(float),
                                 self.momenta, self.energy, self.residual])
 
-    def take(self, idx: np.ndarray) -> SampleChunk:
-        """The samples at positions ``idx``.
-
-        Parameters
-        ----------
-        idx : numpy.ndarray of int
-            Positions of the samples.
-        """
-        return SampleChunk(self.t[idx], self.q[idx], self.qdot[idx], self.momenta[idx],
-                           self.energy[idx], self.residual[idx], self.contacts[idx])
-
     @staticmethod
     def from_table(rows: np.ndarray) -> SampleChunk:
         """The inverse of :meth:`table`.
