@@ -1,6 +1,8 @@
 """The integration loop, on textbook problems, against SciPy's DOP853 and closed forms."""
 
 
+import math
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -15,7 +17,7 @@ Y0 = np.array([1.0, 0.0, 2.0])
 
 
 def _ours(rtol, atol, t_out=(), t_end=6.0):
-    ctl = dop853.step_control(rtol, atol)
+    ctl = dop853.StepControl(rtol, atol, math.inf, 0.0)
     return dop853.solve(linear_problem(A, 0.0, t_end), Y0, np.array(t_out, dtype=float), ctl)
 
 
@@ -80,25 +82,9 @@ def test_tableau_is_hairers_as_scipy_prints_it():
 
 def test_a_step_that_cannot_shrink_further_is_reported():
     # y' = 1e30 y blows up immediately: the loop stops with a status, not a hang
-    ctl = dop853.step_control(1e-10, 1e-12)
+    ctl = dop853.StepControl(1e-10, 1e-12, math.inf, 0.0)
     sol = dop853.solve(linear_problem(np.array([[1e300]]), 0.0, 1.0), np.array([1.0]),
                        np.empty(0), ctl)
     assert sol.status != dop853.STATUS_OK
     assert sol.message != "ok"
 
-
-def test_a_fixed_size_makes_the_error_control_translation_invariant():
-    """With size 1 for every component, the steps taken from y0 and from y0 + shift on a
-    system whose motion does not depend on the shift (y' = A y on the first components,
-    the last one a drifting coordinate) are the same; with the usual relative control
-    they are not."""
-    B = np.array([[0.0, 1.0, 0.0], [-25.0, -0.4, 0.0], [1.0, 0.0, 0.0]])
-    counts = {}
-    for size in (None, np.ones(3)):
-        for shift in (0.0, 1e3):
-            ctl = dop853.step_control(1e-8, 1e-10, size=size, n=3)
-            sol = dop853.solve(linear_problem(B, 0.0, 6.0), np.array([1.0, 0.0, shift]),
-                               np.empty(0), ctl)
-            counts[size is None, shift] = sol.nsteps
-    assert counts[False, 0.0] == counts[False, 1e3]
-    assert counts[True, 0.0] != counts[True, 1e3]

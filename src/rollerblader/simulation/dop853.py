@@ -119,53 +119,17 @@ class StepControl(NamedTuple):
     ----------
     rtol, atol : float
         Relative and absolute tolerance: a component's local error is held below
-        ``atol + rtol * size``.
+        ``atol + rtol * max(|y|, |y_new|)``.
     max_step : float
         Largest step [s].
     first_step : float
         First step to try [s] (0: choose it as Hairer's code does).
-    size : ndarray
-        Per component, the fixed size that ``rtol`` is relative to, or 0 for the usual
-        ``max(|y|, |y_new|)``. A fixed size suits coordinates whose value is arbitrary,
-        such as a position in the world: their error is then the same wherever the
-        system is, as the physics is.
     """
 
     rtol: float
     atol: float
     max_step: float
     first_step: float
-    size: np.ndarray
-
-
-def step_control(rtol: float, atol: float, max_step: float = math.inf,
-                 first_step: float = 0.0, size=None, n: int = 0) -> StepControl:
-    """A :class:`StepControl`; ``size`` defaults to the usual relative control for all
-    ``n`` components.
-
-    Parameters
-    ----------
-    rtol, atol : float
-        Relative and absolute tolerance.
-    max_step : float, optional
-        Largest step [s] (default no limit).
-    first_step : float, optional
-        First step to try [s]; 0 (default) chooses it.
-    size : array_like, optional
-        Per component, the fixed size ``rtol`` is relative to (0 for the usual
-        relative control).
-    n : int, optional
-        Number of components, when ``size`` is not given.
-    """
-    size = np.zeros(n) if size is None else np.ascontiguousarray(size, dtype=np.float64)
-    return StepControl(float(rtol), float(atol), float(max_step), float(first_step), size)
-
-
-@_jit
-def _size(ctl, i, a, b):
-    """What the relative tolerance of component i is relative to, between values a, b."""
-    ref = ctl.size[i] if i < ctl.size.shape[0] else 0.0
-    return ref if ref > 0.0 else max(abs(a), abs(b))
 
 
 # What the loop counts, by index into its ``stats`` array.
@@ -190,9 +154,7 @@ def _initial_step(pb, t, y, f, ctl, stats):
     """First step size (Hairer, Norsett and Wanner, II.4)."""
     n = y.shape[0]
     no_obs = np.empty(0)
-    scale = np.empty(n)
-    for i in range(n):
-        scale[i] = ctl.atol + _size(ctl, i, y[i], y[i]) * ctl.rtol
+    scale = ctl.atol + np.abs(y) * ctl.rtol
     d0 = _rms(y / scale)
     d1 = _rms(f / scale)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
@@ -331,7 +293,7 @@ def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
             e3 = 0.0
             finite = True
             for i in range(n):
-                sc = ctl.atol + _size(ctl, i, y[i], y_new[i]) * ctl.rtol
+                sc = ctl.atol + max(abs(y[i]), abs(y_new[i])) * ctl.rtol
                 a5 = 0.0
                 a3 = 0.0
                 for j in range(N_STAGES + 1):

@@ -41,11 +41,6 @@ VELOCITY_TOL = 1e-7
 # refused: no robot follows them, and their impulses are numerically meaningless.
 MAX_JOINT_RATE = 100.0
 MAX_REACH_RATE = 10.0
-# What the relative tolerance of the pose is relative to: a length [m] for x and y and an
-# angle [rad] for theta. The dynamics do not depend on where the robot is or which way it
-# faces, so neither should the error allowed in its pose (a tolerance relative to |x| or
-# |theta| would let a robot that has turned 100 times drift 100 times more per step).
-POSE_SIZE = (1.0, 1.0)
 # A run whose first cycle says it will take longer than this [s] announces its estimate.
 LONG_RUN_S = 20.0
 
@@ -61,9 +56,7 @@ class SolverOptions:
     Parameters
     ----------
     rtol, atol : float
-        Relative and absolute tolerances of the adaptive DOP853 integrator. The pose's
-        local error is held below ``atol + rtol * 1 m`` (x, y) and ``atol + rtol * 1 rad``
-        (theta) wherever the robot is; momenta and velocities are relative to their size.
+        Relative and absolute tolerances of the adaptive DOP853 integrator.
     max_step : float
         Largest step [s].
     window : float
@@ -149,8 +142,6 @@ class _HybridRun:
         self.clock = _SampleClock(t_end, rate)
         self.nfev = self.nsteps = self.nrejected = 0
         self.h_next = 0.0
-        # the pose's error is relative to a metre and a radian, wherever the robot is
-        self.size = np.array([POSE_SIZE[0], POSE_SIZE[0], POSE_SIZE[1]])
         self.log = EventLog()
         self.pending: deque = deque()
         # the contact state and integration state, set by start()
@@ -325,8 +316,8 @@ class _HybridRun:
         """Integrate one piece in the current mode; a piece that continues the previous one
         in the same mode (no contact change between) starts with its last step size.
         Returns the states and observations at ``t_out``."""
-        ctl = dop853.step_control(self.opt.rtol, self.opt.atol, self.opt.max_step,
-                                  self.h_next if same_mode else 0.0, self.size)
+        ctl = dop853.StepControl(self.opt.rtol, self.opt.atol, self.opt.max_step,
+                                 self.h_next if same_mode else 0.0)
         sol = dop853.solve(self.problem(self.mode, self.sing, ta, tb), self.y, t_out, ctl,
                            N_OBS)
         self.h_next = sol.last_step if sol.last_step > 0 else self.h_next
