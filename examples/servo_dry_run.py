@@ -51,7 +51,7 @@ def main(out_dir: Path) -> int:
     options = PlaybackOptions(rate=40.0, cycles=2, voltage=4.8, settle=0.2, hold=0.2,
                               safe_speed=math.radians(120.0))
     plan = plan_playback(gait, rig, options)
-    print(plan.summary())
+    print(plan.report())
     print("link:", describe_link(9600, plan.rate))
 
     # dry run: nothing sent, every frame printed (here: the first few)
@@ -67,8 +67,8 @@ def main(out_dir: Path) -> int:
         result = stream_plan(plan, SerialLink(f"socket://{host}:{port}", 9600))
         emulator.wait_for(6 * result.sent, timeout=5.0)
         got = received_counts(emulator.snapshot(), plan.channels)
-        print("emulator:", emulator.summary())
-    print("stream:", result.summary())
+        print("emulator:", emulator.report())
+    print("stream:", result.report())
     # frames whose deadline passed (a loaded machine) are skipped, never sent late:
     # compare what arrived with the plan frames that were sent
     sent = plan.counts[result.sources[result.sources >= 0]]

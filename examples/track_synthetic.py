@@ -58,17 +58,17 @@ def main(argv: list[str] | None = None) -> int:
                             effects=CameraEffects(noise=5.0, blur=0.8, lighting=0.5,
                                                   occlusion_rate=0.3, seed=1))
     camera = auto_camera(traj, options, tilt=math.radians(12.0))
-    camera.save(out / "run.calibration.json")
+    camera.to_json(out / "run.calibration.json")
     render_video(traj, out / "run.mp4", camera, options)
 
     # 3. track the marker (the calibration would come from 'rollerblader calibrate')
     result = track_video(out / "run.mp4", camera)
-    result.write(out / "track.csv")
-    print(result.summary())
+    result.to_csv(out / "track.csv")
+    print(result.report())
 
     # 4. compare with the run it came from
     cmp = compare(read_experiment(out / "sim.csv"), read_experiment(out / "track.csv"))
-    print(cmp.summary())
+    print(cmp.report())
     save_figure(comparison_figure(cmp, title=f"demo '{args.kind}': simulation vs tracked"),
                 out / "compare.png")
     print(f"files in {out}")

@@ -70,10 +70,10 @@ READERS = {
     "gait": load_gait,
     "servo calibration": ServoCalibration.from_toml,
     "leg": read_leg_file,
-    "camera calibration (TOML)": CameraCalibration.load,
+    "camera calibration (TOML)": CameraCalibration.from_toml,
 }
 TEXT_READERS = {  # readers of other formats, for random bytes: (reader, file suffix)
-    "camera calibration (JSON)": (CameraCalibration.load, ".json"),
+    "camera calibration (JSON)": (CameraCalibration.from_json, ".json"),
     "experiment": (read_experiment, ".csv"),
     "trajectory": (Trajectory.from_csv, ".csv"),
 }

@@ -176,10 +176,10 @@ def test_series_from_tasks_checks_reach(rig):
 
 def test_plan_csv_is_written_whole(rig, tmp_path):
     plan = plan_playback(get_gait("symmetric"), rig, PlaybackOptions(settle=0.1, hold=0.1))
-    p = plan.write_csv(tmp_path / "plan.csv")
+    p = plan.to_csv(tmp_path / "plan.csv")
     lines = p.read_text().splitlines()
     assert lines[0].startswith("t_s,phase,gait_time_s,left1_count")
     assert len(lines) == len(plan) + 1
     assert not [f for f in tmp_path.iterdir() if f.name.startswith(".")]
     with pytest.raises(RollerbladerError, match="does not exist"):
-        plan.write_csv(tmp_path / "no" / "plan.csv")
+        plan.to_csv(tmp_path / "no" / "plan.csv")

@@ -209,7 +209,7 @@ def test_a_link_too_slow_for_the_plans_rate_is_refused_before_sending(emulator, 
 def test_emulator_csv_round_trips_and_names_servos(emulator, rig, tmp_path):
     emulator.feed(frame(range(6), [127, 130, 140, 127, 120, 110]), t=5.0)
     emulator.feed(frame(range(6), [128, 131, 141, 126, 121, 111]), t=5.025)
-    p = emulator.write_csv(tmp_path / "rx.csv", rig.calibration)
+    p = emulator.to_csv(tmp_path / "rx.csv", rig.calibration)
     lines = p.read_text().splitlines()
     assert lines[0] == "t_s,servo,position,name,angle_deg"
     assert lines[1].startswith("0.000000,0,127,left1,0.0000")

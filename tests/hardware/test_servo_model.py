@@ -143,7 +143,7 @@ def test_servo_lag_makes_the_symmetric_gaits_singular_crossing_incompatible():
     # d's harmonics (servo 2 and 3 are nonlinear in d) lag by different phases, so d1dot
     # is no longer 0 when gamma1 = gamma2 = 0: the ideal blades would have to slide.
     resp = follow(get_gait("symmetric"), ServoDynamics(tau=0.05))
-    assert resp.singular_mismatch > 1e-3 and "passes gamma1 = gamma2 = 0" in resp.summary()
+    assert resp.singular_mismatch > 1e-3 and "passes gamma1 = gamma2 = 0" in resp.report()
     with pytest.raises(SingularConfigurationError, match="d1dot"):
         simulate(Robot(), resp.gait, cycles=1)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import tomllib
 
 import numpy as np
 import pytest
@@ -97,32 +98,38 @@ def test_scale_must_be_positive():
         Calibration.from_scale(-3.0, (0, 0))
 
 
-@pytest.mark.parametrize("name", ["cal.json", "cal.toml"])
-def test_saved_calibration_reads_back_the_same(tmp_path, name):
+@pytest.mark.parametrize("fmt", ["json", "toml"])
+def test_saved_calibration_reads_back_the_same(tmp_path, fmt):
     truth = _tilted()
     pts = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.5], [0.0, 0.6], [0.5, 0.3]])
     cal = Calibration.from_points(pts, truth.floor_to_image(pts), image_size=(640, 480))
-    cal.save(tmp_path / name)
-    back = Calibration.load(tmp_path / name)
+    path = tmp_path / f"cal.{fmt}"
+    write, read = getattr(Calibration, f"to_{fmt}"), getattr(Calibration, f"from_{fmt}")
+    assert write(cal, path) == path
+    back = read(path)
     assert np.allclose(back.homography, cal.homography)
     assert back.image_size == (640, 480) and back.kind == "points"
     assert np.allclose(back.floor_points, pts)
     lens = Calibration.pinhole((640, 480), distortion=(-0.1, 0, 0, 0, 0))
-    lens.save(tmp_path / name)
-    assert np.allclose(Calibration.load(tmp_path / name).distortion, lens.distortion)
+    write(lens, path)
+    assert np.allclose(read(path).distortion, lens.distortion)
+    # the file is in the format its writer names
+    text = path.read_text()
+    data = json.loads(text) if fmt == "json" else tomllib.loads(text)
+    assert data["format"] == "rollerblader.calibration" and data["kind"] == "camera"
 
 
 def test_unreadable_calibration_files_give_one_line_errors(tmp_path):
     with pytest.raises(RollerbladerError, match="no such file"):
-        Calibration.load(tmp_path / "missing.json")
+        Calibration.from_json(tmp_path / "missing.json")
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     with pytest.raises(RollerbladerError, match="not valid JSON"):
-        Calibration.load(bad)
+        Calibration.from_json(bad)
     bad.write_text(json.dumps({"homography": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
                                "colour": "red"}))
     with pytest.raises(ParameterError, match="colour"):
-        Calibration.load(bad)
+        Calibration.from_json(bad)
     bad.write_text(json.dumps({"homography": [[1, 0], [0, 1]]}))
     with pytest.raises(ParameterError, match="shape"):
-        Calibration.load(bad)
+        Calibration.from_json(bad)

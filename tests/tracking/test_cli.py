@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import tomllib
 
 import numpy as np
 import pytest
@@ -58,7 +59,7 @@ def test_calibrate_from_points_and_from_scale(tmp_path, capsys):
     out = tmp_path / "cal.json"
     assert main(["calibrate", "--points", str(pts), "--out", str(out),
                  "--image-size", "640x480"]) == 0
-    cal = Calibration.load(out)
+    cal = Calibration.from_json(out)
     assert np.allclose(cal.floor_to_image(np.array(floor)), pix, atol=0.01)
     assert "6 points" in capsys.readouterr().out
     # the same with --point, and a check image with the grid drawn on it
@@ -71,9 +72,13 @@ def test_calibrate_from_points_and_from_scale(tmp_path, capsys):
         args += [f"--point={x},{y},{u},{v}"]
     assert main(args) == 0
     assert (tmp_path / "overlay.png").stat().st_size > 1000
+    # a .toml name gets TOML (read by from_toml; not JSON)
+    assert tomllib.loads((tmp_path / "cal2.toml").read_text())["kind"] == "points"
+    assert np.allclose(Calibration.from_toml(tmp_path / "cal2.toml").floor_to_image(
+        np.array(floor)), pix, atol=0.01)
     assert main(["calibrate", "--scale", "250", "--origin", "320,240", "--out",
                  str(tmp_path / "flat.json")]) == 0
-    assert Calibration.load(tmp_path / "flat.json").floor_to_image([0, 1]) == \
+    assert Calibration.from_json(tmp_path / "flat.json").floor_to_image([0, 1]) == \
         pytest.approx([320, -10])
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -85,9 +86,11 @@ def test_heading_drift_rate_and_displacement_per_cycle_of_each():
     assert s.forward == pytest.approx(0.25 * 7.5 / 8, rel=0.05)    # ramped start
     assert e.distance / s.distance == pytest.approx(0.8, abs=0.06)
     assert cmp.final_gap > 0.2                       # a slower robot ends up behind
-    d = cmp.to_dict()
+    d = cmp.summary()
     assert d["exp_to_sim_distance_ratio"] == pytest.approx(e.distance / s.distance)
-    assert "heading drift" in cmp.summary()
+    assert "heading drift" in cmp.report() and str(cmp) == cmp.report()
+    assert json.loads(json.dumps(d)) == d  # what compare --json writes
+    assert f"final-pose gap   {100 * d['final_gap_m']:.1f} cm" in cmp.report()
 
 
 def test_best_alignment_removes_the_pose_offset_and_keeps_the_shape_gap():

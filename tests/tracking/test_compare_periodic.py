@@ -101,4 +101,4 @@ def test_a_clear_peak_is_not_called_ambiguous_and_reports_its_margin():
     assert cmp.time_offset == pytest.approx(0.9, abs=0.01)
     assert not cmp.offset.ambiguous and cmp.offset.margin > 0.1
     assert cmp.offset.resolved_by == "the highest correlation"
-    assert "above any other offset" in cmp.summary()
+    assert "above any other offset" in cmp.report()

@@ -39,7 +39,7 @@ def test_round_trip_through_h264_video_is_within_the_accuracy_bounds(rendered, k
     res = track_video(r.video, r.calibration)
     truth = r.result.truth
     assert len(res.records) == len(truth.t)
-    assert len(res.tracked) >= 0.95 * len(truth.t), res.summary()
+    assert len(res.tracked) >= 0.95 * len(truth.t), res.report()
     pos, head = errors(res, truth)
     assert math.sqrt(np.mean(pos**2)) <= POS_RMS
     assert pos.max() <= POS_MAX
@@ -182,7 +182,7 @@ def test_experiment_written_from_a_track_has_metadata_and_reads_back(tmp_path, r
     from rollerblader.tracking import read_experiment
     r = rendered["circle"]
     res = track_video(r.video, r.calibration)
-    res.write(tmp_path / "run.csv")
+    res.to_csv(tmp_path / "run.csv")
     exp = read_experiment(tmp_path / "run.csv")
     assert np.allclose(exp.theta, res.theta) and np.allclose(exp.x, res.x)
     assert exp.meta["frame_rate"] == "10" and exp.meta["marker_side"] == "0.08"

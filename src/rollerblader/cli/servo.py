@@ -232,7 +232,7 @@ def _play(args: argparse.Namespace, record) -> int:
                               safe_pose=args.safe_pose, settle=args.settle)
     plan = plan_playback(gait, rig, options)  # refuses before anything is sent
     w = plan.check.speeds.worst
-    print(f"gait {gait.name!r}: {plan.summary()}")
+    print(f"gait {gait.name!r}: {plan.report()}")
     print(f"link: {describe_link(baud, rate)}; peak servo speed {w.servo} "
           f"{math.degrees(w.speed):.0f} deg/s = {100 * w.ratio:.0f}% of the "
           f"{plan.check.speeds.model.name}'s {math.degrees(w.allowed):.0f} deg/s at "
@@ -270,7 +270,7 @@ def _play(args: argparse.Namespace, record) -> int:
         _err(f"rollerblader servo play: {res.stopped} at {plan.frame_label(k)}; {how}; "
              f"port closed")
         return 130
-    print(f"done: {res.summary()}")
+    print(f"done: {res.report()}")
     return 0
 
 
@@ -353,7 +353,7 @@ def cmd_pose(args: argparse.Namespace) -> int:
         _err(f"rollerblader servo pose: {res.stopped}: stopped after {res.sent} frames; the "
              f"servos hold their last position; port closed")
         return 130
-    print(f"sent pose {pose.name!r}: {res.summary()}")
+    print(f"sent pose {pose.name!r}: {res.report()}")
     return 0
 
 
@@ -409,9 +409,9 @@ def _emulate(args: argparse.Namespace, outs, csv_out, plot_out) -> int:
             if args.once and emu.disconnected.is_set():
                 break
             stop.event.wait(0.05)
-    print(emu.summary())
+    print(emu.report())
     if csv_out:
-        emu.write_csv(csv_out, cal)
+        emu.to_csv(csv_out, cal)
         outs.later(f"wrote {args.csv}")
     if plot_out:
         _plot_received(emu, cal, plot_out)

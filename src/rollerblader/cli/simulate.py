@@ -136,7 +136,7 @@ def cmd_simulate(args) -> int:
             from ..hardware.servo_model import ServoDynamics, follow
 
             response = follow(gait, ServoDynamics.from_toml(args.servo_model))
-            gait, servo_note = response.gait, response.summary()
+            gait, servo_note = response.gait, response.report()
         xi0 = _parse_velocity(args.initial_velocity) if args.initial_velocity else None
         tol = {} if args.rtol is None else {"rtol": args.rtol}
         from ..simulation import CsvSink, simulate  # after the inputs: loads the kernels

@@ -170,7 +170,7 @@ def _calibrate(args: argparse.Namespace, outs: Outputs) -> int:
                                   limit_name="--max-error", camera_matrix=K, distortion=dist)
         if problem:
             raise RollerbladerError(f"calibrate: {problem}")
-    cal.save(out)
+    _write_calibration(cal, out)
     _say(f"calibration: {cal.describe()}")
     outs.later(f"wrote {args.out}")
     if args.check_image:
@@ -191,13 +191,28 @@ def _calibrate(args: argparse.Namespace, outs: Outputs) -> int:
 # -- track -------------------------------------------------------------------------------
 
 
+def _read_calibration(path: str) -> Any:
+    """A camera calibration file: TOML if its name ends in ``.toml``, else JSON."""
+    from ..tracking.calibration import Calibration
+    return (Calibration.from_toml(path) if Path(path).suffix.lower() == ".toml"
+            else Calibration.from_json(path))
+
+
+def _write_calibration(cal: Any, path: str | Path) -> None:
+    """Write a camera calibration as TOML if the name ends in ``.toml``, else as JSON."""
+    if Path(path).suffix.lower() == ".toml":
+        cal.to_toml(path)
+    else:
+        cal.to_json(path)
+
+
 def _calibration_from_args(args: argparse.Namespace) -> tuple[Any, str]:
     from ..tracking.calibration import Calibration
     if args.calibration and (args.scale is not None or args.origin is not None):
         raise RollerbladerError("track: give --calibration FILE or --scale PX_PER_M --origin "
                                 "U,V, not both")
     if args.calibration:
-        return Calibration.load(args.calibration), str(args.calibration)
+        return _read_calibration(args.calibration), str(args.calibration)
     if args.scale is None or args.origin is None:
         raise RollerbladerError("track: the pixels need a floor frame: give --calibration "
                                 "FILE (from 'rollerblader calibrate'), or --scale PX_PER_M "
@@ -265,7 +280,7 @@ def _track(args: argparse.Namespace, outs: Outputs) -> int:
                       meta={"calibration_file": cal_label})
     exp = res.to_experiment()
     exp.to_csv(out)
-    _say(res.summary())
+    _say(res.report())
     outs.later(f"wrote {args.out} ({len(exp)} samples, {exp.duration:.2f} s)")
     lost = res.lost
     if lost:
@@ -277,7 +292,7 @@ def _track(args: argparse.Namespace, outs: Outputs) -> int:
             _note(f"warning: {100 * len(lost) / len(res.records):.0f}% of the frames were "
                   "left out")
     if args.lost:
-        res.write_lost(lost_csv)
+        res.lost_to_csv(lost_csv)
         outs.later(f"wrote {args.lost} ({len(lost)} frames left out, with reasons)")
     if args.preview:
         outs.later(f"wrote {args.preview}")
@@ -343,7 +358,7 @@ def _render(args: argparse.Namespace, outs: Outputs, video_ext: tuple[str, ...])
                             post_roll=args.post_roll, floor=args.floor)
     size = _size(args.size)
     if args.calibration:
-        cal = Calibration.load(args.calibration)
+        cal = _read_calibration(args.calibration)
         if cal.image_size is None:
             cal = Calibration(cal.homography, cal.camera_matrix, cal.distortion, size, cal.kind)
     elif args.view_width is not None:
@@ -358,7 +373,7 @@ def _render(args: argparse.Namespace, outs: Outputs, video_ext: tuple[str, ...])
                           yaw=math.radians(args.yaw), distortion=dist)
     res = render_video(traj, out, cal, options, progress=not args.no_progress,
                        quality=args.quality)
-    cal.save(cal_out)
+    _write_calibration(cal, cal_out)
     outs.later(f"wrote {args.out} ({len(res.truth.t)} frames at {args.fps:g} fps, "
                f"{res.codec}; camera: {cal.describe()})")
     outs.later(f"wrote {cal_name} (the camera's calibration: use it with 'rollerblader "
@@ -406,9 +421,9 @@ def _compare(args, outs, compare, CompareOptions, read_experiment, comparison_fi
     cmp = compare(sim, exp, options)
     _say(f"simulation  {args.sim}  ({len(sim)} samples, {sim.duration:.2f} s)")
     _say(f"experiment  {args.exp}  ({len(exp)} samples, {exp.duration:.2f} s)")
-    _say(cmp.summary())
+    _say(cmp.report())
     if args.json:
-        write_text_atomic(jsn, json.dumps(cmp.to_dict(), indent=2) + "\n")
+        write_text_atomic(jsn, json.dumps(cmp.summary(), indent=2) + "\n")
         outs.later(f"wrote {args.json}")
     if args.aligned:
         a = cmp.aligned

@@ -29,6 +29,7 @@ import tty
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -365,18 +366,48 @@ class Emulator:
         return (np.array([r.t for r in recs], dtype=float),
                 np.array([r.position for r in recs], dtype=np.int64))
 
-    def summary(self) -> str:
+    def summary(self) -> dict[str, Any]:
+        """What was received so far, JSON-ready.
+
+        Returns
+        -------
+        dict
+            ``packets`` and ``bytes`` received; ``span_s``, the time from the first packet
+            to the last [s]; ``connections`` accepted; ``bad_bytes``, ``broken_packets``
+            and ``other_board`` (framing faults, see the module's docstring); ``baud``
+            [bit/s] and ``max_backlog_s``, the largest backlog of the virtual UART at that
+            rate [s]; ``last_positions``, the last position count (0..254) of each servo,
+            keyed by servo number (as text, like JSON).
+        """
         p = self.parser
         recs = self.snapshot()
-        span = recs[-1].t - recs[0].t if recs else 0.0
-        last = " ".join(f"{k}:{v}" for k, v in sorted(self.positions().items()))
-        return (f"{p.packets} packets ({p.bytes} bytes) in {span:.2f} s over "
-                f"{self.connections} connection(s); framing: {p.bad_bytes} bad bytes, "
-                f"{p.broken} broken packets, {p.other_board} for another board; "
-                f"largest backlog at {self.baud} baud {1000 * self.max_backlog:.1f} ms; "
-                f"last positions {last or '-'}")
+        return {
+            "packets": p.packets,
+            "bytes": p.bytes,
+            "span_s": recs[-1].t - recs[0].t if recs else 0.0,
+            "connections": self.connections,
+            "bad_bytes": p.bad_bytes,
+            "broken_packets": p.broken,
+            "other_board": p.other_board,
+            "baud": self.baud,
+            "max_backlog_s": self.max_backlog,
+            "last_positions": {str(k): v for k, v in sorted(self.positions().items())},
+        }
 
-    def write_csv(self, path: str | Path, calibration: Calibration | None = None) -> Path:
+    def report(self) -> str:
+        """One line for the terminal (also ``str(emulator)``): :meth:`summary` in words."""
+        s = self.summary()
+        last = " ".join(f"{k}:{v}" for k, v in s["last_positions"].items())
+        return (f"{s['packets']} packets ({s['bytes']} bytes) in {s['span_s']:.2f} s over "
+                f"{s['connections']} connection(s); framing: {s['bad_bytes']} bad bytes, "
+                f"{s['broken_packets']} broken packets, {s['other_board']} for another "
+                f"board; largest backlog at {s['baud']} baud "
+                f"{1000 * s['max_backlog_s']:.1f} ms; last positions {last or '-'}")
+
+    def __str__(self) -> str:
+        return self.report()
+
+    def to_csv(self, path: str | Path, calibration: Calibration | None = None) -> Path:
         """Write what was received (see the module's docstring for the columns).
 
         Parameters

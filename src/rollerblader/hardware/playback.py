@@ -22,6 +22,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -621,7 +622,7 @@ class Plan:
             return servo_line(self.counts[k], self.counts[-1], rig.calibration,
                               opt.safe_speed, self.rate)
 
-    def write_csv(self, path: str | Path) -> Path:
+    def to_csv(self, path: str | Path) -> Path:
         """The commanded frames as CSV: ``t_s,phase,gait_time_s`` then, per servo, its
         position count and angle in degrees.
 
@@ -643,13 +644,40 @@ class Plan:
                            + [f"{math.degrees(a):.4f}" for a in self.servo[k]])
         return atomic_write(path, write, "plan CSV", newline="")
 
-    def summary(self) -> str:
-        n = {p: int((self.phase == p).sum()) for p in ("settle", "ramp-in", "gait",
-                                                       "ramp-out", "hold")}
-        return (f"{len(self)} frames at {self.rate:g} Hz ({self.duration:.2f} s): settle "
-                f"{n['settle']}, ramp in {n['ramp-in']} ({self.ramps[0].duration:.2f} s), "
-                f"gait {n['gait']} ({self.options.cycles} x {self.check.gait.period:g} s), "
-                f"ramp out {n['ramp-out']} ({self.ramps[1].duration:.2f} s), hold {n['hold']}")
+    def summary(self) -> dict[str, Any]:
+        """The plan's frames by phase, JSON-ready.
+
+        Returns
+        -------
+        dict
+            ``frames`` in all, ``rate_hz`` [Hz], ``duration_s`` (first frame to last) [s],
+            ``phase_frames`` (frames of ``settle``, ``ramp-in``, ``gait``, ``ramp-out``
+            and ``hold``), ``ramp_in_s`` and ``ramp_out_s`` (the ramps' durations) [s],
+            ``cycles`` and ``period_s`` (the gait's cycles and period [s]).
+        """
+        return {
+            "frames": len(self),
+            "rate_hz": self.rate,
+            "duration_s": self.duration,
+            "phase_frames": {p: int((self.phase == p).sum())
+                             for p in ("settle", "ramp-in", "gait", "ramp-out", "hold")},
+            "ramp_in_s": self.ramps[0].duration,
+            "ramp_out_s": self.ramps[1].duration,
+            "cycles": self.options.cycles,
+            "period_s": self.check.gait.period,
+        }
+
+    def report(self) -> str:
+        """One line for the terminal (also ``str(plan)``): :meth:`summary` in words."""
+        s = self.summary()
+        n = s["phase_frames"]
+        return (f"{s['frames']} frames at {s['rate_hz']:g} Hz ({s['duration_s']:.2f} s): "
+                f"settle {n['settle']}, ramp in {n['ramp-in']} ({s['ramp_in_s']:.2f} s), "
+                f"gait {n['gait']} ({s['cycles']} x {s['period_s']:g} s), "
+                f"ramp out {n['ramp-out']} ({s['ramp_out_s']:.2f} s), hold {n['hold']}")
+
+    def __str__(self) -> str:
+        return self.report()
 
 
 def servo_line(start: np.ndarray, end: np.ndarray, calibration: Calibration,

@@ -413,30 +413,71 @@ class ServoResponse:
     command: np.ndarray = field(default_factory=lambda: np.empty((0, 6)))
     response: np.ndarray = field(default_factory=lambda: np.empty((0, 6)))
 
-    def summary(self) -> str:
-        """One line: how the followed gait was made and its error."""
+    def summary(self) -> dict[str, Any]:
+        """How the followed gait was made and how well it represents the response,
+        JSON-ready.
+
+        Returns
+        -------
+        dict
+            ``gait`` (the commanded gait's name); ``space`` (``servo`` or ``shape``);
+            ``model``: ``ideal``, ``gains`` (leg gains only), ``closed-form`` (linear lags
+            of sinusoids in shape space) or ``spline``; ``exact``; ``cycles`` of the servo
+            ODE integrated; ``knots`` per cycle; ``error_gamma_rad`` [rad] and
+            ``error_d_m`` [m], the largest of the two legs' errors; ``ground_error_m``,
+            per blade [m]; ``singular_mismatch_m_per_s`` [m/s].
+        """
+        sv = self.servos
+        if not self.exact:
+            model = "spline"
+        elif sv.is_ideal:
+            model = "ideal"
+        elif sv.gain_only:
+            model = "gains"
+        else:
+            model = "closed-form"
+        return {
+            "gait": self.commanded.name,
+            "space": sv.space,
+            "model": model,
+            "exact": self.exact,
+            "cycles": self.cycles,
+            "knots": self.knots,
+            "error_gamma_rad": max(self.error[0], self.error[2]),
+            "error_d_m": max(self.error[1], self.error[3]),
+            "ground_error_m": list(self.ground_error),
+            "singular_mismatch_m_per_s": self.singular_mismatch,
+        }
+
+    def report(self) -> str:
+        """One line for the terminal (also ``str(response)``): how the followed gait was
+        made and its error."""
+        s = self.summary()
         if self.exact:
-            if self.servos.is_ideal:
+            if s["model"] == "ideal":
                 how = "ideal servos: the commanded gait"
-            elif self.servos.gain_only:
+            elif s["model"] == "gains":
                 how = "leg gains only: exact"
             else:
                 how = (f"linear lags of sinusoids in shape space: closed form (the "
                        f"integrated response agrees to {max(self.error):.1e})")
-            return f"servo response of gait {self.commanded.name!r}: {how}"
-        text = (f"servo response of gait {self.commanded.name!r} ({self.servos.space} "
-                f"space): periodic after {self.cycles} cycle(s), spline of {self.knots} "
-                f"knots per cycle, error {max(self.error[0], self.error[2]):.2e} rad "
-                f"(gamma), {max(self.error[1], self.error[3]):.2e} m (d)")
-        if self.servos.space == "servo":
+            return f"servo response of gait {s['gait']!r}: {how}"
+        text = (f"servo response of gait {s['gait']!r} ({s['space']} "
+                f"space): periodic after {s['cycles']} cycle(s), spline of {s['knots']} "
+                f"knots per cycle, error {s['error_gamma_rad']:.2e} rad "
+                f"(gamma), {s['error_d_m']:.2e} m (d)")
+        if s["space"] == "servo":
             text += (f"; blade off its ground height by up to "
-                     f"{max(self.ground_error) * 1e3:.3f} mm while down")
-        if self.singular_mismatch > 1e-7:
+                     f"{max(s['ground_error_m']) * 1e3:.3f} mm while down")
+        if s["singular_mismatch_m_per_s"] > 1e-7:
             text += (f"; passes gamma1 = gamma2 = 0 with d1' + d2' = "
-                     f"{self.singular_mismatch:.2e} m/s (the ideal blades cannot: the "
-                     f"simulator refuses it; a linear lag in shape space keeps it 0 for "
-                     f"a symmetric gait)")
+                     f"{s['singular_mismatch_m_per_s']:.2e} m/s (the ideal blades cannot: "
+                     f"the simulator refuses it; a linear lag in shape space keeps it 0 "
+                     f"for a symmetric gait)")
         return text
+
+    def __str__(self) -> str:
+        return self.report()
 
 
 def _common_period(gait: Gait) -> float:

@@ -25,7 +25,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -173,14 +173,47 @@ class StreamResult:
         return self.error is None and self.stopped is None and self.plan_sent + self.skipped \
             == self.planned
 
-    def summary(self) -> str:
+    def summary(self) -> dict[str, Any]:
+        """What was sent, JSON-ready.
+
+        Returns
+        -------
+        dict
+            ``rate_hz`` [Hz]; ``planned``, ``sent``, ``plan_sent``, ``skipped`` and
+            ``abort_frames`` (frame counts, see the attributes); ``duration_s``, from frame
+            0's deadline to the last write [s] (0 when nothing was sent);
+            ``lateness_median_s`` and ``lateness_max_s``, how late the writes began [s]
+            (None when nothing was sent); ``completed``; ``stopped``, ``hard_stopped``
+            and ``error`` (why it ended early, if it did).
+        """
         late = self.lateness
-        s = (f"{self.sent} frames sent in {self.send_times[-1] - self.t0:.2f} s"
-             if self.sent else "no frame sent")
-        if self.sent:
-            s += (f", lateness median {1000 * float(np.median(late)):.2f} ms, max "
-                  f"{1000 * float(late.max()):.2f} ms, {self.skipped} skipped")
-        return s
+        return {
+            "rate_hz": self.rate,
+            "planned": self.planned,
+            "sent": self.sent,
+            "plan_sent": self.plan_sent,
+            "skipped": self.skipped,
+            "abort_frames": self.abort_frames,
+            "duration_s": float(self.send_times[-1] - self.t0) if self.sent else 0.0,
+            "lateness_median_s": float(np.median(late)) if self.sent else None,
+            "lateness_max_s": float(late.max()) if self.sent else None,
+            "completed": self.completed,
+            "stopped": self.stopped,
+            "hard_stopped": self.hard_stopped,
+            "error": self.error,
+        }
+
+    def report(self) -> str:
+        """One line for the terminal (also ``str(result)``): frames sent, time, lateness."""
+        s = self.summary()
+        if not s["sent"]:
+            return "no frame sent"
+        return (f"{s['sent']} frames sent in {s['duration_s']:.2f} s, lateness median "
+                f"{1000 * s['lateness_median_s']:.2f} ms, max "
+                f"{1000 * s['lateness_max_s']:.2f} ms, {s['skipped']} skipped")
+
+    def __str__(self) -> str:
+        return self.report()
 
 
 class Streamer:

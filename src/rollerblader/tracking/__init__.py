@@ -5,7 +5,7 @@ The pipeline (see ``docs/tracking.md``)::
 
     cal = Calibration.from_points(floor_xy, pixels)        # or Calibration.from_scale(...)
     result = track_video("run.mp4", cal)                   # -> TrackResult
-    result.write("run.csv")                                # t, x, y, theta + metadata
+    result.to_csv("run.csv")                               # t, x, y, theta + metadata
     cmp = compare(read_experiment("sim.csv"), read_experiment("run.csv"))
     save_figure(comparison_figure(cmp), "gap.png")
 

@@ -507,7 +507,7 @@ class Calibration:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "calibration") -> Calibration:
-        """A calibration from the parsed contents of a calibration file (see :meth:`save`).
+        """A calibration from the parsed contents of a calibration file (see :meth:`to_json`).
 
         Parameters
         ----------
@@ -530,42 +530,64 @@ class Calibration:
             kw["image_size"] = tuple(kw["image_size"])
         return cls(**kw)
 
-    def save(self, path: str | Path) -> None:
-        """Write the calibration to ``path`` atomically: JSON, or TOML if the name ends in
-        ``.toml``.
+    def to_json(self, path: str | Path) -> Path:
+        """Write the calibration to ``path`` as JSON, atomically (:meth:`to_dict`'s
+        fields; read it back with :meth:`from_json`).
 
         Parameters
         ----------
         path : str or pathlib.Path
-            The file (``.json`` or ``.toml``).
+            The JSON file.
         """
-        path = Path(path)
-        text = dumps_toml(self.to_dict()) if path.suffix.lower() == ".toml" else \
-            json.dumps(self.to_dict(), indent=2) + "\n"
-        write_text_atomic(path, text)
+        return write_text_atomic(path, json.dumps(self.to_dict(), indent=2) + "\n",
+                                 "calibration file")
+
+    def to_toml(self, path: str | Path) -> Path:
+        """Write the calibration to ``path`` as TOML, atomically (the same fields as
+        :meth:`to_json`; read it back with :meth:`from_toml`).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The TOML file.
+        """
+        return write_text_atomic(path, dumps_toml(self.to_dict()), "calibration file")
 
     @classmethod
-    def load(cls, path: str | Path) -> Calibration:
-        """Read a calibration written by :meth:`save` (JSON or TOML).
+    def from_json(cls, path: str | Path) -> Calibration:
+        """Read a calibration written by :meth:`to_json`.
 
         Parameters
         ----------
         path : str or pathlib.Path
-            The file (``.json`` or ``.toml``).
+            The JSON file.
         """
         path = Path(path)
-        if path.suffix.lower() == ".toml":
-            data = read_toml(path, "calibration")
-        else:
-            text = read_text(path, "calibration", "JSON text (or TOML, in a .toml file)")
-            try:
-                data = json.loads(text)
-            except json.JSONDecodeError as exc:
-                raise RollerbladerError(
-                    f"calibration file {str(path)!r}: not valid JSON ({exc})") from None
-            if not isinstance(data, dict):
-                raise RollerbladerError(f"calibration file {str(path)!r}: expected a JSON "
-                                        "object with a 'homography' field")
+        text = read_text(path, "calibration", "JSON text")
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise RollerbladerError(
+                f"calibration file {str(path)!r}: not valid JSON ({exc})") from None
+        if not isinstance(data, dict):
+            raise RollerbladerError(f"calibration file {str(path)!r}: expected a JSON "
+                                    "object with a 'homography' field")
+        return cls._from_file_data(path, data)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Calibration:
+        """Read a calibration written by :meth:`to_toml`.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The TOML file.
+        """
+        path = Path(path)
+        return cls._from_file_data(path, read_toml(path, "calibration"))
+
+    @classmethod
+    def _from_file_data(cls, path: Path, data: dict[str, Any]) -> Calibration:
         with in_file(path, "calibration"):
             try:
                 return cls.from_dict(data, where="calibration")

@@ -211,8 +211,9 @@ class Comparison:
     sim: Experiment | None = field(default=None, repr=False)
     aligned: Experiment | None = field(default=None, repr=False)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready numbers (units in the key names)."""
+    def summary(self) -> dict[str, Any]:
+        """The comparison's figures, JSON-ready (what ``compare --json`` writes; units in
+        the key names: ``_m`` [m], ``_s`` [s], ``_rad`` [rad], ``_rad_per_s`` [rad/s])."""
         def cyc(c: CycleStats | None) -> dict[str, Any] | None:
             if c is None:
                 return None
@@ -266,8 +267,8 @@ class Comparison:
             return s + f", {o.margin:.2f} above any other offset"
         return s + f"; AMBIGUOUS: {len(o.candidates)} near-equal peaks, chose {o.resolved_by}"
 
-    def summary(self) -> str:
-        """A table for a person."""
+    def report(self) -> str:
+        """A table for the terminal (also ``str(comparison)``)."""
         deg = math.degrees
         x0, y0, th0 = self.start_pose
         lines = [
@@ -307,6 +308,9 @@ class Comparison:
         for n in self.notes:
             lines.append(f"note: {n}")
         return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.report()
 
 
 def _wrap(a: float) -> float:

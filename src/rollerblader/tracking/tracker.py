@@ -224,19 +224,49 @@ class TrackResult:
         """Processing rate [frames/s]."""
         return len(self.records) / self.seconds if self.seconds > 0 else math.nan
 
-    def summary(self) -> str:
-        """A few lines for a person."""
-        n = len(self.records)
-        ok = len(self.tracked)
-        lines = [f"{n} frames read, {ok} tracked, {n - ok} left out"
-                 + (f" ({self.frames_per_second:.0f} frames/s)" if self.seconds else "")]
-        for status, count in sorted(self.status_counts().items(), key=lambda kv: -kv[1]):
+    def summary(self) -> dict[str, Any]:
+        """How the frames went, JSON-ready.
+
+        Returns
+        -------
+        dict
+            ``source``; ``frames`` read, ``tracked`` and ``lost`` (left out);
+            ``statuses``, frames per status (``ok`` included); ``frames_per_second``,
+            the processing rate [frames/s] (None when not timed); ``marker_side_m``, the
+            marker's side used [m]; ``apparent_side_m`` and ``apparent_side_frames``, the
+            median side [m] of the clean marker-coloured squares of another size and in
+            how many frames one was seen (None and 0 when none was).
+        """
+        n, ok = len(self.records), len(self.tracked)
+        other = self.apparent_side()
+        return {
+            "source": self.source,
+            "frames": n,
+            "tracked": ok,
+            "lost": n - ok,
+            "statuses": dict(sorted(self.status_counts().items(), key=lambda kv: -kv[1])),
+            "frames_per_second": self.frames_per_second if self.seconds else None,
+            "marker_side_m": self.options.marker.side,
+            "apparent_side_m": None if other is None else other[0],
+            "apparent_side_frames": 0 if other is None else other[1],
+        }
+
+    def report(self) -> str:
+        """A few lines for the terminal (also ``str(result)``)."""
+        s = self.summary()
+        fps = s["frames_per_second"]
+        lines = [f"{s['frames']} frames read, {s['tracked']} tracked, {s['lost']} left out"
+                 + (f" ({fps:.0f} frames/s)" if fps is not None else "")]
+        for status, count in s["statuses"].items():
             if status != "ok":
                 lines.append(f"  {count:6d}  {TRACK_STATUSES.get(status, status)}")
         size = self.size_hint()
         if size:
             lines.append(f"  {size}")
         return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.report()
 
     def apparent_side(self) -> tuple[float, int] | None:
         """Median side [m] of the clean marker-coloured squares of another size than the
@@ -294,8 +324,9 @@ class TrackResult:
                            "visible": np.array([r.fit.visible for r in rs]),
                            "residual_px": np.array([r.fit.residual for r in rs])})
 
-    def write(self, path: str | os.PathLike) -> None:
-        """Write the experiment CSV to ``path`` (atomic).
+    def to_csv(self, path: str | os.PathLike) -> None:
+        """Write the experiment CSV (the tracked frames, see :meth:`to_experiment`) to
+        ``path`` (atomic).
 
         Parameters
         ----------
@@ -304,7 +335,7 @@ class TrackResult:
         """
         write_experiment(path, self.to_experiment())
 
-    def write_lost(self, path: str | os.PathLike) -> None:
+    def lost_to_csv(self, path: str | os.PathLike) -> None:
         """Write the left-out frames to ``path`` as CSV: frame, t, status, reason
         (atomic).
 
