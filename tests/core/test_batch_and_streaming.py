@@ -161,3 +161,19 @@ def test_the_event_log_reads_back_what_was_appended_across_blocks():
     assert log.count("touchdown") == sum(e.kind == "touchdown" for e in made)
     assert log.energy_change("liftoff") == pytest.approx(
         sum(e.energy_change for e in made if e.kind == "liftoff"))
+
+
+def test_the_json_summary_is_strict_json(tmp_path):
+    """No NaN or Infinity (which strict parsers refuse): the start has no momenta before."""
+    import json
+
+    res = simulate(ROBOT, get_gait("gait2"), cycles=2)
+    assert res.start.momenta_before == ()
+    path = tmp_path / "s.json"
+    res.to_json(path)
+
+    def refuse(name):
+        raise AssertionError(f"{name} in the JSON summary")
+
+    data = json.loads(path.read_text(), parse_constant=refuse)
+    assert data["events"][0]["momenta_before"] == []

@@ -15,7 +15,7 @@ from .._io import write_text_atomic
 from ..frames import body_from_world
 from ..gaits.gait import Gait
 from ..model.robot import Robot
-from ..modes import MODES, fibre_dimension
+from ..modes import MODES
 from ..trajectory import Trajectory
 
 
@@ -92,10 +92,29 @@ class RunStatus(enum.IntEnum):
 
 
 _KINDS = ("start", "touchdown", "liftoff")
-# Columns of one event in the log: t, kind, blade (-1 none), mode before, mode after,
-# energy before, energy after, singular, qdot before (7), qdot after (7), momenta before
-# (3, NaN past the mode's dimension), momenta after (3).
-_EV_COLS = 8 + 14 + 6
+# Columns of one event in the log: t, a code packing the kind, blade, modes, singular flag
+# and the number of momenta before and after (see _pack), energy before, energy after,
+# qdot before (7), qdot after (7), momenta before (3), momenta after (3).
+_EV_COLS = 4 + 14 + 6
+_CODE_BASES = (3, 3, 4, 4, 2, 4, 4)  # kind, blade + 1, modes, singular, momenta counts
+
+
+def _pack(values) -> float:
+    """The small whole numbers ``values`` as one exact float (mixed radix _CODE_BASES)."""
+    code, scale = 0, 1
+    for v, base in zip(values, _CODE_BASES, strict=True):
+        code += int(v) * scale
+        scale *= base
+    return float(code)
+
+
+def _unpack(code: float) -> list[int]:
+    out, c = [], int(code)
+    for base in _CODE_BASES:
+        out.append(c % base)
+        c //= base
+    return out
+
 # Events listed one by one in the JSON summary; past this only their totals are given.
 SUMMARY_EVENTS = 10_000
 
@@ -143,13 +162,13 @@ class EventLog:
             grown[:k] = last[:k]
             self._blocks[b] = last = grown
         row = last[k]
-        row[:8] = (e.t, _KINDS.index(e.kind), -1 if e.blade is None else e.blade,
-                   MODES.index(e.mode_before), MODES.index(e.mode_after),
-                   e.energy_before, e.energy_after, float(e.singular))
-        row[8:15], row[15:22] = e.qdot_before, e.qdot_after
-        row[22:28] = np.nan
-        row[22:22 + len(e.momenta_before)] = e.momenta_before
-        row[25:25 + len(e.momenta_after)] = e.momenta_after
+        nb, na = len(e.momenta_before), len(e.momenta_after)
+        row[:4] = (e.t, _pack((_KINDS.index(e.kind), 0 if e.blade is None else e.blade + 1,
+                               MODES.index(e.mode_before), MODES.index(e.mode_after),
+                               e.singular, nb, na)), e.energy_before, e.energy_after)
+        row[4:11], row[11:18] = e.qdot_before, e.qdot_after
+        row[18:18 + nb] = e.momenta_before
+        row[21:21 + na] = e.momenta_after
         self._n += 1
 
     def __len__(self) -> int:
@@ -163,13 +182,12 @@ class EventLog:
         if not 0 <= i < self._n:
             raise IndexError("event index out of range")
         r = self._row(i)
-        kb, ka = MODES[int(r[3])], MODES[int(r[4])]
-        dim = {m: fibre_dimension(m) for m in MODES}
+        kind, blade, kb, ka, sing, nb, na = _unpack(r[1])
         return ContactChange(
-            float(r[0]), _KINDS[int(r[1])], None if r[2] < 0 else int(r[2]), kb, ka,
-            float(r[5]), float(r[6]), tuple(float(v) for v in r[8:15]),
-            tuple(float(v) for v in r[15:22]), tuple(float(v) for v in r[22:22 + dim[kb]]),
-            tuple(float(v) for v in r[25:25 + dim[ka]]), bool(r[7]))
+            float(r[0]), _KINDS[kind], None if blade == 0 else blade - 1, MODES[kb], MODES[ka],
+            float(r[2]), float(r[3]), tuple(float(v) for v in r[4:11]),
+            tuple(float(v) for v in r[11:18]), tuple(float(v) for v in r[18:18 + nb]),
+            tuple(float(v) for v in r[21:21 + na]), bool(sing))
 
     def __iter__(self):
         return (self[i] for i in range(self._n))
@@ -186,8 +204,8 @@ class EventLog:
         total = 0.0
         for blk, used in self._used():
             r = blk[:used]
-            sel = r[:, 1] == k
-            total += float(np.sum(r[sel, 6] - r[sel, 5]))
+            sel = r[:, 1].astype(np.int64) % _CODE_BASES[0] == k
+            total += float(np.sum(r[sel, 3] - r[sel, 2]))
         return total
 
     def count(self, kind: str) -> int:
@@ -199,7 +217,8 @@ class EventLog:
             Event kind (``"touchdown"``, ``"liftoff"``, ``"start"``).
         """
         k = _KINDS.index(kind)
-        return sum(int(np.sum(blk[:used, 1] == k)) for blk, used in self._used())
+        return sum(int(np.sum(blk[:used, 1].astype(np.int64) % _CODE_BASES[0] == k))
+                   for blk, used in self._used())
 
 
 @dataclass
