@@ -187,6 +187,26 @@ def _interrupted(command: str) -> int:
     return 130
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is so that every output is cleaned up as after
+    Ctrl-C (commands with their own SIGTERM handling, such as ``servo play``, replace it)."""
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated()
+
+
+def _terminate_as_interrupt() -> None:
+    """Make SIGTERM unwind like Ctrl-C (only in the main thread, and only where nobody has
+    set a handler of their own)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread() and \
+            signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None):
+        signal.signal(signal.SIGTERM, _raise_terminated)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``rollerblader`` command with ``argv`` (default: ``sys.argv[1:]``).
 
@@ -199,9 +219,10 @@ def main(argv: list[str] | None = None) -> int:
     -------
     int
         The exit status: 0 done, 1 a failure the command reports (e.g. a lost link),
-        2 bad input, 130 interrupted (Ctrl-C).
+        2 bad input, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
     """
     argv = sys.argv[1:] if argv is None else list(argv)
+    _terminate_as_interrupt()
     try:
         parser = build_parser()
         args = parser.parse_args(_join_negative_lists(argv))
@@ -215,6 +236,9 @@ def main(argv: list[str] | None = None) -> int:
             exc = as_flag(exc, command)
         print(f"{command.prog}: error: {exc}", file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"rollerblader {args.command}: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         return _interrupted(args.command)
     except SystemError as exc:  # Ctrl-C while compiled code was loading
