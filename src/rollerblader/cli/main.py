@@ -27,6 +27,7 @@ COMMAND_MODULES: dict[str, tuple[tuple[str, ...], str | None]] = {
     "rollerblader.cli.tracking": (("calibrate", "track", "render", "compare"), "tracking"),
     "rollerblader.cli.studio": (("studio",), "studio"),
     "rollerblader.cli.sweep": (("sweep", "sweep-plot"), "sweep"),
+    "rollerblader.cli.geometry": (("connection",), None),
 }
 
 

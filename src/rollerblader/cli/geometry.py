@@ -1,0 +1,130 @@
+"""``rollerblader connection``: the two-blade connection over a slice of shape space."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from .._io import Outputs
+from .._validation import ParameterError, user_names
+
+PLOT_EXT = (".png", ".svg", ".pdf")
+JSON_EXT = (".json",)
+DEFAULT_RANGE = {"gamma": (-1.2, 1.2), "d": (0.2, 0.5)}
+
+# The API's field names -> the flags that set them
+FLAGS = {"vary": "--vary", "at": "--at", "grid": "--grid", "range.u": "--range",
+         "range.v": "--range",
+         **{f"at.{n}": f"--at {n}" for n in ("gamma1", "d1", "gamma2", "d2")},
+         **{f"range.{a}.{e}": f"--range ({a} {e})" for a in "uv" for e in ("low", "high")}}
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``connection`` to the ``rollerblader`` command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``rollerblader`` command's subparsers.
+    """
+    p = sub.add_parser(
+        "connection", help="the two-blade connection, momentum term and height functions "
+                           "over a 2-D slice of shape space",
+        description="With both blades down, evaluate on a grid over two shape variables "
+                    "(the other two fixed) the local connection A as three vector fields "
+                    "(xi_x, xi_y, xi_theta), the momentum term's coefficient and the height "
+                    "functions (docs/geometry.md). Singular configurations (axle lines "
+                    "coincide) are marked. Prints a summary.")
+    p.add_argument("--vary", required=True, metavar="U,V",
+                   help="the two varied shape variables, e.g. gamma1,gamma2")
+    p.add_argument("--at", required=True, metavar="NAME=VALUE,NAME=VALUE",
+                   help="values of the two other variables [rad or m], e.g. d1=0.345,d2=0.345")
+    p.add_argument("--range", metavar="ULOW:UHIGH,VLOW:VHIGH",
+                   help="grid ranges (default -1.2:1.2 for a gamma, 0.2:0.5 for a d)")
+    p.add_argument("--grid", type=int, default=21, metavar="N",
+                   help="points per axis, an integer in [3, 201] (default 21)")
+    p.add_argument("--robot", metavar="FILE", help="robot parameters (TOML) (default: the "
+                   "reference robot)")
+    p.add_argument("--out", metavar="PNG|SVG|PDF", help="write the fields' figure "
+                   "(default: none)")
+    p.add_argument("--json", metavar="FILE", help="write the fields as JSON (.json, or - for "
+                   "standard output) (default: none)")
+    p.set_defaults(func=cmd_connection)
+
+
+def _parse_at(text: str) -> tuple[tuple[str, float], ...]:
+    out = []
+    for part in text.split(","):
+        name, eq, value = part.partition("=")
+        try:
+            if not eq:
+                raise ValueError
+            out.append((name.strip(), float(value)))
+        except ValueError:
+            raise ParameterError("--at", text, "NAME=VALUE pairs separated by commas, e.g. "
+                                 "d1=0.345,d2=0.345") from None
+    return tuple(out)
+
+
+def _parse_range(text: str | None, vary) -> tuple[tuple[float, float], tuple[float, float]]:
+    if text is None:
+        return tuple(DEFAULT_RANGE["gamma" if n.startswith("gamma") else "d"]
+                     for n in vary)  # type: ignore[return-value]
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        rng = []
+        for p in parts:
+            lo, colon, hi = p.partition(":")
+            if not colon:
+                raise ValueError
+            rng.append((float(lo), float(hi)))
+    except ValueError:
+        raise ParameterError("--range", text, "ULOW:UHIGH,VLOW:VHIGH, e.g. "
+                             "-0.6:0.6,-0.6:0.6") from None
+    return rng[0], rng[1]
+
+
+def cmd_connection(args) -> int:
+    """Run ``rollerblader connection``: evaluate and write the fields of a slice.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
+    from ..geometry import ShapeSlice, connection_fields
+    from ..model.robot import Robot
+
+    with Outputs() as outs:
+        inputs = [args.robot] if args.robot else []
+        plot = outs.add("--out", args.out, PLOT_EXT, inputs=inputs)
+        jsn = outs.add("--json", args.json, JSON_EXT, stdout=True, inputs=inputs)
+        robot = Robot.from_toml(args.robot) if args.robot else Robot()
+        with user_names(FLAGS):
+            sl = ShapeSlice(tuple(s.strip() for s in args.vary.split(",")), _parse_at(args.at))
+            ur, vr = _parse_range(args.range, sl.vary)
+            fields = connection_fields(robot, sl, ur, vr, args.grid)
+        if plot:
+            from ..geometry.plots import plot_fields
+
+            plot_fields(fields, plot)
+        if jsn:
+            with open(jsn, "w") as f:
+                json.dump(fields.to_dict(), f, allow_nan=False)
+    lines = [f"connection over ({sl.vary[0]}, {sl.vary[1]}) at "
+             + ", ".join(f"{n} = {x:g}" for n, x in sl.fixed)
+             + f": {args.grid} x {args.grid} points, {int(fields.singular.sum())} singular"]
+    for k, name in enumerate(("xi_x", "xi_y", "xi_theta")):
+        h = fields.height[k]
+        fin = h[np.isfinite(h)]
+        if fin.size:
+            lines.append(f"  height {name}: min {fin.min():.4g}, max {fin.max():.4g}")
+    report = outs.report({"--out": "figure", "--json": "json"})
+    text = "\n".join(lines) + ("\n" + report if report else "")
+    print(text, file=sys.stderr if outs.uses_stdout else sys.stdout)
+    return 0
