@@ -38,7 +38,8 @@ class HelpFormatter(argparse.HelpFormatter):
         text = action.help or ""
         d = action.default
         if "default" not in text and action.option_strings \
-                and not (d is None or d is False or d == argparse.SUPPRESS):
+                and not (d is None or d is False or d == argparse.SUPPRESS
+                         or (isinstance(d, (list, tuple)) and not d)):
             text += " (default: %(default)s)"
         return text
 
