@@ -25,16 +25,3 @@ def mode_index(contacts: tuple[bool, bool]) -> int:
         Whether the (left, right) blades are down.
     """
     return MODE_DOWN.index((bool(contacts[0]), bool(contacts[1])))
-
-
-def fibre_dimension(mode: str | int) -> int:
-    """Dimension of S_q in a mode: 3 minus the number of blades down.
-
-    Parameters
-    ----------
-    mode : str or int
-        The mode's name (``both``, ``left``, ``right``, ``none``) or its index in
-        :data:`MODES`.
-    """
-    name = MODES[mode] if isinstance(mode, int) else mode
-    return 3 - len(MODE_BLADES[name])
