@@ -72,7 +72,7 @@ def test_field_is_the_simulated_motion_of_a_tiny_shape_step(k):
 def test_height_function_is_antisymmetric_under_swapping_the_variables():
     for sl, (u, v) in ((GG, (0.4, -0.1)), (DD, (0.3, 0.4))):
         F = height_function(ROBOT, sl, u, v)
-        Fs = height_function(ROBOT, sl.swapped(), v, u)
+        Fs = height_function(ROBOT, ShapeSlice(sl.vary[::-1], sl.fixed), v, u)
         assert np.abs(F).max() > 0.1
         np.testing.assert_allclose(Fs, -F, rtol=1e-6, atol=1e-8)
 

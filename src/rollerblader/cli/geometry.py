@@ -53,6 +53,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "(default: none)")
     p.add_argument("--json", metavar="FILE", help="write the fields as JSON (.json, or - for "
                    "standard output) (default: none)")
+    p.add_argument("--loop", metavar="U0,V0,AU,AV",
+                   help="also compare the estimate of a sinusoidal loop u = U0 + AU sin(2 pi t), "
+                   "v = V0 + AV cos(2 pi t) with the exact simulated displacement at 1, 1/2, "
+                   "1/4 and 1/8 of its amplitude (a table; the loop is drawn on --out) "
+                   "(default: none)")
+    p.add_argument("--loop-plot", metavar="PNG|SVG|PDF", help="with --loop, write the "
+                   "estimate against the exact displacement (default: none)")
     p.set_defaults(func=cmd_connection)
 
 
@@ -104,16 +111,38 @@ def cmd_connection(args) -> int:
     with Outputs() as outs:
         inputs = [args.robot] if args.robot else []
         plot = outs.add("--out", args.out, PLOT_EXT, inputs=inputs)
+        if args.loop_plot and not args.loop:
+            raise ParameterError("--loop-plot", args.loop_plot, "--loop as well")
+        loop_plot = outs.add("--loop-plot", args.loop_plot, PLOT_EXT, inputs=inputs)
         jsn = outs.add("--json", args.json, JSON_EXT, stdout=True, inputs=inputs)
         robot = Robot.from_toml(args.robot) if args.robot else Robot()
         with user_names(FLAGS):
             sl = ShapeSlice(tuple(s.strip() for s in args.vary.split(",")), _parse_at(args.at))
             ur, vr = _parse_range(args.range, sl.vary)
             fields = connection_fields(robot, sl, ur, vr, args.grid)
+        loops, rows = [], []
+        if args.loop:
+            from ..geometry import SinusoidalLoop, compare_with_simulation
+            from ..geometry.height import table
+
+            try:
+                u0, v0, au, av = (float(x) for x in args.loop.split(","))
+            except ValueError:
+                raise ParameterError("--loop", args.loop, "four numbers U0,V0,AU,AV") from None
+            try:
+                loops = [SinusoidalLoop(sl, (u0, v0), (au, av))]
+                rows = compare_with_simulation(robot, loops[0], (1.0, 0.5, 0.25, 0.125))
+            except ParameterError as exc:
+                raise ParameterError("--loop", args.loop, f"a loop inside the ranges "
+                                     f"({exc.field}: {exc.allowed})") from None
+            if loop_plot:
+                from ..geometry.plots import plot_estimate
+
+                plot_estimate(rows, loop_plot)
         if plot:
             from ..geometry.plots import plot_fields
 
-            plot_fields(fields, plot)
+            plot_fields(fields, plot, loops)
         if jsn:
             with open(jsn, "w") as f:
                 json.dump(fields.to_dict(), f, allow_nan=False)
@@ -125,7 +154,9 @@ def cmd_connection(args) -> int:
         fin = h[np.isfinite(h)]
         if fin.size:
             lines.append(f"  height {name}: min {fin.min():.4g}, max {fin.max():.4g}")
-    report = outs.report({"--out": "figure", "--json": "json"})
+    if rows:
+        lines.append(table(rows))
+    report = outs.report({"--out": "figure", "--json": "json", "--loop-plot": "loop plot"})
     text = "\n".join(lines) + ("\n" + report if report else "")
     print(text, file=sys.stderr if outs.uses_stdout else sys.stdout)
     return 0

@@ -125,10 +125,6 @@ class ShapeSlice:
         r[i], r[j] = u, v
         return r
 
-    def swapped(self) -> ShapeSlice:
-        """The same slice with u and v exchanged."""
-        return ShapeSlice((self.vary[1], self.vary[0]), self.fixed)
-
 
 class _Evaluator:
     """Caches the two-blade :class:`ReducedDynamics` of one robot (kernels load lazily)."""

@@ -177,11 +177,6 @@ class SinusoidalLoop:
         rate = np.array([a * w * np.cos(x) for a, x in zip(self.amplitude, arg, strict=True)])
         return uv, rate
 
-    def signed_area(self) -> float:
-        """Enclosed area, positive counter-clockwise in (u, v) [rad^2, rad m or m^2]."""
-        au, av = self.amplitude
-        return -math.pi * au * av * math.sin(self.phase[1] - self.phase[0])
-
     def gait(self):
         """The Type II gait that plays this loop (fixed variables held, blades down).
 
@@ -379,11 +374,12 @@ def table(rows: list[EstimateRow]) -> str:
     Returns
     -------
     str
-        One line per row: amplitudes, exact and estimated (x, y, theta), relative errors.
+        One line per row: amplitudes, exact and estimated (x, y, theta), relative errors,
+        the momentum left at the cycle's end.
     """
     lines = ["| amplitude (u, v) | exact dx, dy [mm], dtheta [mrad] | height estimate | "
-             "height + momentum | error (height) | error (height + momentum) |",
-             "|---|---|---|---|---|---|"]
+             "height + momentum | error (height) | error (height + momentum) | p(T) |",
+             "|---|---|---|---|---|---|---|"]
 
     def fmt(d):
         return f"{1e3 * d[0]:.4g}, {1e3 * d[1]:.4g}, {1e3 * d[2]:.4g}"
@@ -392,5 +388,5 @@ def table(rows: list[EstimateRow]) -> str:
         lines.append(f"| {r.amplitude[0]:.4g}, {r.amplitude[1]:.4g} | {fmt(r.exact)} | "
                      f"{fmt(r.estimate.height)} | {fmt(r.estimate.total)} | "
                      f"{100 * r.relative_error('height'):.2f} % | "
-                     f"{100 * r.relative_error('total'):.2f} % |")
+                     f"{100 * r.relative_error('total'):.2f} % | {r.estimate.end_momentum:.3g} |")
     return "\n".join(lines)
