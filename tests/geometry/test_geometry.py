@@ -172,3 +172,32 @@ def test_cli_writes_the_fields_and_names_a_bad_flag(tmp_path, capsys):
         err = capsys.readouterr().err.strip()
         assert err.count("\n") == 0 and flag + ":" in err, err
         assert not bad.exists()
+
+
+def test_estimate_and_motion_do_not_depend_on_the_loops_period():
+    # the reduced equations are homogeneous of degree 2 in (rdot, p): time scale drops out
+    from rollerblader.geometry import estimate_loop
+
+    fast = SinusoidalLoop(GG, (0.3, -0.3), (0.05, 0.025), period=1.0)
+    slow = SinusoidalLoop(GG, (0.3, -0.3), (0.05, 0.025), period=2.5)
+    a, b = estimate_loop(ROBOT, fast), estimate_loop(ROBOT, slow)
+    np.testing.assert_allclose(b.height, a.height, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(b.momentum, a.momentum, rtol=1e-9, atol=1e-15)
+    da = simulate(ROBOT, fast.gait(), cycles=1.0).cycle_displacements()[0]
+    db = simulate(ROBOT, slow.gait(), cycles=1.0).cycle_displacements()[0]
+    np.testing.assert_allclose(db, da, rtol=1e-6, atol=1e-12)
+
+
+def test_connection_has_a_pole_at_the_singular_point_along_d_only():
+    # approaching gamma1 = gamma2 = 0 along a ray: the d columns of A and Iinv grow like
+    # 1/|gamma|, the gamma columns keep their value along the ray (bounded, direction-dependent)
+    def at(g):
+        sl = ShapeSlice(("d1", "d2"), (("gamma1", g), ("gamma2", 0.5 * g)))
+        Ad, I = local_connection(ROBOT, sl, 0.33, 0.36)
+        sl = ShapeSlice(("gamma1", "gamma2"), (("d1", 0.33), ("d2", 0.36)))
+        Ag, _ = local_connection(ROBOT, sl, g, 0.5 * g)
+        return np.abs(Ad).max(), np.abs(I).max(), Ag
+
+    (d1, i1, g1), (d2, i2, g2) = at(1e-2), at(1e-3)
+    assert d2 / d1 == pytest.approx(10.0, rel=0.02) and i2 / i1 == pytest.approx(10.0, rel=0.02)
+    np.testing.assert_allclose(g2, g1, rtol=0.02, atol=1e-3)

@@ -182,7 +182,7 @@ def local_connection(robot: Robot, shape_slice: ShapeSlice, u: float, v: float, 
     out = ev.connection(r, singular_tol)
     if out is None:
         raise RollerbladerError(f"shape ({', '.join(f'{x:.6g}' for x in r)}) is singular: "
-                                "both axle lines coincide, the connection has a pole there")
+                                "both axle lines coincide, the connection is undefined there")
     i, j = shape_slice.indices
     return out[0][:, [i, j]], out[1]
 
