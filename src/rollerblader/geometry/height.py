@@ -22,9 +22,9 @@ g and log g is of third order).
 The momentum term. Starting from rest p(0) = 0, but p does not stay zero: dp/dt =
 1/2 rdot^T s_rr rdot + O(eps^3) (paper Eq. 14), so p = O(eps^2) and its contribution
 int Iinv p dt is of the same second order as the height integral. The height estimate alone
-is therefore first-order accurate only for loops along which that integral vanishes, e.g. a
-circle centred on a point where the momentum rate's quadratic form is isotropic in the
-slice, or any loop whose s_rr-weighted drift cancels over the cycle; :func:`estimate_loop`
+is therefore first-order accurate only for loops along which that integral vanishes (e.g. a
+circle about a point where s_rr restricted to the slice is diagonal and traceless, so that
+p(t) oscillates at twice the loop's frequency and averages out); :func:`estimate_loop`
 computes the drift term too and reports both. Both terms are invariant under a change of
 the loop's time scale (the reduced equations are homogeneous of degree 2 in (rdot, p)).
 """
