@@ -8,6 +8,10 @@ HTTP (JSON in and out; a bad request gets ``{"error": {"field", "message"}}``):
 * ``POST /api/validate`` ``{gait}``: the gait checked by the gait-file reader.
 * ``POST /api/save`` ``{path, gait}``: write the gait to ``path`` inside the folder.
 * ``POST /api/simulate`` ``{gait, cycles}``: the same answer as the WebSocket's.
+* ``GET /api/sweeps``: the sweep folders inside the folder, with their varied parameters
+  and figure columns.
+* ``GET /api/sweep-plot?dir=NAME&x=PATH&y=PATH&color=COLUMN`` (and ``at=PATH=VALUE``,
+  ``line=1``, ``size=WxH``): the sweep's plot as a PNG, drawn in a worker thread.
 
 WebSocket ``/ws`` (text frames of JSON, every request with an ``id``; each request gets
 exactly one reply carrying its ``id``):
@@ -45,6 +49,7 @@ from .._validation import ParameterError, RollerbladerError
 from ..gaits import BUILTIN, get_gait
 from ..model.robot import Robot
 from .engine import Command, Drive, parse_gait, run_gait
+from .sweeps import PlotRequest, list_sweeps, sweep_plot_png
 from .workspace import PathRefused, Workspace
 
 MAX_BODY = 256 * 1024       # bytes of an HTTP request body
@@ -416,6 +421,27 @@ def create_app(directory: str | Path, *, robot: Robot | None = None,
         except RollerbladerError as exc:
             return _error_response(exc)
 
+    async def sweeps(request: Request) -> Response:
+        found = await anyio.to_thread.run_sync(list_sweeps, ws_root, limiter=studio.limiter)
+        return JSONResponse({"sweeps": found, "dir": str(ws_root.root)},
+                            headers={"Cache-Control": "no-store"})
+
+    async def sweep_plot(request: Request) -> Response:
+        try:
+            req = PlotRequest.from_query(request.query_params)
+            png = await anyio.to_thread.run_sync(sweep_plot_png, ws_root, req,
+                                                 limiter=studio.limiter)
+        except ParameterError as exc:
+            return _error_response(exc)
+        except RollerbladerError as exc:  # no sweep there, no finished runs: the folder
+            return JSONResponse({"error": {"field": "dir", "message": str(exc)}},
+                                status_code=400)
+        except Exception as exc:  # a broken part file, say: one reply, the server stays up
+            log.exception("sweep plot failed")
+            return JSONResponse({"error": {"field": "dir", "message": "internal error: "
+                                           f"{type(exc).__name__}: {exc}"}}, status_code=500)
+        return Response(png, media_type="image/png", headers={"Cache-Control": "no-store"})
+
     async def ws(websocket: WebSocket) -> None:
         await websocket.accept()
         await _Session(websocket, studio).run()
@@ -424,6 +450,7 @@ def create_app(directory: str | Path, *, robot: Robot | None = None,
               Route("/api/validate", validate, methods=["POST"]),
               Route("/api/save", save, methods=["POST"]),
               Route("/api/simulate", simulate_http, methods=["POST"]),
+              Route("/api/sweeps", sweeps), Route("/api/sweep-plot", sweep_plot),
               WebSocketRoute("/ws", ws),
               Mount("/static", StaticFiles(directory=static_dir()), name="static")]
     app = Starlette(routes=routes)

@@ -1,8 +1,10 @@
-"""The studio's folder: the only place the server reads gait files from and writes them to.
+"""The studio's folder: the only place the server reads gait files from and writes them
+to, and where it finds sweeps' output folders.
 
 Every name the page sends is a path *relative to* the folder. It is refused when it is
-empty, absolute, contains ``..`` or a hidden component, does not end in ``.toml``, or
-resolves (symbolic links followed) outside the folder.
+empty, absolute, contains ``..`` or a hidden component, does not end in ``.toml`` (a gait
+file) or name an existing folder (a sweep), or resolves (symbolic links followed) outside
+the folder.
 """
 
 from __future__ import annotations
@@ -13,10 +15,13 @@ from pathlib import Path, PurePosixPath
 
 from .._validation import ParameterError, RollerbladerError, read_toml
 from ..gaits import Gait, gait_from_dict, save_gait
+from ..sweep.store import META_FILE
 
 # Most gait files a listing returns (a folder with more is listed in part).
 MAX_LISTED = 500
+MAX_SWEEPS = 300  # most sweep folders a listing returns
 MAX_NAME = 255
+SWEEP_META = META_FILE  # what marks a sweep's output folder (rollerblader.sweep.store)
 
 
 class PathRefused(ParameterError):
@@ -51,6 +56,24 @@ class Workspace:
             raise ParameterError("--dir", str(self.root), "an existing folder")
         object.__setattr__(self, "root", root.resolve())
 
+    def _inside(self, name: object, field: str, allowed: str, suffix: str | None) -> Path:
+        """The real path of relative name ``name`` if it stays inside the folder (the one
+        check every name from the page goes through)."""
+        if not isinstance(name, str) or not name or len(name) > MAX_NAME or "\x00" in name:
+            raise PathRefused(field, name, allowed)
+        if "\\" in name or name.startswith("/") or ":" in name:
+            raise PathRefused(field, name, allowed)
+        parts = PurePosixPath(name).parts
+        if not parts or any(p in ("..", ".") or p.startswith(".") for p in parts):
+            raise PathRefused(field, name, allowed)
+        if suffix is not None and not name.endswith(suffix):
+            raise PathRefused(field, name, allowed)
+        path = self.root.joinpath(*parts)
+        real = Path(os.path.realpath(path))
+        if real != self.root and self.root not in real.parents:
+            raise PathRefused(field, name, allowed + "; it resolves outside the folder")
+        return real
+
     def resolve(self, name: object, field: str = "path") -> Path:
         """The absolute path of the gait file ``name`` inside the folder.
 
@@ -69,26 +92,66 @@ class Workspace:
         """
         allowed = ("a relative path to a .toml file inside the studio folder "
                    "(no '..', no absolute path, no hidden names)")
-        if not isinstance(name, str) or not name or len(name) > MAX_NAME or "\x00" in name:
-            raise PathRefused(field, name, allowed)
-        if "\\" in name or name.startswith("/") or ":" in name:
-            raise PathRefused(field, name, allowed)
-        parts = PurePosixPath(name).parts
-        if not parts or any(p in ("..", ".") or p.startswith(".") for p in parts):
-            raise PathRefused(field, name, allowed)
-        if not name.endswith(".toml"):
-            raise PathRefused(field, name, allowed)
-        path = self.root.joinpath(*parts)
-        real = Path(os.path.realpath(path))
-        if real != self.root and self.root not in real.parents:
-            raise PathRefused(field, name, allowed + "; it resolves outside the folder")
+        return self._inside(name, field, allowed, ".toml")
+
+    def resolve_folder(self, name: object, field: str = "dir") -> Path:
+        """The absolute path of the sub-folder ``name`` of the studio's folder.
+
+        Parameters
+        ----------
+        name : str
+            A relative path with ``/`` separators naming an existing folder inside the
+            studio's folder (not the folder itself).
+        field : str
+            Field name for the error message.
+
+        Raises
+        ------
+        PathRefused
+            For an absolute path, ``..``, hidden names or a name that resolves (links
+            followed) outside the folder.
+        ParameterError
+            For a name inside the folder that is not an existing folder.
+        """
+        allowed = ("a relative path to a folder inside the studio folder "
+                   "(no '..', no absolute path, no hidden names)")
+        real = self._inside(name, field, allowed, None)
+        if not real.is_dir():  # inside, but nothing there: not a refusal (400, not 403)
+            raise ParameterError(field, name, "the name of an existing folder inside the "
+                                 "studio folder")
         return real
+
+    def list_sweeps(self) -> list[str]:
+        """Relative names of the sweep folders (holding a sweep's ``_sweep.json``) inside
+        the folder, the folder itself excluded; hidden names and links that leave the
+        folder skipped; a sweep's own sub-folders are not searched. Sorted; at most
+        :data:`MAX_SWEEPS`."""
+        out: list[str] = []
+        for dirpath, dirnames, _ in os.walk(self.root):
+            if Path(dirpath) != self.root and os.path.isfile(os.path.join(dirpath,
+                                                                          SWEEP_META)):
+                rel = Path(dirpath).relative_to(self.root).as_posix()
+                dirnames[:] = []
+                try:
+                    self.resolve_folder(rel)
+                except PathRefused:
+                    continue
+                out.append(rel)
+                if len(out) >= MAX_SWEEPS:
+                    break
+                continue
+            dirnames[:] = sorted(d for d in dirnames if not d.startswith(".")
+                                 and not os.path.islink(os.path.join(dirpath, d)))
+        return sorted(out)
 
     def list_gaits(self) -> list[str]:
         """Relative names of the ``.toml`` files in the folder (sub-folders included,
-        hidden names and links that leave the folder skipped), sorted."""
+        hidden names, links that leave the folder and sweep folders skipped), sorted."""
         out: list[str] = []
         for dirpath, dirnames, filenames in os.walk(self.root):
+            if Path(dirpath) != self.root and SWEEP_META in filenames:
+                dirnames[:] = []  # a sweep's folder: its _spec.toml is not a gait file
+                continue
             dirnames[:] = sorted(d for d in dirnames if not d.startswith(".")
                                  and not os.path.islink(os.path.join(dirpath, d)))
             for f in sorted(filenames):

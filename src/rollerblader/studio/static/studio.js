@@ -613,6 +613,86 @@ async function saveGait() {
   } catch (e) { st.className = "status bad"; st.textContent = e.message; }
 }
 
+// ---------------------------------------------------------------------------------------
+// Analyse: a sweep's plot (GET /api/sweeps, GET /api/sweep-plot -> a PNG drawn by the
+// sweep package). One request in flight; a change made meanwhile asks again after it.
+const SW = (S.sweeps = { list: [], plots: 0, busy: false, again: false, url: null, error: null });
+
+function showSweepError(field, message) {
+  for (const e of document.querySelectorAll("[data-sweep-error-for]")) e.textContent = "";
+  SW.error = message === null ? null : { field, message };
+  if (message === null) return;
+  const f = ["dir", "x", "y", "color"].includes(field) ? field : "";
+  document.querySelector(`[data-sweep-error-for="${f}"]`).textContent = message;
+}
+
+const withUnit = (name, unit) => unit ? `${name} [${unit}]` : name;
+
+async function refreshSweeps() {
+  const keep = $("sweep-dir").value;
+  let data;
+  try { data = await api("/api/sweeps"); }
+  catch (e) { showSweepError(e.field || "dir", e.message); return; }
+  SW.list = data.sweeps;
+  const sel = $("sweep-dir");
+  sel.replaceChildren(el("option", { value: "", text: data.sweeps.length ? "– choose a sweep –"
+    : "(no sweep folders in the studio folder)" }));
+  for (const sw of data.sweeps) sel.append(el("option", { value: sw.name, text: sw.error ? `${sw.name} (unreadable)`
+    : `${sw.name} (${sw.gait}, ${sw.kind}, ${sw.runs} runs)` }));
+  if (data.sweeps.some((sw) => sw.name === keep)) sel.value = keep;
+  chooseSweep();
+}
+
+function chooseSweep() {
+  const sw = SW.list.find((s) => s.name === $("sweep-dir").value);
+  for (const id of ["sweep-x", "sweep-y", "sweep-color"]) $(id).replaceChildren();
+  showSweepError(null, null);
+  if (!sw) { $("sweep-status").textContent = ""; return; }
+  if (sw.error) { showSweepError("dir", sw.error); return; }
+  const ps = sw.parameters;
+  for (const p of ps) $("sweep-x").append(el("option", { value: p.path, text: withUnit(p.path, p.unit) }));
+  $("sweep-y").append(el("option", { value: "", text: "– none: a line over x –" }));
+  for (const p of ps) $("sweep-y").append(el("option", { value: p.path, text: withUnit(p.path, p.unit) }));
+  for (const c of sw.columns) $("sweep-color").append(el("option", { value: c.name, text: withUnit(c.name, c.unit) }));
+  $("sweep-x").value = ps[0].path;
+  $("sweep-y").value = ps.length > 1 ? ps[1].path : "";
+  $("sweep-color").value = sw.default_color;
+  plotSweep();
+}
+
+function sweepUrl() {
+  const sw = SW.list.find((s) => s.name === $("sweep-dir").value);
+  const x = $("sweep-x").value, y = $("sweep-y").value;
+  const q = new URLSearchParams({ dir: sw.name, x, color: $("sweep-color").value });
+  if (y) q.set("y", y); else q.set("line", "1");
+  // a grid's other parameters are held at their first value (the title says so)
+  if (sw.kind === "grid") for (const p of sw.parameters)
+    if (p.path !== x && p.path !== y) q.append("at", `${p.path}=${p.values[0]}`);
+  return `/api/sweep-plot?${q}`;
+}
+
+async function plotSweep() {
+  if (!$("sweep-dir").value) return;
+  if (SW.busy) { SW.again = true; return; }
+  SW.busy = true; SW.again = false;
+  const st = $("sweep-status");
+  st.className = "status"; st.textContent = "drawing…";
+  try {
+    const r = await fetch(sweepUrl());
+    if (!r.ok) { const data = await r.json(); throw Object.assign(new Error(data.error.message),
+      { field: data.error.field }); }
+    const blob = await r.blob();
+    const url = URL.createObjectURL(blob), img = $("sweep-img");
+    await new Promise((ok, bad) => { img.onload = ok; img.onerror = () => bad(new Error(
+      "the plot could not be shown")); img.src = url; });
+    if (SW.url) URL.revokeObjectURL(SW.url);
+    SW.url = url; SW.plots += 1;
+    showSweepError(null, null);
+    st.textContent = "";
+  } catch (e) { showSweepError(e.field || "", e.message); st.textContent = ""; }
+  finally { SW.busy = false; if (SW.again) plotSweep(); }
+}
+
 async function start() {
   S.cycles = 5;
   $("source").addEventListener("change", () => loadSource($("source").value));
@@ -620,6 +700,10 @@ async function start() {
   $("save").addEventListener("click", saveGait);
   $("drive-toggle").addEventListener("click", () => setDriving(!S.drive.on));
   $("drive-reset").addEventListener("click", resetDrive);
+  $("sweep-dir").addEventListener("change", chooseSweep);
+  $("sweep-reload").addEventListener("click", refreshSweeps);
+  for (const id of ["sweep-x", "sweep-y", "sweep-color"]) $(id).addEventListener("change", plotSweep);
+  refreshSweeps();
   const params = new URLSearchParams(location.search);
   await refreshList();
   const first = params.get("gait") || "builtin:symmetric";
