@@ -3,9 +3,12 @@ package as a PNG, bad columns and paths refused naming the field, and the page s
 image in headless Chromium."""
 
 import io
+import json
 import logging
 import os
 import shutil
+import threading
+import time
 import warnings
 
 import numpy as np
@@ -119,6 +122,25 @@ def test_the_plot_is_the_sweep_packages_heat_map_as_a_png(client, root, tmp_path
                                                "color": "energy_final", "size": "400x300"})
     assert r2.status_code == 200 and decode(r2.content).shape == (300, 400, 3)
     assert files_under(root) == before
+
+
+def test_the_event_loop_answers_while_a_plot_is_drawn(client):
+    done = []
+
+    def big_plot():
+        r = client.get("/api/sweep-plot", params={"dir": "runs/study", "size": "2400x1800"})
+        done.append((r.status_code, time.monotonic()))
+
+    with client.websocket_connect("ws://127.0.0.1/ws") as ws:
+        th = threading.Thread(target=big_plot)
+        th.start()
+        time.sleep(0.05)  # the plot request is in (an early ping would only pass anyway)
+        ws.send_text(json.dumps({"type": "ping", "id": 1}))
+        assert ws.receive_json()["type"] == "pong"
+        pong = time.monotonic()
+        th.join(60)
+    # the ping is answered while the plot is still drawn in its worker thread
+    assert done and done[0][0] == 200 and pong < done[0][1]
 
 
 def test_a_line_over_one_parameter_needs_the_other_held(client):

@@ -217,6 +217,9 @@ def sweep_plot_png(workspace: Workspace, req: PlotRequest) -> bytes:
             del fig
             return out.read_bytes()
     except ParameterError as exc:
-        raise exc.renamed(_FIELDS.get(exc.field, exc.field)) from None
+        allowed = exc.allowed
+        for flag, name in _FIELDS.items():
+            allowed = allowed.replace(flag, name)
+        raise ParameterError(_FIELDS.get(exc.field, exc.field), exc.value, allowed) from None
     except RollerbladerError as exc:
         raise RollerbladerError(_message(exc, real, req.dir)) from None
