@@ -137,8 +137,18 @@ class PlotRequest:
 
     @classmethod
     def from_query(cls, query) -> PlotRequest:
-        """The request from a query string's parameters (a Starlette ``QueryParams``
-        or any mapping with ``getlist``).
+        """The request from a query string's parameters.
+
+        Parameters
+        ----------
+        query : starlette.datastructures.QueryParams
+            The query (any mapping with ``get``, ``getlist`` and ``[]``): ``dir``,
+            ``x``, ``y``, ``color``, ``at`` (repeated ``PATH=VALUE``), ``line`` (0 or 1),
+            ``size`` (``WxH`` [pixels]).
+
+        Returns
+        -------
+        PlotRequest
 
         Raises
         ------
