@@ -24,34 +24,39 @@ from rollerblader.sweep.spec import parse_spec
 warnings.filterwarnings("ignore", message=".*httpx.*")
 from starlette.testclient import TestClient  # noqa: E402
 
-from rollerblader.studio import create_app  # noqa: E402
+from rollerblader.studio import Workspace, create_app  # noqa: E402
+from rollerblader.studio.workspace import MAX_SWEEPS  # noqa: E402
 
 LOCAL = "http://127.0.0.1"
 AMPLITUDES = [0.25, 0.3]      # rad
 MASSES = [2.0, 3.0, 4.0]      # kg
 
 
-def make_sweep(out, grid, cycles=1):
-    """A real sweep (the package's spec, engine and store) on an in-process Dask cluster
-    of one single-threaded worker."""
+def make_sweeps(specs):
+    """Real sweeps (the package's spec, engine and store) on an in-process Dask cluster
+    of one single-threaded worker; ``specs``: {output folder: spec table}."""
     from distributed import Client, LocalCluster
 
-    spec = parse_spec({"gait": "symmetric", "cycles": cycles, "grid": grid})
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                       dashboard_address=None, silence_logs=logging.CRITICAL) as cluster, \
             Client(cluster, set_as_default=False) as client:
-        run_sweep(spec, out, options=EngineOptions(client=client))
+        for out, table in specs.items():
+            run_sweep(parse_spec(table), out, options=EngineOptions(client=client))
 
 
 @pytest.fixture(scope="module")
 def root(tmp_path_factory):
-    """A studio folder with a 2 x 3 grid sweep in ``runs/study``, a sweep description
-    without finished runs, a broken description, a plain sub-folder, a hidden sweep, a
-    gait file, and a link to a sweep outside the folder."""
+    """A studio folder with a 2 x 3 grid sweep in ``runs/study``, a 4-point sample sweep,
+    a sweep description without finished runs, a broken description, a plain sub-folder,
+    a hidden sweep, a gait file, and a link to a sweep outside the folder."""
     base = tmp_path_factory.mktemp("studio-sweeps")
     d = base / "studio"
     (d / "runs").mkdir(parents=True)
-    make_sweep(d / "runs" / "study", {"left.gamma.amplitude": AMPLITUDES, "robot.M": MASSES})
+    make_sweeps({
+        d / "runs" / "study": {"gait": "symmetric", "cycles": 1, "grid": {
+            "left.gamma.amplitude": AMPLITUDES, "robot.M": MASSES}},
+        d / "sample": {"gait": "symmetric", "cycles": 1, "sample": {
+            "n": 4, "seed": 3, "robot.M": [MASSES[0], MASSES[-1]]}}})
     (d / "empty").mkdir()
     shutil.copy(d / "runs" / "study" / "_sweep.json", d / "empty" / "_sweep.json")
     (d / "broken").mkdir()
@@ -83,7 +88,7 @@ def test_the_listing_names_each_sweep_inside_the_folder_with_its_parameters(clie
     assert r.status_code == 200
     by_name = {s["name"]: s for s in r.json()["sweeps"]}
     # hidden names, links leaving the folder and plain folders are not sweeps here
-    assert sorted(by_name) == ["broken", "empty", "runs/study"]
+    assert sorted(by_name) == ["broken", "empty", "runs/study", "sample"]
     study = by_name["runs/study"]
     assert study["kind"] == "grid" and study["gait"] == "symmetric"
     assert study["runs"] == len(AMPLITUDES) * len(MASSES) and study["parts"] >= 1
@@ -94,6 +99,10 @@ def test_the_listing_names_each_sweep_inside_the_folder_with_its_parameters(clie
     assert columns["dx_per_cycle"] == "m" and columns["dtheta_per_cycle"] == "rad"
     assert columns["energy_final"] == "J"
     assert "key" not in columns and "status" not in columns  # numeric figures only
+    sample = by_name["sample"]
+    assert sample["kind"] == "sample" and sample["runs"] == 4
+    assert sample["parameters"] == [{"path": "robot.M", "unit": "kg", "low": MASSES[0],
+                                     "high": MASSES[-1]}]
     assert by_name["empty"]["parts"] == 0
     assert "error" in by_name["broken"] and "unreadable" in by_name["broken"]["error"]
     # a sweep folder's copied spec is not offered as a gait file; other .toml files are
@@ -122,6 +131,21 @@ def test_the_plot_is_the_sweep_packages_heat_map_as_a_png(client, root, tmp_path
                                                "color": "energy_final", "size": "400x300"})
     assert r2.status_code == 200 and decode(r2.content).shape == (300, 400, 3)
     assert files_under(root) == before
+
+
+def test_a_sample_of_one_parameter_is_a_line_plot(client, root, tmp_path):
+    r = client.get("/api/sweep-plot", params={"dir": "sample", "color": "energy_final"})
+    assert r.status_code == 200
+    plot_sweep(root / "sample", tmp_path / "ref.png", color="energy_final")
+    assert np.array_equal(decode(r.content), decode((tmp_path / "ref.png").read_bytes()))
+
+
+def test_a_listing_stops_at_its_limit(tmp_path):
+    for i in range(MAX_SWEEPS + 5):
+        (tmp_path / f"s{i:04d}").mkdir()
+        (tmp_path / f"s{i:04d}" / "_sweep.json").write_text("{}")
+    names = Workspace(tmp_path).list_sweeps()
+    assert names == [f"s{i:04d}" for i in range(MAX_SWEEPS)]
 
 
 def test_the_event_loop_answers_while_a_plot_is_drawn(client):
@@ -213,7 +237,7 @@ def test_the_page_shows_the_chosen_sweeps_plot_and_errors_by_the_field(browser_c
     page.on("pageerror", lambda e: errors.append(str(e)))
     try:
         page.goto(sweep_server)
-        page.wait_for_function("document.querySelectorAll('#sweep-dir option').length > 3",
+        page.wait_for_function("document.querySelectorAll('#sweep-dir option').length > 4",
                                timeout=30000)
         page.locator("#sweep-dir").select_option("runs/study")
         page.wait_for_function("window.studio.state.sweeps.plots >= 1", timeout=30000)
