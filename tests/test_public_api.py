@@ -12,7 +12,8 @@ import pytest
 
 MODULES = ["rollerblader", "rollerblader.simulation", "rollerblader.gaits",
            "rollerblader.model", "rollerblader.tracking", "rollerblader.hardware",
-           "rollerblader.dynamics", "rollerblader.sweep", "rollerblader.studio"]
+           "rollerblader.dynamics", "rollerblader.sweep", "rollerblader.studio",
+           "rollerblader.geometry"]
 
 # name -> module that defines it (the exports the issue asks for, checked by identity)
 EXPECTED = {

@@ -43,7 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--at", required=True, metavar="NAME=VALUE,NAME=VALUE",
                    help="values of the two other variables [rad or m], e.g. d1=0.345,d2=0.345")
     p.add_argument("--range", metavar="ULOW:UHIGH,VLOW:VHIGH",
-                   help="grid ranges; write --range=... when the first is negative "
+                   help="grid ranges, e.g. -0.6:0.6,0.2:0.5 "
                    "(default -1.2:1.2 for a gamma, 0.2:0.5 for a d)")
     p.add_argument("--grid", type=int, default=21, metavar="N",
                    help="points per axis, an integer in [3, 201] (default 21)")

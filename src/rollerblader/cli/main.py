@@ -77,8 +77,8 @@ class _Parser(argparse.ArgumentParser):
                      f"{' '.join(extras)}{hint} (see {self.prog} -h)\n")
 
 
-# "-0.5,0.1,2" after an option is a value (a list of numbers), not an option
-_NEGATIVE_LIST = re.compile(r"^-[0-9.][0-9.eE+-]*(,[-+0-9.eE]*)+$")
+# "-0.5,0.1,2" or "-0.6:0.6,0.2:0.5" after an option is a value (numbers), not an option
+_NEGATIVE_LIST = re.compile(r"^-[0-9.][0-9.eE+-]*([,:][-+0-9.eE]*)+$")
 
 
 def _join_negative_lists(argv: list[str]) -> list[str]:
