@@ -234,3 +234,7 @@ def test_simulate_command_follows_the_servo_model_file(tmp_path, capsys):
     bad.write_text("[servos]\ngainn = 1\n")
     assert main(["simulate", "symmetric", "--servo-model", str(bad)]) == 2
     assert "servos.gainn" in capsys.readouterr().err
+    empty = tmp_path / "robot.toml"
+    empty.write_text("M = 3.0\n")  # a file without [servos] is a mistake, not ideal servos
+    assert main(["simulate", "symmetric", "--servo-model", str(empty)]) == 2
+    assert "[servos] table" in capsys.readouterr().err

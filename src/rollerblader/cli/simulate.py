@@ -7,7 +7,7 @@ import contextlib
 import sys
 
 from .._io import Outputs
-from .._validation import ParameterError, user_names
+from .._validation import ParameterError, read_toml, user_names
 from ..modes import MODES
 
 CSV_EXT = (".csv",)
@@ -135,6 +135,9 @@ def cmd_simulate(args) -> int:
         if args.servo_model:
             from ..hardware.servo_model import ServoDynamics, follow
 
+            if "servos" not in read_toml(args.servo_model, "servo model"):
+                raise ParameterError("--servo-model", args.servo_model,
+                                     "a TOML file with a [servos] table (docs/servo-model.md)")
             response = follow(gait, ServoDynamics.from_toml(args.servo_model))
             gait, servo_note = response.gait, response.report()
         xi0 = _parse_velocity(args.initial_velocity) if args.initial_velocity else None

@@ -3,8 +3,9 @@
 Runs go to worker processes through :func:`rollerblader.sweep.engine.map_chunks` (a
 ``distributed.LocalCluster`` by default, or an existing cluster), in chunks. Processes,
 not threads: the hybrid loop's bookkeeping between compiled pieces is Python and holds
-the GIL, which capped a thread pool at a speed-up of 1.5 on two cores and made it slower
-than one thread on a loaded machine (``benchmarks/bench_simulation.py`` measures both).
+the GIL (a thread pool was once measured at a speed-up of 1.5 on two cores, and slower
+than one thread on a loaded machine), and worker processes are what a Dask cluster
+scales across machines; ``benchmarks/bench_simulation.py`` measures both.
 One kernel stepping all runs in lockstep was not built: runs with different contact
 events, knots and singular instants cut their pieces at different times, and a shared
 adaptive step would be the smallest any run needs (docs/batch.md).
