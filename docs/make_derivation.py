@@ -77,9 +77,13 @@ limit. The simulator
 
 ## The integrator
 
-Dormand–Prince 8(5,3) (the coefficients of SciPy's DOP853), adaptive, with its 7th-order
-dense output, compiled with Numba. The run is cut at contact changes, at the knots of the
-shape path (where r̈ may jump, e.g. between PUSH and COAST) and at cycle boundaries.
+Dormand–Prince 8(5,3), adaptive, with its 7th-order dense output, compiled with Numba
+(`rollerblader.simulation.dop853`: Hairer's coefficients as the project's own table, and
+one generic loop that takes the same steps as SciPy's `solve_ivp(method="DOP853")` on the
+same problem, which a test checks on a textbook ODE). The run goes one gait cycle at a
+time (its cost linear in the cycles, its memory bounded by a cycle's samples) and is cut
+at contact changes, at the knots of the shape path (where r̈ may jump, e.g. between PUSH
+and COAST) and at cycle boundaries.
 
 """
 
