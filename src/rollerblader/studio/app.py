@@ -12,6 +12,9 @@ HTTP (JSON in and out; a bad request gets ``{"error": {"field", "message"}}``):
   and figure columns.
 * ``GET /api/sweep-plot?dir=NAME&x=PATH&y=PATH&color=COLUMN`` (and ``at=PATH=VALUE``,
   ``line=1``, ``size=WxH``): the sweep's plot as a PNG, drawn in a worker thread.
+* ``GET /api/connection-plot?vary=U,V&at=NAME=VALUE,NAME=VALUE&grid=N`` (and
+  ``range=ULOW:UHIGH,VLOW:VHIGH``): the two-blade connection fields' figure for the
+  studio's robot as a PNG, computed and drawn in a worker thread (grid 5..41).
 
 WebSocket ``/ws`` (text frames of JSON, every request with an ``id``; each request gets
 exactly one reply carrying its ``id``):
@@ -48,6 +51,7 @@ from starlette.websockets import WebSocket, WebSocketDisconnect
 from .._validation import ParameterError, RollerbladerError
 from ..gaits import BUILTIN, get_gait
 from ..model.robot import Robot
+from .connection import ConnectionRequest, connection_plot_png, query_field
 from .engine import Command, Drive, parse_gait, run_gait
 from .sweeps import PlotRequest, list_sweeps, sweep_plot_png
 from .workspace import PathRefused, Workspace
@@ -319,6 +323,31 @@ class _Session:
                     "message": f"internal error: {type(exc).__name__}: {exc}"}
 
 
+async def _png_response(studio: Studio, request: Request, parse, draw,
+                        fallback: str | None, field_of=None) -> Response:
+    """A figure's route: the query read by ``parse`` (on the event loop: it is quick), the
+    PNG drawn by ``draw(parsed)`` in a worker thread (the studio's limiter). A
+    ParameterError is 400 (403 for a refused path) naming ``field_of(exc)`` (default: its
+    field); another RollerbladerError is 400 naming ``fallback``; anything else is a JSON
+    500 naming ``fallback`` and the server keeps running."""
+    try:
+        req = parse(request.query_params)
+        png = await anyio.to_thread.run_sync(draw, req, limiter=studio.limiter)
+    except ParameterError as exc:
+        status = 403 if isinstance(exc, PathRefused) else 400
+        field = field_of(exc) if field_of else exc.field
+        return JSONResponse({"error": {"field": field, "message": str(exc)}},
+                            status_code=status)
+    except RollerbladerError as exc:
+        return JSONResponse({"error": {"field": fallback, "message": str(exc)}},
+                            status_code=400)
+    except Exception as exc:  # one failed figure: one reply, the server stays up
+        log.exception("studio figure failed: %s", request.url.path)
+        return JSONResponse({"error": {"field": fallback, "message": "internal error: "
+                                       f"{type(exc).__name__}: {exc}"}}, status_code=500)
+    return Response(png, media_type="image/png", headers={"Cache-Control": "no-store"})
+
+
 class Studio:
     """Configuration shared by the routes.
 
@@ -427,20 +456,14 @@ def create_app(directory: str | Path, *, robot: Robot | None = None,
                             headers={"Cache-Control": "no-store"})
 
     async def sweep_plot(request: Request) -> Response:
-        try:
-            req = PlotRequest.from_query(request.query_params)
-            png = await anyio.to_thread.run_sync(sweep_plot_png, ws_root, req,
-                                                 limiter=studio.limiter)
-        except ParameterError as exc:
-            return _error_response(exc)
-        except RollerbladerError as exc:  # no sweep there, no finished runs: the folder
-            return JSONResponse({"error": {"field": "dir", "message": str(exc)}},
-                                status_code=400)
-        except Exception as exc:  # a broken part file, say: one reply, the server stays up
-            log.exception("sweep plot failed")
-            return JSONResponse({"error": {"field": "dir", "message": "internal error: "
-                                           f"{type(exc).__name__}: {exc}"}}, status_code=500)
-        return Response(png, media_type="image/png", headers={"Cache-Control": "no-store"})
+        # no sweep there, no finished runs, a broken part file: about the folder
+        return await _png_response(studio, request, PlotRequest.from_query,
+                                   lambda req: sweep_plot_png(ws_root, req), "dir")
+
+    async def connection_plot(request: Request) -> Response:
+        return await _png_response(studio, request, ConnectionRequest.from_query,
+                                   lambda req: connection_plot_png(studio.robot, req), None,
+                                   field_of=query_field)
 
     async def ws(websocket: WebSocket) -> None:
         await websocket.accept()
@@ -451,6 +474,7 @@ def create_app(directory: str | Path, *, robot: Robot | None = None,
               Route("/api/save", save, methods=["POST"]),
               Route("/api/simulate", simulate_http, methods=["POST"]),
               Route("/api/sweeps", sweeps), Route("/api/sweep-plot", sweep_plot),
+              Route("/api/connection-plot", connection_plot),
               WebSocketRoute("/ws", ws),
               Mount("/static", StaticFiles(directory=static_dir()), name="static")]
     app = Starlette(routes=routes)

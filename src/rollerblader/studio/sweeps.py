@@ -3,18 +3,18 @@
 A sweep's output folder (``rollerblader sweep ... --out DIR``, docs/sweeps.md) anywhere
 inside the studio's folder is listed with its varied parameters and figure columns; its
 plot is drawn by the sweep package's own :func:`~rollerblader.sweep.plot.plot_sweep` and
-returned as PNG bytes. Folder names go through :meth:`Workspace.resolve_folder`.
+returned as PNG bytes (:func:`.plotting.render_png`). Folder names go through :meth:`Workspace.resolve_folder`.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from .._validation import ParameterError, RollerbladerError
+from .plotting import parse_pairs, render_png
 from .workspace import Workspace
 
 DEFAULT_COLOR = "dx_per_cycle"
@@ -159,16 +159,7 @@ class PlotRequest:
         if name is None:
             raise ParameterError("dir", None, "the name of a sweep folder in the studio "
                                  "folder")
-        at = []
-        for item in query.getlist("at"):
-            path, sep, value = item.rpartition("=")
-            try:
-                v = float(value)
-            except ValueError:
-                v = math.nan
-            if not sep or not path or not math.isfinite(v):
-                raise ParameterError("at", item, "PATH=VALUE with a finite number VALUE")
-            at.append((path, v))
+        at = parse_pairs("at", query.getlist("at"), key="PATH")
         line = query.get("line", "0")
         if line not in ("0", "1", "true", "false"):
             raise ParameterError("line", line, "0 or 1")
@@ -183,7 +174,7 @@ class PlotRequest:
                                      f"and H in {hlo}..{hhi}")
             size = (int(w), int(h))
         return cls(dir=name, x=query.get("x") or None, y=query.get("y") or None,
-                   color=query.get("color") or DEFAULT_COLOR, at=tuple(at),
+                   color=query.get("color") or DEFAULT_COLOR, at=at,
                    line=line in ("1", "true"), size=size)
 
 
@@ -220,12 +211,9 @@ def sweep_plot_png(workspace: Workspace, req: PlotRequest) -> bytes:
     real = workspace.resolve_folder(req.dir)
     describe_sweep(workspace, req.dir)  # a missing or unreadable description: one message
     try:
-        with tempfile.TemporaryDirectory(prefix="rollerblader-studio-") as tmp:
-            out = Path(tmp) / "sweep.png"
-            fig = plot_sweep(real, out, x=req.x, y=req.y, color=req.color,
-                             at=dict(req.at), line=req.line, size=req.size)
-            del fig
-            return out.read_bytes()
+        return render_png(lambda out: plot_sweep(real, out, x=req.x, y=req.y,
+                                                 color=req.color, at=dict(req.at),
+                                                 line=req.line, size=req.size))
     except ParameterError as exc:
         allowed = exc.allowed
         for flag, name in _FIELDS.items():

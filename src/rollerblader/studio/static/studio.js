@@ -693,8 +693,80 @@ async function plotSweep() {
   finally { SW.busy = false; if (SW.again) plotSweep(); }
 }
 
+// ---------------------------------------------------------------------------------------
+// Analyse: the connection fields (GET /api/connection-plot -> the geometry package's
+// figure as a PNG). Drawn on the button; one request in flight.
+const SHAPE = ["gamma1", "d1", "gamma2", "d2"];
+const SHAPE_UNIT = { gamma1: "rad", d1: "m", gamma2: "rad", d2: "m" };
+const CN = (S.connection = { plots: 0, busy: false, url: null, error: null,
+  at: { gamma1: 0.3, d1: 0.345, gamma2: -0.2, d2: 0.345 } });
+
+function showConnError(field, message) {
+  for (const e of document.querySelectorAll("[data-conn-error-for]")) e.textContent = "";
+  CN.error = message === null ? null : { field, message };
+  if (message === null) return;
+  const f = ["vary", "at", "grid", "range"].includes(field) ? field : "";
+  document.querySelector(`[data-conn-error-for="${f}"]`).textContent = message;
+}
+
+function connFixed() {
+  const u = $("conn-u").value, v = $("conn-v").value;
+  return SHAPE.filter((n) => n !== u && n !== v);
+}
+
+function buildConnAt() {
+  const box = $("conn-at");
+  box.replaceChildren(el("label", { text: "at" }));
+  for (const n of connFixed()) {
+    const input = el("input", { type: "number", step: "any", value: String(CN.at[n]) });
+    input.id = `conn-at-${n}`; input.dataset.field = "at";
+    input.addEventListener("change", () => { CN.at[n] = input.value; });
+    box.append(el("span", { text: ` ${n} [${SHAPE_UNIT[n]}] ` }), input);
+  }
+}
+
+function connUrl() {
+  const q = new URLSearchParams({ vary: `${$("conn-u").value},${$("conn-v").value}`,
+    at: connFixed().map((n) => `${n}=${$(`conn-at-${n}`).value.trim()}`).join(","),
+    grid: $("conn-grid").value.trim() });
+  const range = $("conn-range").value.trim();
+  if (range) q.set("range", range);
+  return `/api/connection-plot?${q}`;
+}
+
+async function plotConnection() {
+  if (CN.busy) return;
+  CN.busy = true;
+  const st = $("conn-status");
+  st.className = "status"; st.textContent = "computing and drawing…";
+  try {
+    const r = await fetch(connUrl());
+    if (!r.ok) { const data = await r.json(); throw Object.assign(new Error(data.error.message),
+      { field: data.error.field }); }
+    const url = URL.createObjectURL(await r.blob()), img = $("conn-img");
+    await new Promise((ok, bad) => { img.onload = ok; img.onerror = () => bad(new Error(
+      "the figure could not be shown")); img.src = url; });
+    if (CN.url) URL.revokeObjectURL(CN.url);
+    CN.url = url; CN.plots += 1;
+    showConnError(null, null);
+    st.textContent = "";
+  } catch (e) { showConnError(e.field || "", e.message); st.textContent = ""; }
+  finally { CN.busy = false; }
+}
+
+function setupConnection() {
+  for (const id of ["conn-u", "conn-v"]) {
+    for (const n of SHAPE) $(id).append(el("option", { value: n, text: withUnit(n, SHAPE_UNIT[n]) }));
+    $(id).addEventListener("change", buildConnAt);
+  }
+  $("conn-u").value = "gamma1"; $("conn-v").value = "gamma2";
+  buildConnAt();
+  $("conn-draw").addEventListener("click", plotConnection);
+}
+
 async function start() {
   S.cycles = 5;
+  setupConnection();
   $("source").addEventListener("change", () => loadSource($("source").value));
   $("reload-list").addEventListener("click", () => refreshList($("source").value));
   $("save").addEventListener("click", saveGait);
