@@ -127,7 +127,8 @@ def connection_plot_png(robot: Robot, req: ConnectionRequest) -> bytes:
     The fields are evaluated by :func:`rollerblader.geometry.connection_fields` and drawn
     by :func:`rollerblader.geometry.plots.plot_fields` (vector fields -A, momentum
     coefficient and height function per body direction; singular points crossed).
-    Slow (about 0.1 s at 9 x 9 to 2 s at 41 x 41): call it in a worker thread.
+    Slow (about 1 s at 9 x 9, 2 s at 41 x 41, most of it drawing): call it in a
+    worker thread.
 
     Parameters
     ----------
