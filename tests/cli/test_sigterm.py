@@ -13,10 +13,15 @@ def test_sigterm_during_a_streamed_run_leaves_no_file(tmp_path):
          "20000", "--out", str(out), "--quiet"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     deadline = time.monotonic() + 120
-    # wait until the run is writing its (hidden, temporary) CSV
-    while time.monotonic() < deadline and not any(tmp_path.iterdir()):
-        time.sleep(0.1)
-    assert any(tmp_path.iterdir()), "the run never started writing"
+
+    def written() -> int:
+        return sum(f.stat().st_size for f in tmp_path.iterdir() if f.is_file())
+
+    # wait until the run is well into its cycles (its hidden temporary CSV holds rows), so
+    # that the signal lands in the simulation, not in the loading of the compiled kernels
+    while time.monotonic() < deadline and written() < 50_000:
+        time.sleep(0.05)
+    assert written() >= 50_000, "the run never started writing"
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
