@@ -209,6 +209,14 @@ def _terminate_as_interrupt() -> None:
         signal.signal(signal.SIGTERM, _raise_terminated)
 
 
+def _stopped(command: str, exc: KeyboardInterrupt) -> int:
+    """The exit status (and one line) for Ctrl-C (130) or SIGTERM (143)."""
+    if isinstance(exc, Terminated):
+        print(f"rollerblader {command}: terminated", file=sys.stderr)
+        return 143
+    return _interrupted(command)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``rollerblader`` command with ``argv`` (default: ``sys.argv[1:]``).
 
@@ -238,14 +246,12 @@ def main(argv: list[str] | None = None) -> int:
             exc = as_flag(exc, command)
         print(f"{command.prog}: error: {exc}", file=sys.stderr)
         return 2
-    except Terminated:
-        print(f"rollerblader {args.command}: terminated", file=sys.stderr)
-        return 143
-    except KeyboardInterrupt:
-        return _interrupted(args.command)
-    except SystemError as exc:  # Ctrl-C while compiled code was loading
-        if isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
-            return _interrupted(args.command)
+    except KeyboardInterrupt as exc:
+        return _stopped(args.command, exc)
+    except SystemError as exc:  # Ctrl-C or SIGTERM while compiled code was loading
+        cause = exc.__cause__ or exc.__context__
+        if isinstance(cause, KeyboardInterrupt):
+            return _stopped(args.command, cause)
         raise
     except BrokenPipeError:  # the reader of standard output (head, less) has gone
         import os
