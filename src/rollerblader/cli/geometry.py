@@ -10,10 +10,10 @@ import numpy as np
 
 from .._io import Outputs
 from .._validation import ParameterError, user_names
+from ..geometry.connection import DEFAULT_RANGE, slice_ranges  # noqa: F401  (light)
 
 PLOT_EXT = (".png", ".svg", ".pdf")
 JSON_EXT = (".json",)
-DEFAULT_RANGE = {"gamma": (-1.2, 1.2), "d": (0.2, 0.5)}
 
 # The API's field names -> the flags that set them
 FLAGS = {"vary": "--vary", "at": "--at", "grid": "--grid", "range.u": "--range",
@@ -77,26 +77,6 @@ def _parse_at(text: str) -> tuple[tuple[str, float], ...]:
     return tuple(out)
 
 
-def _parse_range(text: str | None, vary) -> tuple[tuple[float, float], tuple[float, float]]:
-    if text is None:
-        return tuple(DEFAULT_RANGE["gamma" if n.startswith("gamma") else "d"]
-                     for n in vary)  # type: ignore[return-value]
-    parts = text.split(",")
-    try:
-        if len(parts) != 2:
-            raise ValueError
-        rng = []
-        for p in parts:
-            lo, colon, hi = p.partition(":")
-            if not colon:
-                raise ValueError
-            rng.append((float(lo), float(hi)))
-    except ValueError:
-        raise ParameterError("--range", text, "ULOW:UHIGH,VLOW:VHIGH, e.g. "
-                             "--range=-0.6:0.6,-0.6:0.6") from None
-    return rng[0], rng[1]
-
-
 def cmd_connection(args) -> int:
     """Run ``rollerblader connection``: evaluate and write the fields of a slice.
 
@@ -118,7 +98,7 @@ def cmd_connection(args) -> int:
         robot = Robot.from_toml(args.robot) if args.robot else Robot()
         with user_names(FLAGS):
             sl = ShapeSlice(tuple(s.strip() for s in args.vary.split(",")), _parse_at(args.at))
-            ur, vr = _parse_range(args.range, sl.vary)
+            ur, vr = slice_ranges(args.range, sl.vary, "--range")
             fields = connection_fields(robot, sl, ur, vr, args.grid)
         loops, rows = [], []
         if args.loop:

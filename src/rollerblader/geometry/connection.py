@@ -59,6 +59,48 @@ def check_shape_value(field_name: str, name: str, value) -> float:
                   high_open=is_gamma)
 
 
+
+# Default grid range of a varied variable [rad for a gamma, m for a d].
+DEFAULT_RANGE = {"gamma": (-1.2, 1.2), "d": (0.2, 0.5)}
+
+
+def slice_ranges(text: str | None, vary: tuple[str, str], field: str = "range"
+                 ) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The grid ranges of the two varied variables from ``"ULOW:UHIGH,VLOW:VHIGH"``, or
+    :data:`DEFAULT_RANGE` for each when ``text`` is None or empty.
+
+    Parameters
+    ----------
+    text : str or None
+        The ranges as the user wrote them [rad or m].
+    vary : (str, str)
+        The varied variables' names (for the defaults).
+    field : str
+        The name of the input in messages (``--range`` on the command line).
+
+    Raises
+    ------
+    ParameterError
+        When ``text`` is not two ``LOW:HIGH`` pairs of numbers.
+    """
+    if not text:
+        return tuple(DEFAULT_RANGE["gamma" if n.startswith("gamma") else "d"]
+                     for n in vary)  # type: ignore[return-value]
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        out = []
+        for p in parts:
+            lo, colon, hi = p.partition(":")
+            if not colon:
+                raise ValueError
+            out.append((float(lo), float(hi)))
+    except ValueError:
+        raise ParameterError(field, text, "ULOW:UHIGH,VLOW:VHIGH, e.g. "
+                             "-0.6:0.6,0.2:0.5") from None
+    return out[0], out[1]
+
 @dataclass(frozen=True)
 class ShapeSlice:
     """A 2-D slice of shape space: two shape variables varied, the other two fixed.

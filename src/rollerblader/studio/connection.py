@@ -13,14 +13,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .._validation import ParameterError
-from ..geometry.connection import ShapeSlice
+from ..geometry.connection import DEFAULT_RANGE, ShapeSlice, slice_ranges  # noqa: F401
 from ..model.robot import Robot
 from .plotting import parse_pairs, render_png
 
 GRID_RANGE = (5, 41)  # points per axis
 DEFAULT_GRID = 21
 # the default grid ranges of ``rollerblader connection`` [rad for a gamma, m for a d]
-DEFAULT_RANGE = {"gamma": (-1.2, 1.2), "d": (0.2, 0.5)}
 QUERY_FIELDS = ("vary", "at", "grid", "range")
 
 
@@ -40,27 +39,6 @@ def query_field(exc: ParameterError) -> str:
     """
     top = exc.field.split(".", 1)[0]
     return top if top in QUERY_FIELDS else exc.field
-
-
-def _default_range(name: str) -> tuple[float, float]:
-    return DEFAULT_RANGE["gamma" if name.startswith("gamma") else "d"]
-
-
-def _parse_range(text: str) -> tuple[tuple[float, float], tuple[float, float]]:
-    try:
-        parts = text.split(",")
-        if len(parts) != 2:
-            raise ValueError
-        out = []
-        for p in parts:
-            lo, colon, hi = p.partition(":")
-            if not colon:
-                raise ValueError
-            out.append((float(lo), float(hi)))
-    except ValueError:
-        raise ParameterError("range", text, "ULOW:UHIGH,VLOW:VHIGH, e.g. "
-                             "-0.6:0.6,0.2:0.5") from None
-    return out[0], out[1]
 
 
 @dataclass(frozen=True)
@@ -116,8 +94,7 @@ class ConnectionRequest:
         if not (text.isdigit() and lo <= int(text) <= hi):
             raise ParameterError("grid", text, f"an integer in {lo}..{hi} (points per axis)")
         rng = query.get("range")
-        ur, vr = (_parse_range(rng) if rng else
-                  (_default_range(sl.vary[0]), _default_range(sl.vary[1])))
+        ur, vr = slice_ranges(rng, sl.vary)
         return cls(shape_slice=sl, u_range=ur, v_range=vr, grid=int(text))
 
 
