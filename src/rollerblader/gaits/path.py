@@ -7,6 +7,8 @@ compiled kernels evaluate without calling back into Python:
   function; each piece is a cubic polynomial plus one sinusoid in the local time
   ``tau = t - tau0``. This is exact for the paper's sinusoidal gaits (Eq. 18), for the
   cosine strokes of Type I gaits, and for cubic splines through recorded joint data.
+  Pieces that cover the same time add up (layers): a Fourier series is one layer per
+  harmonic, each over the whole period.
 * :class:`ContactSchedule`: per blade, whether it is down at t = 0+ and the instants in the
   cycle at which it switches (touchdown or liftoff).
 """
@@ -127,7 +129,8 @@ class ShapePath:
     periods : tuple of 4 floats
         Period of each variable [s]; ``math.inf`` for a path that does not repeat.
     segments : tuple of 4 tuples of Segment
-        The pieces of each variable; together they must cover one period.
+        The pieces of each variable; together they must cover one period. Pieces that
+        cover the same times are summed there (layers, e.g. a Fourier series' harmonics).
     """
 
     periods: tuple[float, float, float, float]
@@ -161,8 +164,8 @@ class ShapePath:
             tt = t - p * math.floor(t / p) if math.isfinite(p) else t
             if tt == 0.0 and t > 0.0 and math.isfinite(p):
                 tt = p
-            seg = next((s for s in segs if s.start < tt <= s.end), segs[0])
-            out[:, k] = seg.evaluate(tt)
+            hold = [s for s in segs if s.start < tt <= s.end] or [segs[0]]
+            out[:, k] = np.sum([s.evaluate(tt) for s in hold], axis=0)
         return ShapeSample(out[0], out[1], out[2])
 
     def __call__(self, t: float | np.ndarray) -> ShapeSample:

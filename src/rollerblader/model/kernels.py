@@ -58,7 +58,9 @@ def world_terms(q, qd, P, M, h, Om, Omd):
 def shape_eval(rows, first, periods, t, out):
     """r, r', r'' at ``t`` into ``out`` (3, 4); ``rows`` has the columns of
     ``rollerblader.gaits.path.SEGMENT_COLUMNS`` (start, end, tau0, c0..c3, amplitude,
-    omega, phase).
+    omega, phase). A variable's value is the sum of its rows that hold at ``t``: the
+    piece found, plus the rows after it that cover ``t`` too (layers, e.g. the harmonics of
+    a Fourier series).
 
     Parameters
     ----------
@@ -82,13 +84,19 @@ def shape_eval(rows, first, periods, t, out):
             if tt < rows[i, 1]:
                 j = i
                 break
-        tau = tt - rows[j, 2]
-        c0, c1, c2, c3 = rows[j, 3], rows[j, 4], rows[j, 5], rows[j, 6]
-        a, w, ph = rows[j, 7], rows[j, 8], rows[j, 9]
-        s, c = math.sin(w * tau + ph), math.cos(w * tau + ph)
-        out[0, k] = c0 + tau * (c1 + tau * (c2 + tau * c3)) + a * s
-        out[1, k] = c1 + tau * (2.0 * c2 + 3.0 * c3 * tau) + a * w * c
-        out[2, k] = 2.0 * c2 + 6.0 * c3 * tau - a * w * w * s
+        v0 = v1 = v2 = 0.0
+        while True:  # the piece found, plus any later rows layered over the same time
+            tau = tt - rows[j, 2]
+            c0, c1, c2, c3 = rows[j, 3], rows[j, 4], rows[j, 5], rows[j, 6]
+            a, w, ph = rows[j, 7], rows[j, 8], rows[j, 9]
+            s, c = math.sin(w * tau + ph), math.cos(w * tau + ph)
+            v0 += c0 + tau * (c1 + tau * (c2 + tau * c3)) + a * s
+            v1 += c1 + tau * (2.0 * c2 + 3.0 * c3 * tau) + a * w * c
+            v2 += 2.0 * c2 + 6.0 * c3 * tau - a * w * w * s
+            j += 1
+            if j >= hi or rows[j, 0] > tt or tt >= rows[j, 1]:
+                break
+        out[0, k], out[1, k], out[2, k] = v0, v1, v2
 
 
 @_jit
