@@ -3,6 +3,7 @@ immutable."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
@@ -27,10 +28,30 @@ class Robot:
         Mass of each blade assembly, a point mass at the contact point [kg].
     b : float
         Offset of each leg pivot from O along the body y axis [m].
+    mu : float
+        Lateral (sideways) friction coefficient of the blades [-], >= 0; ``inf`` (the
+        default) is the ideal blade that never slides (``docs/slip.md``).
+    blade_load : float
+        Each blade's share of the robot's weight (M + 2 m) g, g = 9.81 m/s^2, as a
+        fraction in [0, 0.5]; the casters carry the rest (1 - 2 blade_load). Default 0.25:
+        half the weight on the blades, half on the casters.
+    viscous_lateral : float
+        Smooth lateral friction of each blade [N s/m], >= 0: when > 0 the blades follow a
+        smooth friction law instead of stick and slip (``docs/slip.md``). Default 0.
+    rolling : float
+        Rolling-resistance coefficient of each blade [-] (force rolling * N_i against its
+        rolling velocity), >= 0. Default 0.
+    caster_viscous : float
+        Viscous friction of the casters on the platform's velocity at O [N s/m], >= 0.
+    caster_coulomb : float
+        Coulomb friction coefficient of the casters [-] (force caster_coulomb times the
+        casters' load against the velocity of O), >= 0.
 
     Notes
     -----
-    The defaults are the reference robot of the project's model (``docs/conventions.md``).
+    The defaults are the reference robot of the project's model (``docs/conventions.md``);
+    the friction and loss parameters default to the ideal, lossless robot, whose runs are
+    the exact model's bit for bit.
     """
 
     M: float = 3.0
@@ -38,13 +59,39 @@ class Robot:
     Ip: float = 0.005
     m: float = 0.35
     b: float = 0.12
+    mu: float = math.inf
+    blade_load: float = 0.25
+    viscous_lateral: float = 0.0
+    rolling: float = 0.0
+    caster_viscous: float = 0.0
+    caster_coulomb: float = 0.0
 
     def __post_init__(self) -> None:
-        check_fields(self, "robot", {f.name: (0.0, None) for f in fields(self)},
-                     open_low={"M", "b"})
+        bounds = {f.name: (0.0, None) for f in fields(self) if f.name not in _FRICTION}
+        bounds.update(blade_load=(0.0, 0.5), viscous_lateral=(0.0, None),
+                      rolling=(0.0, None), caster_viscous=(0.0, None),
+                      caster_coulomb=(0.0, None))
+        check_fields(self, "robot", bounds, open_low={"M", "b"})
+        mu = self.mu
+        if isinstance(mu, bool) or not isinstance(mu, (int, float)) or math.isnan(mu) \
+                or mu < 0.0:
+            raise ParameterError("robot.mu", mu, "a number >= 0 (inf: blades that never "
+                                 "slide)")
+        object.__setattr__(self, "mu", float(mu))
         if self.Ic + 2 * self.Ip + 2 * self.m * self.b**2 <= 0.0:
             raise ParameterError("robot.Ic", self.Ic, "Ic > 0 when Ip and m are zero (the "
                                  "platform needs some rotational inertia)")
+
+    @property
+    def ideal(self) -> bool:
+        """Whether the blades never slide and nothing dissipates (the exact model)."""
+        return all(getattr(self, name) == default for name, default in _FRICTION.items()
+                   if name != "blade_load")
+
+    @property
+    def weight(self) -> float:
+        """The robot's weight (M + 2 m) g [N], g = :data:`GRAVITY`."""
+        return (self.M + 2.0 * self.m) * GRAVITY
 
     @property
     def params(self) -> np.ndarray:
@@ -64,8 +111,12 @@ class Robot:
                        Ip=self.Ip * factor, m=self.m * factor)
 
     def to_dict(self) -> dict[str, float]:
-        """The parameters by name [kg, kg m^2, m], as a robot file's ``[robot]`` table."""
-        return asdict(self)
+        """The parameters by name [kg, kg m^2, m], as a robot file's ``[robot]`` table.
+
+        The friction and loss parameters are included only where they differ from their
+        defaults, so the table of an ideal robot is the one older versions wrote."""
+        return {k: v for k, v in asdict(self).items()
+                if k not in _FRICTION or v != _FRICTION[k]}
 
     @classmethod
     def from_dict(cls, table: dict, where: str = "robot") -> Robot:
@@ -74,7 +125,8 @@ class Robot:
         Parameters
         ----------
         table : dict
-            Any of ``M``, ``Ic``, ``Ip``, ``m``, ``b`` [kg, kg m^2, m].
+            Any of ``M``, ``Ic``, ``Ip``, ``m``, ``b`` [kg, kg m^2, m] and the friction
+            parameters (see :class:`Robot`).
         where : str
             The table's name in error messages (``robot`` gives ``robot.M``).
         """
@@ -120,3 +172,9 @@ class Robot:
             if not isinstance(data["robot"], dict):
                 raise ParameterError("robot", data["robot"], "a table of parameters")
             return cls.from_dict(data["robot"], "robot")
+
+
+GRAVITY = 9.81  # [m/s^2]
+# The friction and loss parameters and their defaults (the ideal, lossless robot).
+_FRICTION = {"mu": math.inf, "blade_load": 0.25, "viscous_lateral": 0.0, "rolling": 0.0,
+             "caster_viscous": 0.0, "caster_coulomb": 0.0}
