@@ -21,14 +21,15 @@ from ..trajectory import Trajectory
 
 @dataclass(frozen=True)
 class ContactChange:
-    """One instantaneous event of a run: the start, a touchdown or a liftoff.
+    """One instantaneous event of a run: the start, a touchdown or a liftoff, or (with
+    friction, docs/slip.md) a blade that starts to slip or sticks again.
 
     Attributes
     ----------
     t : float
         Time [s].
     kind : str
-        ``"start"``, ``"touchdown"`` or ``"liftoff"``.
+        ``"start"``, ``"touchdown"``, ``"liftoff"``, ``"slip"`` or ``"stick"``.
     blade : int or None
         0 (left, blade 1) or 1 (right, blade 2); None for the start.
     mode_before, mode_after : str
@@ -91,12 +92,12 @@ class RunStatus(enum.IntEnum):
         return "ok" if self is RunStatus.OK else "failed"
 
 
-_KINDS = ("start", "touchdown", "liftoff")
+_KINDS = ("start", "touchdown", "liftoff", "slip", "stick")  # slip, stick: docs/slip.md
 # Columns of one event in the log: t, a code packing the kind, blade, modes, singular flag
 # and the number of momenta before and after (see _pack), energy before, energy after,
 # qdot before (7), qdot after (7), momenta before (3), momenta after (3).
 _EV_COLS = 4 + 14 + 6
-_CODE_BASES = (3, 3, 4, 4, 2, 4, 4)  # kind, blade + 1, modes, singular, momenta counts
+_CODE_BASES = (5, 3, 4, 4, 2, 4, 4)  # kind, blade + 1, modes, singular, momenta counts
 
 
 def _pack(values) -> float:
