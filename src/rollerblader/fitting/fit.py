@@ -1,0 +1,572 @@
+"""Fit the plant's parameters to a tracked experiment by least squares.
+
+The plant is ``simulate(robot, follow(gait, servos).gait)``: the robot and the servo
+model through which the gait is commanded (:class:`~.parameters.Plant`). The chosen
+parameters (:data:`~.parameters.PARAMETERS`) are varied so that the simulated path and
+heading come as close as possible to the experiment's, aligned as ``compare`` aligns them
+(:func:`~rollerblader.tracking.compare.compare`, called for every trial plant):
+
+1. The plant as given is simulated and compared with the experiment; that comparison
+   estimates the time offset and the 90-degree heading branch, which are then held
+   fixed (they are properties of the recording, not of the plant).
+2. For each trial plant the experiment is aligned to the simulation (``align="best"``
+   by default: the rigid motion that brings the whole run closest; ``"start"``: the
+   start only, as ``compare``'s default) and the residuals are, at every experiment
+   sample in the simulated time, the position gap (x, y) [m] and the heading gap times
+   ``length_scale`` [m] (the same weighting the alignment uses).
+3. :func:`scipy.optimize.least_squares` (trust-region reflective, within each
+   parameter's bounds) minimises their sum of squares; the Jacobian is a forward
+   difference with steps of 1e-4 of each parameter's span (central at the optimum).
+
+Uncertainties and identifiability
+---------------------------------
+At the optimum, with J the Jacobian and s^2 = sum r^2 / (n - p) the residual variance,
+the covariance is s^2 (J^T J)^-1. It is computed from the singular values of J with its
+columns scaled by each parameter's span: a direction along which the standard
+uncertainty exceeds half a span (or whose singular value is below 1e-7 of the largest,
+numerically zero) is *undetermined*; the parameters with weight in it are reported as
+undetermined (their values are where the optimiser stopped, not estimates, and they get
+no uncertainty), and the direction is reported as the combination the data cannot fix
+(e.g. every mass scaled together: the motion depends only on mass ratios). The standard
+uncertainties assume independent residuals of equal variance (a tracking error that is
+white from frame to frame); a model that cannot reproduce the experiment makes them too
+small, which a large RMS gap after the fit shows.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._validation import ParameterError, RollerbladerError, finite
+from ..gaits import Gait, load_gait
+from ..hardware.servo_model import ServoDynamics, follow
+from ..model.robot import Robot
+from ..tracking.compare import CompareOptions, Comparison, compare
+from ..tracking.experiment import Experiment, read_experiment
+from .parameters import Plant, get_parameters
+
+UNDETERMINED = 0.5     # standard uncertainty above this fraction of a span: undetermined
+RCOND = 1e-7           # singular values below this fraction of the largest: zero
+WEIGHT = 0.05          # a parameter with more weight than this in an undetermined direction
+STEP = 1e-4            # finite-difference step, as a fraction of the parameter's span
+CORRELATED = 0.95      # |correlation| above this is reported
+OFFSET_MARGIN = 0.5    # the fitted time offset stays within this of the first estimate [s]
+OFFSET_SPAN = 0.1      # plausible range of the time offset's correction [s]
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """What :func:`fit` found. Lengths in m, angles in rad, times in s.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The fitted values' names (``lag``, ``leg_gain.left``, ``leg_gain.right``).
+    units : tuple of str
+        Their units.
+    values : numpy.ndarray
+        The fitted values [units].
+    start : numpy.ndarray
+        Where the fit started [units].
+    given : numpy.ndarray
+        The values of the plant as given, before fitting [units].
+    uncertainty : tuple of (float or None)
+        Standard uncertainty of each value [units]; None where undetermined.
+    determined : tuple of bool
+        Whether the data determine each value.
+    undetermined : tuple of str
+        Each combination of parameters the data cannot determine, in words.
+    correlation : numpy.ndarray
+        (p, p) correlation matrix of the determined values (NaN for undetermined ones).
+    singular_values : numpy.ndarray
+        Of the Jacobian with its columns scaled by the parameters' spans [m].
+    rms_before, rms_after : (float, float)
+        RMS position gap [m] and RMS heading gap [rad] over the samples compared, with the
+        plant as given and as fitted.
+    residual_sigma : float
+        s, the residuals' standard deviation at the optimum [m].
+    samples : int
+        Experiment samples compared (3 residuals each).
+    time_offset : float
+        The experiment's time offset (experiment time + offset = simulation time) [s].
+    branch_offset : float
+        Added to the experiment's heading (the square marker's 90-degree symmetry) [rad].
+    cycles : float
+        Gait cycles simulated per run (``simulate --cycles``).
+    rate : float
+        Output rate of each run [Hz].
+    simulations : int
+        Simulations run.
+    wall_time : float
+        Wall time of the whole fit [s].
+    success : bool
+        Whether the optimiser reports convergence.
+    message : str
+        The optimiser's message.
+    gait : str
+        The commanded gait's name.
+    plant, given_plant : Plant
+        The fitted plant and the plant as given.
+    before, after : Comparison
+        The comparisons of the experiment with the plant as given and as fitted.
+    """
+
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    values: np.ndarray
+    start: np.ndarray
+    given: np.ndarray
+    uncertainty: tuple[float | None, ...]
+    determined: tuple[bool, ...]
+    undetermined: tuple[str, ...]
+    correlation: np.ndarray
+    singular_values: np.ndarray
+    rms_before: tuple[float, float]
+    rms_after: tuple[float, float]
+    residual_sigma: float
+    samples: int
+    time_offset: float
+    branch_offset: float
+    cycles: float
+    rate: float
+    simulations: int
+    wall_time: float
+    success: bool
+    message: str
+    gait: str
+    plant: Plant = field(repr=False)
+    given_plant: Plant = field(repr=False)
+    before: Comparison | None = field(default=None, repr=False)
+    after: Comparison | None = field(default=None, repr=False)
+
+    @property
+    def robot(self) -> Robot:
+        """The fitted robot."""
+        return self.plant.robot
+
+    @property
+    def servos(self) -> ServoDynamics:
+        """The fitted servo model."""
+        return self.plant.servos
+
+    def value(self, name: str) -> float:
+        """One fitted value by name (``lag``, ``leg_gain.left``) [its unit].
+
+        Parameters
+        ----------
+        name : str
+            The value's name, one of :attr:`names`.
+        """
+        if name not in self.names:
+            raise ParameterError("name", name, f"one of {list(self.names)}")
+        return float(self.values[self.names.index(name)])
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every figure, JSON-ready (what ``fit --json`` writes; units in the key names:
+        ``_m`` [m], ``_rad`` [rad], ``_s`` [s]; each parameter's own unit under
+        ``unit``)."""
+        corr = [[None if not math.isfinite(c) else float(c) for c in row]
+                for row in self.correlation]
+        return {
+            "gait": self.gait,
+            "parameters": {
+                n: {"value": float(v), "uncertainty": u, "determined": d, "unit": un,
+                    "start": float(s), "given": float(g)}
+                for n, v, u, d, un, s, g in zip(self.names, self.values, self.uncertainty,
+                                                self.determined, self.units, self.start,
+                                                self.given, strict=True)},
+            "undetermined": list(self.undetermined),
+            "correlation": corr,
+            "singular_values_m": [float(s) for s in self.singular_values],
+            "rms_position_before_m": self.rms_before[0],
+            "rms_heading_before_rad": self.rms_before[1],
+            "rms_position_after_m": self.rms_after[0],
+            "rms_heading_after_rad": self.rms_after[1],
+            "residual_sigma_m": self.residual_sigma,
+            "samples": self.samples,
+            "time_offset_s": self.time_offset,
+            "branch_offset_rad": self.branch_offset,
+            "cycles": self.cycles,
+            "rate_hz": self.rate,
+            "simulations": self.simulations,
+            "wall_time_s": self.wall_time,
+            "success": self.success,
+            "message": self.message,
+            "robot": self.plant.robot.to_dict(),
+            "servos": self.plant.servos.to_dict(),
+        }
+
+    def report(self) -> str:
+        """A table for the terminal (also ``str(result)``)."""
+        w = max(len(n) for n in self.names)
+        lines = [f"fit of gait {self.gait!r}: {len(self.names)} value(s) to {self.samples} "
+                 f"samples, {self.simulations} simulations, {self.wall_time:.1f} s"
+                 + ("" if self.success else f" (NOT CONVERGED: {self.message})")]
+        for n, v, u, un, g in zip(self.names, self.values, self.uncertainty, self.units,
+                                  self.given, strict=True):
+            unit = "" if un == "1" else f" {un}"
+            if u is None:
+                lines.append(f"  {n:<{w}}  undetermined by the data (optimiser stopped at "
+                             f"{v:.4g}{unit})")
+            else:
+                lines.append(f"  {n:<{w}}  {v:.4g} +- {u:.2g}{unit}  (given {g:.4g})")
+        for text in self.undetermined:
+            lines.append(f"  undetermined: {text}")
+        p = len(self.names)
+        for i in range(p):
+            for j in range(i + 1, p):
+                c = self.correlation[i, j]
+                if math.isfinite(c) and abs(c) > CORRELATED:
+                    lines.append(f"  {self.names[i]} and {self.names[j]} correlated "
+                                 f"({c:+.3f}): the data fix mainly a combination")
+        b, a = self.rms_before, self.rms_after
+        lines += [f"RMS gap before   {100 * b[0]:.2f} cm, heading {math.degrees(b[1]):.2f} deg",
+                  f"RMS gap after    {100 * a[0]:.2f} cm, heading {math.degrees(a[1]):.2f} deg",
+                  f"time offset      {self.time_offset:+.3f} s ("
+                  + ("fitted, from compare's estimate" if "time_offset" in self.names
+                     else "given") + f"); {self.cycles:.6g} cycles per run at "
+                  f"{self.rate:g} Hz"]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.report()
+
+    def file_tables(self) -> dict[str, Any]:
+        """The fitted robot and servo model as the tables of one TOML file: ``[robot]``
+        (read by ``simulate --robot``) and ``[servos]`` (read by ``simulate
+        --servo-model``)."""
+        return {"robot": self.plant.robot.to_dict(), "servos": self.plant.servos.to_dict()}
+
+    def write_toml(self, path: str | Path) -> Path:
+        """Write :meth:`file_tables` to ``path``, whole or not at all.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The robot file to write (``.toml``).
+        """
+        from .._io import write_toml
+
+        return write_toml(path, self.file_tables(), "fitted robot file")
+
+
+def _as_experiment(experiment: Experiment | str | Path) -> Experiment:
+    if isinstance(experiment, Experiment):
+        return experiment
+    if isinstance(experiment, (str, Path)):
+        return read_experiment(experiment)
+    raise ParameterError("experiment", type(experiment).__name__,
+                         "an Experiment or the path of an experiment CSV")
+
+
+def _as_gait(gait: Gait | str | Path) -> Gait:
+    if isinstance(gait, Gait):
+        return gait
+    if isinstance(gait, (str, Path)):
+        return load_gait(gait)
+    raise ParameterError("gait", type(gait).__name__, "a Gait, a gait name or a gait file")
+
+
+class _Runner:
+    """Simulates trial plants and counts the runs."""
+
+    def __init__(self, gait: Gait, rate: float, bar: Any) -> None:
+        self.gait, self.rate, self.bar = gait, rate, bar
+        self.count = 0
+
+    def run(self, plant: Plant, cycles: float, what: str) -> Experiment:
+        from ..simulation import simulate
+
+        try:
+            followed = follow(self.gait, plant.servos).gait
+            res = simulate(plant.robot, followed, cycles=cycles, rate=self.rate)
+        except RollerbladerError as exc:
+            raise RollerbladerError(f"fit: {what} cannot be simulated: {exc}") from None
+        self.count += 1
+        self.bar.update(1)
+        return Experiment.from_trajectory(res.trajectory,
+                                          {"period": repr(self.gait.period),
+                                           "gait": self.gait.name})
+
+
+def _describe(values: np.ndarray, names: Sequence[str]) -> str:
+    return ", ".join(f"{n} = {v:.4g}" for n, v in zip(names, values, strict=True))
+
+
+def _combination(v: np.ndarray, names: Sequence[str], values: np.ndarray,
+                 spans: np.ndarray) -> str:
+    """An undetermined direction ``v`` (in span units) in words: the relative changes
+    of the values it moves together (``M, m: all scaled together``)."""
+    dv = v * spans
+    use = np.abs(v) > WEIGHT
+    rel = [dv[k] / values[k] if values[k] != 0 else math.nan for k in range(len(v))]
+    idx = [k for k in range(len(v)) if use[k]]
+    if len(idx) == 1:
+        return f"{names[idx[0]]} (the path does not depend on it here)"
+    if all(math.isfinite(rel[k]) for k in idx):
+        ref = rel[idx[int(np.argmax([abs(rel[k]) for k in idx]))]]
+        ratios = [rel[k] / ref for k in idx]
+        text = " : ".join(f"{r:+.2f}" for r in ratios)
+        what = ", ".join(names[k] for k in idx)
+        if all(abs(r - 1.0) < 0.05 for r in ratios):
+            return (f"{what} scaled together (relative changes {text}): only their ratios "
+                    "are determined")
+        return f"{what} changed in the relative proportions {text}"
+    text = " : ".join(f"{dv[k]:+.3g}" for k in idx)
+    return f"{', '.join(names[k] for k in idx)} changed in the proportions {text}"
+
+
+def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
+        robot: Robot | None = None, params: Sequence[str] | str = ("lag", "leg_gain"), *,
+        servos: ServoDynamics | None = None, start: Mapping[str, Any] | None = None,
+        cycles: float | None = None, rate: float = 100.0, align: str = "best",
+        time_offset: float | None = None, length_scale: float = 0.12,
+        max_iterations: int = 30, progress: bool | None = False) -> FitResult:
+    """Fit the chosen parameters of the plant to a tracked experiment.
+
+    Parameters
+    ----------
+    experiment : Experiment or str or path
+        The tracked run (an :class:`~rollerblader.tracking.experiment.Experiment`, or an
+        experiment CSV read by :func:`~rollerblader.tracking.experiment.read_experiment`).
+    gait : Gait or str or path
+        The commanded gait (a gait, a built-in name or a gait file).
+    robot : Robot, optional
+        The robot as known (default: the reference robot); fitted fields start from it.
+    params : sequence of str or str
+        The parameters to fit, by name (:data:`~.parameters.PARAMETERS`: ``lag`` [s],
+        ``leg_gain`` (left, right), ``M``, ``m`` [kg], ``Ic``, ``Ip`` [kg m^2], and
+        ``mu``, ``rolling`` when the robot has them), or one comma-separated string.
+    servos : ServoDynamics, optional
+        The servo model as known (rate limits, space; default ideal); ``lag`` and
+        ``leg_gain`` replace its ``tau`` and ``gain``.
+    start : mapping, optional
+        Start values by parameter name (a number, or a sequence for ``leg_gain``)
+        instead of the registry's [their units].
+    cycles : float, optional
+        Gait cycles per simulation (default: enough to cover the experiment).
+    rate : float
+        Output rate of each simulation [Hz], in [10, 10000].
+    align : {"best", "start"}
+        How the experiment's pose is aligned for each trial (as ``compare --align``).
+    time_offset : float, optional
+        The experiment's time offset [s] (experiment time + offset = simulation time);
+        default: estimated by the first comparison.
+    length_scale : float
+        Weight of the heading residual, as a length [m] (> 0).
+    max_iterations : int
+        Most evaluations of the residuals by the optimiser (1 .. 1000); the Jacobians
+        take one simulation per value each on top.
+    progress : bool or None
+        A progress bar of the simulations on stderr (None: only on a terminal).
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    ParameterError
+        An unknown parameter (the message lists the known ones) or bad option.
+    RollerbladerError
+        A trial plant cannot be simulated, or the experiment and the simulation do not
+        overlap.
+    """
+    from scipy.optimize import least_squares
+
+    from .._progress import progress_bar
+
+    t_wall = time.perf_counter()
+    exp = _as_experiment(experiment)
+    gait = _as_gait(gait)
+    robot = Robot() if robot is None else robot
+    if not isinstance(robot, Robot):
+        raise ParameterError("robot", type(robot).__name__, "a rollerblader.Robot")
+    servos = ServoDynamics() if servos is None else servos
+    if not isinstance(servos, ServoDynamics):
+        raise ParameterError("servos", type(servos).__name__, "a ServoDynamics")
+    entries = get_parameters(params)
+    if align not in ("best", "start"):
+        raise ParameterError("align", align, "'best' or 'start'")
+    rate = finite("rate", rate, low=10.0, high=10000.0)
+    length_scale = finite("length_scale", length_scale, low=0.0, low_open=True)
+    if not (isinstance(max_iterations, int) and 1 <= max_iterations <= 1000):
+        raise ParameterError("max_iterations", max_iterations, "a whole number in 1 .. 1000")
+    if cycles is not None:
+        cycles = finite("cycles", cycles, low=0.0, high=1e4, low_open=True)
+    if time_offset is not None:
+        time_offset = finite("time_offset", time_offset)
+    given_plant = Plant(robot, servos)
+    names = tuple(n for e in entries for n in e.value_names())
+    units = tuple(e.unit for e in entries for _ in e.labels)
+    spans = np.array([e.span for e in entries for _ in e.labels], dtype=float)
+    lo = np.array([e.bounds[0] for e in entries for _ in e.labels], dtype=float)
+    hi = np.array([e.bounds[1] for e in entries for _ in e.labels], dtype=float)
+    given = np.array([v for e in entries for v in e.get(given_plant)], dtype=float)
+    x0 = np.array([v for e in entries for v in e.start(given_plant)], dtype=float)
+    for name, value in (start or {}).items():
+        entry = get_parameters([name], "start")[0]
+        k = sum(e.size for e in entries[:entries.index(entry)]) if entry in entries else -1
+        if k < 0:
+            raise ParameterError("start", name, f"one of the fitted parameters "
+                                 f"{', '.join(e.name for e in entries)}")
+        vals = (value,) if entry.size == 1 and not isinstance(value, (list, tuple)) \
+            else tuple(value)
+        if len(vals) != entry.size:
+            raise ParameterError(f"start.{name}", value, f"{entry.size} number(s)")
+        for j, (lab, v) in enumerate(zip(entry.value_names(), vals, strict=True)):
+            x0[k + j] = finite(f"start.{lab}", v, low=entry.bounds[0], high=entry.bounds[1])
+
+    def plant_of(x: np.ndarray) -> Plant:
+        p, k = given_plant, 0
+        for e in entries:
+            p = e.put(p, x[k:k + e.size])
+            k += e.size
+        return p
+
+    period = float(gait.period)
+    bar = progress_bar(None, "fit", "sim", show=progress)
+    runner = _Runner(gait, rate, bar)
+    try:
+        # 1. the plant as given: the time offset and the heading branch
+        n0 = cycles if cycles is not None else max(
+            exp.t[-1] + (time_offset or 0.0), exp.duration, 0.1 * period) / period
+        sim0 = runner.run(given_plant, n0, "the plant as given")
+        options = CompareOptions(time_offset=time_offset, align=align, period=period,
+                                 length_scale=length_scale)
+        first = compare(sim0, exp, options)
+        tau0, branch = first.time_offset, first.branch_offset
+        end = max(exp.t[-1] + tau0, 0.1 * period)
+        # the runs go a little past the last sample, so that a fitted time offset keeps
+        # every sample inside the simulated time
+        n_fit = cycles if cycles is not None else (end + OFFSET_MARGIN) / period
+        exp_b = (exp if not branch else
+                 Experiment(exp.t, exp.x, exp.y, exp.theta + branch, exp.meta, exp.extra,
+                            exp.dropped, exp.source))
+        slack = 1e-9 + 0.01 * exp.sample_interval
+        t_sim = exp_b.t + tau0
+        mask = (t_sim >= -slack) & (t_sim <= min(end, n_fit * period) + slack)
+        if mask.sum() < 3:
+            raise RollerbladerError(f"fit: fewer than 3 experiment samples in the simulated "
+                                    f"time 0 .. {end:.2f} s (time offset {tau0:+.3f} s)")
+        n_res = 3 * int(mask.sum())
+        free_offset = time_offset is None
+        if free_offset:   # a nuisance parameter, fitted with the others
+            names += ("time_offset",)
+            units += ("s",)
+            spans = np.append(spans, OFFSET_SPAN)
+            lo = np.append(lo, tau0 - OFFSET_MARGIN)
+            hi = np.append(hi, tau0 + OFFSET_MARGIN)
+            given = np.append(given, tau0)
+            x0 = np.append(x0, tau0)
+        if n_res <= len(x0):
+            raise RollerbladerError(f"fit: {n_res} residuals cannot fit {len(x0)} values")
+
+        def residuals(x: np.ndarray, what: str) -> tuple[np.ndarray, Comparison]:
+            sim = runner.run(plant_of(x), n_fit, what)
+            tau = float(x[-1]) if free_offset else tau0
+            cmp = compare(sim, exp_b, CompareOptions(time_offset=tau, align=align,
+                                                     period=period, branch=False,
+                                                     length_scale=length_scale))
+            a = cmp.aligned
+            te = np.clip(a.t[mask], sim.t[0], sim.t[-1])  # at rest before the start
+            ps = sim.at(te)
+            r = np.column_stack([a.x[mask] - ps[:, 0], a.y[mask] - ps[:, 1],
+                                 length_scale * (a.theta[mask] - ps[:, 2])])
+            return r.ravel(), cmp
+
+        cache: dict[bytes, np.ndarray] = {}
+
+        def fun(x: np.ndarray) -> np.ndarray:
+            key = np.asarray(x, dtype=float).tobytes()
+            if key not in cache:
+                cache.clear()
+                cache[key] = residuals(x, f"the plant with {_describe(x, names)}")[0]
+            return cache[key]
+
+        def shifted(x: np.ndarray, k: int, h: float) -> np.ndarray:
+            xk = x.copy()
+            xk[k] += h
+            return residuals(xk, f"the plant with {_describe(xk, names)}")[0]
+
+        def jac(x: np.ndarray) -> np.ndarray:
+            """Forward differences (one run per value), inward at an upper bound."""
+            f0 = fun(x)
+            J = np.empty((f0.size, x.size))
+            for k in range(x.size):
+                h = STEP * spans[k] * (-1.0 if x[k] + STEP * spans[k] > hi[k] else 1.0)
+                J[:, k] = (shifted(x, k, h) - f0) / h
+            return J
+
+        def central_jac(x: np.ndarray) -> np.ndarray:
+            """Central differences where the bounds allow (error O(h^2): an exactly
+            undetermined combination then shows as a numerically zero singular value)."""
+            f0 = fun(x)
+            J = np.empty((f0.size, x.size))
+            for k in range(x.size):
+                h = STEP * spans[k]
+                if x[k] - h >= lo[k] and x[k] + h <= hi[k]:
+                    J[:, k] = (shifted(x, k, h) - shifted(x, k, -h)) / (2 * h)
+                else:
+                    h = -h if x[k] + h > hi[k] else h
+                    J[:, k] = (shifted(x, k, h) - f0) / h
+            return J
+
+        r_before, cmp_before = residuals(given, "the plant as given")
+        sol = least_squares(fun, np.clip(x0, lo, hi), jac=jac, bounds=(lo, hi),
+                            x_scale=spans, method="trf", max_nfev=max_iterations)
+        x = np.asarray(sol.x, dtype=float)
+        r_after, cmp_after = residuals(x, "the fitted plant")
+        J = central_jac(x)
+    finally:
+        bar.close()
+    # uncertainties and identifiability (module docstring)
+    n, p = r_after.size, x.size
+    s = math.sqrt(float(r_after @ r_after) / (n - p))
+    U, S, Vt = np.linalg.svd(J * spans[None, :], full_matrices=False)
+    zero = S <= RCOND * (S[0] if S.size else 0.0)
+    with np.errstate(divide="ignore"):
+        along = np.where(zero, math.inf, s / np.where(zero, 1.0, S))  # span units
+    bad_dir = zero | (along > UNDETERMINED)
+    undetermined_par = np.zeros(p, dtype=bool)
+    for i in np.flatnonzero(bad_dir):
+        undetermined_par |= np.abs(Vt[i]) > WEIGHT
+    good = ~bad_dir
+    cov = (Vt[good].T * (along[good] ** 2)) @ Vt[good] * np.outer(spans, spans)
+    sig = np.sqrt(np.diag(cov))
+    undetermined_par |= sig > UNDETERMINED * spans
+    unc = tuple(None if undetermined_par[k] else float(sig[k]) for k in range(p))
+    corr = np.full((p, p), np.nan)
+    ok = np.flatnonzero(~undetermined_par)
+    for i in ok:
+        for j in ok:
+            corr[i, j] = cov[i, j] / (sig[i] * sig[j]) if sig[i] > 0 and sig[j] > 0 else \
+                float(i == j)
+    words = [_combination(Vt[i], names, x, spans) for i in np.flatnonzero(bad_dir)]
+    for k in np.flatnonzero(undetermined_par):
+        if not any(names[k] in w for w in words):
+            words.append(f"{names[k]} (its uncertainty exceeds half its span of "
+                         f"{spans[k]:g} {units[k]})")
+
+    def rms(r: np.ndarray) -> tuple[float, float]:
+        r3 = r.reshape(-1, 3)
+        return (float(np.sqrt(np.mean(r3[:, 0] ** 2 + r3[:, 1] ** 2))),
+                float(np.sqrt(np.mean(r3[:, 2] ** 2))) / length_scale)
+
+    return FitResult(
+        names=names, units=units, values=x, start=x0, given=given, uncertainty=unc,
+        determined=tuple(bool(not b) for b in undetermined_par), undetermined=tuple(words),
+        correlation=corr, singular_values=S, rms_before=rms(r_before),
+        rms_after=rms(r_after), residual_sigma=s, samples=n // 3,
+        time_offset=float(x[-1]) if free_offset else float(tau0),
+        branch_offset=float(branch), cycles=float(n_fit), rate=float(rate),
+        simulations=runner.count, wall_time=time.perf_counter() - t_wall,
+        success=bool(sol.success), message=str(sol.message), gait=gait.name,
+        plant=plant_of(x), given_plant=given_plant, before=cmp_before, after=cmp_after)
