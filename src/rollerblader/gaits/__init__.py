@@ -1,5 +1,6 @@
 """Gaits: prescribed shape paths r(t) with their contact schedules."""
 
+from .fourier import FourierLeg, FourierSeries
 from .gait import Gait, Leg
 from .library import BUILTIN, gait_from_dict, gait_names, get_gait, load_gait, save_gait
 from .path import ContactEvent, ContactSchedule, Segment, ShapePath, ShapeSample
@@ -7,7 +8,7 @@ from .sinusoidal import Sinusoid, SinusoidalLeg
 from .stroke import Phase, StrokeLeg
 
 __all__ = [
-    "BUILTIN", "ContactEvent", "ContactSchedule", "Gait", "Leg", "Segment", "ShapePath",
+    "BUILTIN", "ContactEvent", "ContactSchedule", "FourierLeg", "FourierSeries", "Gait", "Leg", "Segment", "ShapePath",
     "Phase", "ShapeSample", "Sinusoid", "SinusoidalLeg", "StrokeLeg", "gait_from_dict", "gait_names", "get_gait",
     "load_gait", "save_gait",
 ]

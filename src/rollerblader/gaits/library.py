@@ -8,6 +8,7 @@ from pathlib import Path
 
 from .._io import dumps_toml, write_text_atomic
 from .._validation import ParameterError, check_keys, finite, in_file, read_toml
+from .fourier import FourierLeg
 from .gait import Gait, Leg
 from .sinusoidal import Sinusoid, SinusoidalLeg
 from .stroke import Phase, StrokeLeg
@@ -98,6 +99,7 @@ BUILTIN: dict[str, Callable[[], Gait]] = {
 LEG_READERS: dict[str, Callable[[dict, str, float], Leg]] = {
     "sinusoidal": SinusoidalLeg.from_dict,
     "stroke": StrokeLeg.from_dict,
+    "fourier": FourierLeg.from_dict,
 }
 
 

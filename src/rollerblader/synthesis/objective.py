@@ -1,0 +1,224 @@
+"""The exact simulator as the synthesis objective: candidates in, residuals and costs out.
+
+A candidate's residual says how far its motion is from the target, in metres (a turn
+weighs ``LENGTH_SCALE`` m per rad):
+
+* periodic target, two-blade family: the first cycle from rest minus the target, and the
+  change of body velocity over that cycle (times the period). With both blades down from
+  rest the motion repeats exactly when the body velocity returns, so a zero residual is a
+  gait that is periodic from its first cycle.
+* periodic target, families that lift their blades: touchdowns dissipate, so the motion
+  settles onto a periodic regime; the residual is that of the last of ``settle + 1``
+  cycles, with the change of body velocity over it.
+* ``from_rest = N``: the pose after N cycles from rest minus the target repeated N times,
+  divided by N.
+
+Every batch of candidates goes to :func:`rollerblader.simulation.batch.simulate_many`
+(a Dask cluster, or this process): the optimiser's finite differences are one batch.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..gaits import Gait
+from ..model.robot import Robot
+from ..simulation.batch import simulate_many
+from .families import Family
+from .limits import Limits, measure
+from .target import LENGTH_SCALE, Target, power
+
+COSTS = ("energy", "servo-speed", "path-length")
+SETTLE_CYCLES = 12   # cycles a lifting family gets to settle before its periodic cycle
+SAMPLES_PER_CYCLE = 128
+RTOL = 1e-10         # simulator tolerance inside the loop (smooth in the parameters)
+_WEIGHT = np.array([1.0, 1.0, LENGTH_SCALE])
+_FAILED = 10.0       # residual [m] of a candidate whose simulation failed
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One candidate, simulated.
+
+    Attributes
+    ----------
+    x : numpy.ndarray
+        The parameters.
+    residual : numpy.ndarray
+        Target residual [m] (3 components, plus 3 of periodicity in the periodic mode).
+    achieved : numpy.ndarray
+        The displacement per cycle it achieved (x [m], y [m], theta [rad]); NaN if failed.
+    energy : float
+        Work the shape actuators do over the measured cycle, either sign counted [J].
+    ok : bool
+        Whether the simulation finished.
+    message : str
+        Why it failed ("" if it did not).
+    """
+
+    x: np.ndarray
+    residual: np.ndarray
+    achieved: np.ndarray
+    energy: float
+    ok: bool
+    message: str = ""
+
+
+class Objective:
+    """Simulates candidates of ``family`` for ``target`` on ``robot`` and remembers them.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+    family : Family
+        The gait family.
+    target : Target
+        What to achieve.
+    limits : Limits
+        The prototype the gait must be playable on.
+    cost : str
+        ``energy``, ``servo-speed`` or ``path-length``.
+    workers : int or None
+        Worker processes (1: this process; None: one per core).
+    client : distributed.Client, optional
+        A Dask client to run the batches on (it is left open).
+    """
+
+    def __init__(self, robot: Robot, family: Family, target: Target, limits: Limits,
+                 cost: str, workers: int | None = 1, client: Any = None):
+        self.robot, self.family, self.target, self.limits = robot, family, target, limits
+        self.cost_name = cost
+        self.workers, self.client = workers, client
+        self.cache: dict[bytes, Evaluation] = {}
+        self.simulations = 0
+        self.sim_wall = 0.0
+        if target.from_rest is not None:
+            self.cycles = target.from_rest
+        else:
+            self.cycles = 1 if family.always_down else SETTLE_CYCLES + 1
+
+    # -- gait-only figures -----------------------------------------------------------------
+    def gait(self, x: np.ndarray, name: str = "synthesized", description: str = "") -> Gait:
+        """The family's gait at ``x``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The parameters.
+        name, description : str
+            The gait's name and description.
+        """
+        return self.family.gait(self.family.clip(x), name, description)
+
+    def margins(self, x: np.ndarray) -> np.ndarray:
+        """The hardware margins (>= 0 when met) of the gait at ``x``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The parameters.
+        """
+        return measure(self.gait(x), self.limits, self.family.always_down).margins
+
+    # -- simulated figures ---------------------------------------------------------------
+    def evaluate(self, xs: list[np.ndarray]) -> list[Evaluation]:
+        """Simulate the candidates not seen before (one batch) and return all of them.
+
+        Parameters
+        ----------
+        xs : list of numpy.ndarray
+            The candidates.
+        """
+        keys = [np.asarray(x, dtype=float).tobytes() for x in xs]
+        todo = {k: np.asarray(x, dtype=float) for k, x in zip(keys, xs, strict=True)
+                if k not in self.cache}
+        if todo:
+            gaits, bad = [], {}
+            for k, x in todo.items():
+                try:
+                    gaits.append((k, self.gait(x)))
+                except Exception as exc:  # noqa: BLE001 - out of the family's range
+                    bad[k] = str(exc).splitlines()[0]
+            t0 = time.perf_counter()
+            runs = simulate_many(self.robot, [g for _, g in gaits], workers=self.workers,
+                                 client=self.client, cycles=self.cycles,
+                                 rate=SAMPLES_PER_CYCLE / self.family.period, rtol=RTOL,
+                                 atol=RTOL * 1e-2) if gaits else []
+            self.sim_wall += time.perf_counter() - t0
+            self.simulations += len(gaits)
+            for (k, _), run in zip(gaits, runs, strict=True):
+                self.cache[k] = self._read(todo[k], run)
+            for k, msg in bad.items():
+                self.cache[k] = self._failed(todo[k], msg)
+        return [self.cache[k] for k in keys]
+
+    def _failed(self, x, message):
+        n = 3 if self.target.from_rest is not None else 6
+        return Evaluation(x, np.full(n, _FAILED), np.full(3, np.nan), math.inf, False, message)
+
+    def _read(self, x, run) -> Evaluation:
+        if not run.success:
+            return self._failed(x, run.message)
+        T = self.family.period
+        disp = run.cycle_displacements()
+        target = self.target.vector
+        if self.target.from_rest is not None:
+            n = self.target.from_rest
+            pose = run.cycle_q[-1] - run.cycle_q[0]
+            residual = (pose - power(target, n)) * _WEIGHT / n
+            achieved = _per_cycle(pose, n)
+        else:
+            achieved = disp[-1]
+            xi = run.cycle_xi
+            residual = np.concatenate([(achieved - target) * _WEIGHT,
+                                       (xi[-1] - xi[-2]) * _WEIGHT * T])
+        return Evaluation(x, residual, achieved, _actuator_work(run, self.cycles, T), True)
+
+    # -- costs ---------------------------------------------------------------------------
+    def cost(self, x: np.ndarray) -> float:
+        """The chosen cost of the gait at ``x``: energy [J per cycle], peak servo speed
+        [fraction of the allowed speed] or servo travel [rad per cycle].
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The parameters.
+        """
+        if self.cost_name == "energy":
+            return self.evaluate([x])[0].energy
+        m = measure(self.gait(x), self.limits, self.family.always_down)
+        return m.peak_speed if self.cost_name == "servo-speed" else m.travel
+
+
+def _per_cycle(pose: np.ndarray, n: int) -> np.ndarray:
+    """The per-cycle motion g with g^n = pose (same rotation per cycle)."""
+    th = pose[2] / n
+    if abs(th) < 1e-12:
+        return np.array([pose[0] / n, pose[1] / n, th])
+    # sum_{k<n} R(k th) g_xy = pose_xy; the sum of rotations is a rotation times a factor
+    s = sum(np.exp(1j * k * th) for k in range(n))
+    g = complex(pose[0], pose[1]) / s
+    return np.array([g.real, g.imag, th])
+
+
+def _actuator_work(run, cycles: int, period: float) -> float:
+    """Total variation of the kinetic energy over the last cycle, between contact changes
+    (on level ground the constraints do no work, so off impacts dE/dt is the actuators'
+    power) [J]."""
+    t = run.t
+    e = run.energy
+    t0 = (cycles - 1) * period
+    keep = t >= t0 - 1e-12
+    t, e = t[keep], e[keep]
+    jumps = np.array([ev.t for ev in run.event_log if ev.t > t0 - 1e-12], dtype=float)
+    de = np.abs(np.diff(e))
+    if jumps.size:
+        hit = np.searchsorted(t, jumps, side="left")  # interval (t[i-1], t[i]] holds a jump
+        de[np.clip(hit - 1, 0, de.size - 1)] = 0.0
+    return float(de.sum())
