@@ -93,7 +93,16 @@ BUILTIN: dict[str, Callable[[], Gait]] = {
     "antisymmetric": antisymmetric,
     "asymmetric": asymmetric,
     "symmetric-paper": symmetric_paper_signs,
+    "coast": lambda: _braking().coast(),
+    "brake": lambda: _braking().brake(),
 }
+
+
+def _braking():
+    """The coasting and braking gaits' module (imported late: it builds on sequences)."""
+    from . import braking
+
+    return braking
 
 # Leg readers by the ``type`` key of a gait file's [left]/[right] table.
 LEG_READERS: dict[str, Callable[[dict, str, float], Leg]] = {
@@ -180,5 +189,9 @@ def load_gait(name_or_path: str | Path) -> Gait:
     if s.endswith(".toml") or Path(s).exists():
         data = read_toml(s, "gait")
         with in_file(s, "gait"):
+            from .sequence import is_sequence_table, sequence_from_dict
+
+            if is_sequence_table(data):  # [[segment]] entries: a gait sequence
+                return sequence_from_dict(data, base=Path(s).parent)
             return gait_from_dict(data)
     return get_gait(s)
