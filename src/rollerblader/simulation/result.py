@@ -118,6 +118,8 @@ def _unpack(code: float) -> list[int]:
 
 # Events listed one by one in the JSON summary; past this only their totals are given.
 SUMMARY_EVENTS = 10_000
+# Segments of a gait sequence listed in the text report (the JSON lists every one).
+SUMMARY_SEGMENT_LINES = 20
 
 
 class EventLog:
@@ -423,6 +425,9 @@ class SimResult:
             "nsteps": self.nsteps,
             "samples": self.n_samples,
         }
+        segments = getattr(self.gait, "segment_summary", None)  # gait sequences only
+        if segments is not None:
+            out["segments"] = segments(self)
         return out
 
     def report(self) -> str:
@@ -452,6 +457,15 @@ class SimResult:
                          f"{d['theta']:+.6f} rad (body frame)")
         else:
             lines.append(f"periodic        not settled ({per['reason']})")
+        for seg in s.get("segments", [])[:SUMMARY_SEGMENT_LINES]:
+            d = seg["displacement"]
+            rep = f" pass {seg['repeat'] + 1}" if seg["repeat"] else ""
+            lines.append(f"segment[{seg['index']}]{rep}  {seg['gait']} x {seg['cycles']}: "
+                         f"dx = {d['x']:+.6f} m, "
+                         f"dy = {d['y']:+.6f} m, dtheta = {d['theta']:+.6f} rad"
+                         f"{'' if seg['complete'] else ' (cut short)'}")
+        if len(s.get("segments", [])) > SUMMARY_SEGMENT_LINES:
+            lines.append(f"segments        {len(s['segments'])} in all (the JSON lists each)")
         return "\n".join(lines)
 
     def __str__(self) -> str:

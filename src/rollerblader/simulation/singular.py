@@ -70,7 +70,11 @@ def scan(path: ShapePath, t0: float, t1: float, P: np.ndarray,
         Distance either side of each singular instant at which the basis is compared to
         find its flip [s].
     """
-    finite_periods = [p for p in path.periods if math.isfinite(p)]
+    # 512 samples per period, or per piece where a variable's period holds many pieces
+    # (a gait sequence's period is the whole sequence: one piece per member cycle)
+    finite_periods = [p / max(1, len({s.start for s in segs}))
+                      for p, segs in zip(path.periods, path.segments, strict=True)
+                      if math.isfinite(p)]
     base = min(finite_periods) if finite_periods else (t1 - t0)
     n = max(16, int(math.ceil(512 * (t1 - t0) / base)) + 1)
     grid = np.linspace(t0, t1, n)
