@@ -28,6 +28,8 @@ COMMAND_MODULES: dict[str, tuple[tuple[str, ...], str | None]] = {
     "rollerblader.cli.studio": (("studio",), "studio"),
     "rollerblader.cli.sweep": (("sweep", "sweep-plot"), "sweep"),
     "rollerblader.cli.geometry": (("connection",), None),
+    "rollerblader.cli.fitting": (("fit",), None),
+    "rollerblader.cli.synthesis": (("synthesize", "synthesize-family"), None),
 }
 
 

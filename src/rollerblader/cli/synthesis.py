@@ -1,0 +1,148 @@
+"""``rollerblader synthesize`` and ``synthesize-family``: ask for a motion, get a gait."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .._io import Outputs, dumps_toml
+from .._validation import ParameterError, user_names
+
+GAIT_EXT = (".toml",)
+JSON_EXT = (".json",)
+PLOT_EXT = (".png", ".svg", ".pdf")
+FAMILY_NAMES = ("type2", "type1", "mixed")
+COST_NAMES = ("energy", "servo-speed", "path-length")
+# The API's field names -> the flags that set them
+FLAGS = {"target": "--target", "target.dx": "--target (DX)", "target.dy": "--target (DY)",
+         "target.dtheta": "--target (DTHETA)", "target.from_rest": "--from-rest",
+         "order": "--order", "period": "--period", "tolerance": "--tolerance",
+         "family": "--family", "cost": "--cost"}
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--family", choices=FAMILY_NAMES, default="type2",
+                   help="type2: both blades down, gamma and d Fourier series (K = --order); "
+                   "type1: PUSH/COAST/RETURN legs; mixed: a skating left leg and a Type I "
+                   "right leg")
+    p.add_argument("--order", type=int, default=1, metavar="K",
+                   help="Fourier order of a type2 gait, 1..6 (1: the paper's Eq. 18)")
+    p.add_argument("--period", type=float, default=1.0, metavar="T",
+                   help="the gait's period [s], 0.05..60")
+    p.add_argument("--from-rest", type=int, metavar="N",
+                   help="the first N cycles from rest must move the robot by the target "
+                   "repeated N times (default: the periodic regime must move it by the "
+                   "target every cycle)")
+    p.add_argument("--cost", choices=COST_NAMES, default="energy",
+                   help="what to minimise among the gaits that reach the target: the shape "
+                   "actuators' work per cycle, the peak servo speed, or the servos' travel")
+    p.add_argument("--seed", type=int, default=0, help="seed of the extra random starting "
+                   "points (same seed, same gait)")
+    p.add_argument("--tolerance", type=float, default=1e-3,
+                   help="largest accepted relative error of the displacement")
+    p.add_argument("--robot", metavar="FILE", help="robot parameters (TOML) (default: the "
+                   "reference robot)")
+    p.add_argument("--voltage", type=float, default=4.8,
+                   help="servo supply [V] at which the rated speed limits the gait, 4.8..6.0")
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="worker processes for the simulations (1: this process, fastest "
+                   "for cheap runs)")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``synthesize`` and ``synthesize-family`` to the ``rollerblader`` command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``rollerblader`` command's subparsers.
+    """
+    p = sub.add_parser(
+        "synthesize", help="find a gait that moves the robot by a target per cycle",
+        description="Search a gait family for a gait that moves the robot by DX forward, "
+                    "DY left [m] and DTHETA [rad] per cycle (body frame at the cycle's "
+                    "start, as the summary's 'periodic' reports it), within the prototype's "
+                    "reach and servo speed, with the exact simulator in the loop "
+                    "(docs/synthesis.md). Writes the gait file and prints a report.")
+    p.add_argument("--target", required=True, metavar="DX,DY,DTHETA",
+                   help="displacement per cycle [m, m, rad], e.g. 0.3,0,0")
+    _common(p)
+    p.add_argument("--out", metavar="GAIT.toml", help="write the gait file (default: none)")
+    p.add_argument("--json", metavar="FILE", help="write the report as JSON (.json, or - for "
+                   "standard output) (default: none)")
+    p.add_argument("--plot", metavar="PNG|SVG|PDF", help="write a figure of the gait's path "
+                   "over a few cycles against the target's poses (default: none)")
+    p.set_defaults(func=cmd_synthesize)
+
+
+def _robot(path):
+    from ..model.robot import Robot
+
+    return Robot.from_toml(path) if path else Robot()
+
+
+def _limits(voltage: float):
+    from ..synthesis import Limits
+
+    try:
+        return Limits(voltage=voltage)
+    except ParameterError as exc:
+        raise exc.renamed("--voltage") from None
+
+
+def cmd_synthesize(args) -> int:
+    """Run ``rollerblader synthesize``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
+    from ..synthesis import Target, UnreachableTarget, family, synthesize
+
+    if args.workers < 1:
+        raise ParameterError("--workers", args.workers, "a whole number >= 1")
+    with Outputs() as outs:
+        inputs = [args.robot] if args.robot else []
+        gait_path = outs.add("--out", args.out, GAIT_EXT, inputs=inputs)
+        jsn = outs.add("--json", args.json, JSON_EXT, stdout=True, inputs=inputs)
+        plot = outs.add("--plot", args.plot, PLOT_EXT, inputs=inputs)
+        robot = _robot(args.robot)
+        limits = _limits(args.voltage)
+        with user_names(FLAGS):
+            target = Target.parse(args.target, args.from_rest)
+            fam = family(args.family, order=args.order, period=args.period)
+            msg = sys.stderr
+
+            def say(line: str) -> None:
+                print("  " + line, file=msg, flush=True)
+
+            print(f"synthesize: {fam.name} gait, {fam.size} parameters", file=msg,
+                  flush=True)
+            try:
+                res = synthesize(target, fam, robot=robot, cost=args.cost, limits=limits,
+                                 seed=args.seed, tolerance=args.tolerance,
+                                 workers=args.workers, progress=say)
+            except UnreachableTarget as exc:
+                print(f"rollerblader synthesize: {exc}", file=sys.stderr)
+                outs.discard()
+                return 1
+        if gait_path:
+            header = "".join(f"# {line}\n" for line in res.report().splitlines())
+            with open(gait_path, "w") as f:
+                f.write("# written by rollerblader synthesize\n" + header
+                        + dumps_toml(res.gait.to_dict()))
+        if jsn:
+            with open(jsn, "w") as f:
+                json.dump(res.to_dict(), f, indent=1, allow_nan=False)
+        if plot:
+            from ..synthesis.plots import plot_synthesis
+
+            plot_synthesis(res, robot, plot)
+    out = sys.stderr if outs.uses_stdout else sys.stdout
+    print(res.report(), file=out)
+    report = outs.report({"--out": "gait", "--json": "report", "--plot": "figure"})
+    if report:
+        print(report, file=out)
+    return 0
