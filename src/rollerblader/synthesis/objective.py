@@ -8,8 +8,10 @@ weighs ``LENGTH_SCALE`` m per rad):
   rest the motion repeats exactly when the body velocity returns, so a zero residual is a
   gait that is periodic from its first cycle.
 * periodic target, families that lift their blades: touchdowns dissipate, so the motion
-  settles onto a periodic regime; the residual is that of the last of ``settle + 1``
-  cycles, with the change of body velocity over it.
+  settles onto a periodic orbit, often only after tens of cycles. The orbit is solved for
+  directly: the search vector gains the body velocity xi0 at the cycle's start (projected
+  onto what the blades down at t = 0 allow), one cycle is simulated from it, and the
+  residual is that cycle's displacement minus the target with xi(T) - xi0 (times T).
 * ``from_rest = N``: the pose after N cycles from rest minus the target repeated N times,
   divided by N.
 
@@ -34,7 +36,8 @@ from .limits import Limits, measure
 from .target import LENGTH_SCALE, Target, power
 
 COSTS = ("energy", "servo-speed", "path-length")
-SETTLE_CYCLES = 12   # cycles a lifting family gets to settle before its periodic cycle
+SETTLE_CYCLES = 12   # cycles from rest that give a lifting family's first orbit guess
+_XI_BOUND = np.array([3.0, 3.0, 15.0])  # bounds of an orbit's start velocity [m/s, rad/s]
 SAMPLES_PER_CYCLE = 128
 RTOL = 1e-10         # simulator tolerance inside the loop (smooth in the parameters)
 _WEIGHT = np.array([1.0, 1.0, LENGTH_SCALE])
@@ -98,10 +101,81 @@ class Objective:
         self.cache: dict[bytes, Evaluation] = {}
         self.simulations = 0
         self.sim_wall = 0.0
-        if target.from_rest is not None:
-            self.cycles = target.from_rest
-        else:
-            self.cycles = 1 if family.always_down else SETTLE_CYCLES + 1
+        self.cycles = target.from_rest if target.from_rest is not None else 1
+        # a lifting family's periodic orbit: the start velocity is searched for too
+        self.orbit = target.from_rest is None and not family.always_down
+
+    # -- the search vector: the family's parameters, then (orbits) the start velocity ------
+    @property
+    def size(self) -> int:
+        """Length of the search vector."""
+        return self.family.size + (3 if self.orbit else 0)
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the search vector."""
+        lo, hi = self.family.bounds
+        if self.orbit:
+            lo, hi = np.concatenate([lo, -_XI_BOUND]), np.concatenate([hi, _XI_BOUND])
+        return lo, hi
+
+    def clip(self, x: np.ndarray) -> np.ndarray:
+        """``x`` moved inside the bounds.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            A search vector.
+        """
+        lo, hi = self.bounds
+        return np.clip(np.asarray(x, dtype=float), lo, hi)
+
+    def start_vector(self, gait_x: np.ndarray) -> np.ndarray:
+        """A search vector from a family parameter vector: for an orbit, with the body
+        velocity that ``SETTLE_CYCLES`` cycles from rest end with as the first guess.
+
+        Parameters
+        ----------
+        gait_x : numpy.ndarray
+            The family's parameters.
+        """
+        x = self.family.clip(gait_x)
+        if not self.orbit:
+            return x
+        from ..simulation import simulate
+
+        try:
+            run = simulate(self.robot, self.family.gait(x), cycles=SETTLE_CYCLES, rate=4.0)
+            xi = np.clip(run.cycle_xi[-1], -_XI_BOUND, _XI_BOUND)
+        except Exception:  # noqa: BLE001 - a failing gait starts from rest
+            xi = np.zeros(3)
+        return np.concatenate([x, xi])
+
+    def start_velocity(self, x: np.ndarray, gait: Gait) -> np.ndarray | None:
+        """The admissible body velocity at t = 0 of an orbit's search vector (None for
+        runs from rest): the searched xi0 less its component that the blades down at
+        t = 0 do not allow (least squares).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The search vector.
+        gait : Gait
+            Its gait.
+        """
+        if not self.orbit:
+            return None
+        from ..model.kernels import body_terms
+
+        xi = np.asarray(x[self.family.size:], dtype=float)
+        sample = gait.shape(0.0)
+        rows = [b for b, down in enumerate(gait.contacts(0.0)) if down]
+        if not rows:
+            return xi
+        Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
+        body_terms(sample.r, self.robot.params, Mb, Ab)
+        A = Ab[rows]
+        return xi - np.linalg.pinv(A[:, :3]) @ (A @ np.concatenate([xi, sample.rdot]))
 
     # -- gait-only figures -----------------------------------------------------------------
     def gait(self, x: np.ndarray, name: str = "synthesized", description: str = "") -> Gait:
@@ -114,7 +188,8 @@ class Objective:
         name, description : str
             The gait's name and description.
         """
-        return self.family.gait(self.family.clip(x), name, description)
+        fx = np.asarray(x, dtype=float)[:self.family.size]
+        return self.family.gait(self.family.clip(fx), name, description)
 
     def margins(self, x: np.ndarray) -> np.ndarray:
         """The hardware margins (>= 0 when met) of the gait at ``x``.
@@ -142,27 +217,35 @@ class Objective:
             gaits, bad = [], {}
             for k, x in todo.items():
                 try:
-                    gaits.append((k, self.gait(x)))
+                    g = self.gait(x)
+                    gaits.append((k, g, self.start_velocity(x, g)))
                 except Exception as exc:  # noqa: BLE001 - out of the family's range
                     bad[k] = str(exc).splitlines()[0]
             t0 = time.perf_counter()
-            runs = simulate_many(self.robot, [g for _, g in gaits], workers=self.workers,
-                                 client=self.client, cycles=self.cycles,
-                                 rate=SAMPLES_PER_CYCLE / self.family.period, rtol=RTOL,
-                                 atol=RTOL * 1e-2) if gaits else []
+            runs = []
+            # one batch per start velocity given or not (a batch shares its keywords)
+            if gaits and not self.orbit:
+                runs = self._batch([g for _, g, _ in gaits])
+            for _, g, xi0 in (gaits if self.orbit else []):
+                runs += self._batch([g], initial_velocity=xi0)
             self.sim_wall += time.perf_counter() - t0
             self.simulations += len(gaits)
-            for (k, _), run in zip(gaits, runs, strict=True):
-                self.cache[k] = self._read(todo[k], run)
+            for (k, _, xi0), run in zip(gaits, runs, strict=True):
+                self.cache[k] = self._read(todo[k], run, xi0)
             for k, msg in bad.items():
                 self.cache[k] = self._failed(todo[k], msg)
         return [self.cache[k] for k in keys]
+
+    def _batch(self, gaits: list[Gait], **kwargs) -> list:
+        return simulate_many(self.robot, gaits, workers=self.workers, client=self.client,
+                             cycles=self.cycles, rate=SAMPLES_PER_CYCLE / self.family.period,
+                             rtol=RTOL, atol=RTOL * 1e-2, **kwargs)
 
     def _failed(self, x, message):
         n = 3 if self.target.from_rest is not None else 6
         return Evaluation(x, np.full(n, _FAILED), np.full(3, np.nan), math.inf, False, message)
 
-    def _read(self, x, run) -> Evaluation:
+    def _read(self, x, run, xi0) -> Evaluation:
         if not run.success:
             return self._failed(x, run.message)
         T = self.family.period
@@ -176,8 +259,9 @@ class Objective:
         else:
             achieved = disp[-1]
             xi = run.cycle_xi
+            start = xi[-2] if xi0 is None else xi0  # an orbit must return to its start
             residual = np.concatenate([(achieved - target) * _WEIGHT,
-                                       (xi[-1] - xi[-2]) * _WEIGHT * T])
+                                       (xi[-1] - start) * _WEIGHT * T])
         return Evaluation(x, residual, achieved, _actuator_work(run, self.cycles, T), True)
 
     # -- costs ---------------------------------------------------------------------------

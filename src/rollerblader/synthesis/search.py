@@ -43,7 +43,7 @@ from .families import family as make_family
 from .limits import Limits, measure
 from .objective import COSTS, Evaluation, Objective
 from .seed import Seed, geometric_seeds
-from .target import Target, size
+from .target import LENGTH_SCALE, Target, size
 
 DEFAULT_TOLERANCE = 1e-3   # relative error of the reached displacement accepted
 _HINGE = 10.0              # weight of a broken margin in the residual [m per unit]
@@ -84,6 +84,14 @@ class SynthesisResult:
         Where it was searched.
     x : numpy.ndarray
         Its parameters (``family.names`` order).
+    initial_velocity : numpy.ndarray or None
+        For a periodic target of a family that lifts its blades: the body velocity
+        (xi_x [m/s], xi_y [m/s], xi_theta [rad/s]) at the start of the periodic orbit; None
+        otherwise (the motion from rest is periodic).
+    orbit_multiplier : float or None
+        With ``initial_velocity``: the spectral radius of the cycle map's Jacobian at the
+        orbit (d xi(T) / d xi0). Below 1 the orbit attracts, and a run from rest nearby
+        settles onto it; above 1 a run must start on it to stay on it.
     achieved : numpy.ndarray
         The displacement per cycle the exact simulation gives (x [m], y [m], theta [rad]):
         periodic, or the mean of the first N cycles from rest (g with g^N the pose after N).
@@ -119,6 +127,8 @@ class SynthesisResult:
     target: Target
     family: Family
     x: np.ndarray
+    initial_velocity: np.ndarray | None
+    orbit_multiplier: float | None
     achieved: np.ndarray
     error: np.ndarray
     relative_error: float
@@ -163,6 +173,9 @@ class SynthesisResult:
             "seed": self.seed,
             "stages": list(self.stages),
             "parameters": dict(zip(self.family.names, map(float, self.x), strict=True)),
+            "initial_velocity": None if self.initial_velocity is None
+            else [float(v) for v in self.initial_velocity],
+            "orbit_multiplier": self.orbit_multiplier,
         }
 
     def report(self) -> str:
@@ -179,6 +192,14 @@ class SynthesisResult:
         if self.target.from_rest is None:
             rows.append(f"periodic: {'yes' if self.periodic else 'no'} (body velocity "
                         f"change over a cycle x T: {self.periodicity:.1e} m)")
+        if self.initial_velocity is not None:
+            v, rho = self.initial_velocity, self.orbit_multiplier
+            how = ("it attracts: runs nearby settle onto it" if rho < 1 else "it does not "
+                   "attract: a run must start on it (simulate --initial-velocity) or use "
+                   "--from-rest")
+            rows.append(f"periodic orbit starts at body velocity ({v[0]:+.4f} m/s, "
+                        f"{v[1]:+.4f} m/s, {v[2]:+.4f} rad/s); cycle-map multiplier "
+                        f"{rho:.3g}: {how}")
         rows += [f"cost ({self.cost_name}): {self.cost:.4g}; peak servo speed "
                  f"{100 * self.peak_servo_speed:.0f} % of allowed, servo travel "
                  f"{self.servo_travel:.2f} rad, actuator work {self.energy:.3g} J per cycle",
@@ -295,17 +316,17 @@ def _starting_points(obj: Objective, robot: Robot, fam: Family, target: Target, 
         if x.shape != (fam.size,):
             raise ParameterError("start", f"{x.size} values", f"{fam.size} (the {fam.name} "
                                  "family's parameters)")
-        return [Seed(fam.clip(x), "the given start")]
+        return [Seed(obj.start_vector(x), "the given start")]
     if fam.always_down and target.from_rest is None:
-        seeds = geometric_seeds(robot, fam, target)
+        seeds = geometric_seeds(robot, fam, target)  # (no orbit part: from rest)
     else:
-        seeds = [Seed(fam.clip(x), f"the family's start {i}") for i, x in
-                 enumerate(fam.starts())]
+        seeds = [Seed(x, f"the family's start {i}") for i, x in enumerate(fam.starts())]
         rng = np.random.default_rng(seed)
         lo, hi = fam.bounds
         base = seeds[0].x
         seeds += [Seed(fam.clip(base + 0.1 * (hi - lo) * rng.standard_normal(fam.size)),
                        f"a perturbed start {k} (seed {seed})") for k in range(2)]
+        seeds = [Seed(obj.start_vector(s.x), s.source) for s in seeds]
         # rank by the residual of one batch of simulations
         evs = obj.evaluate([s.x for s in seeds])
         order = np.argsort([np.linalg.norm(e.residual) for e in evs], kind="stable")
@@ -319,8 +340,8 @@ def _penalised(obj: Objective, xs: list[np.ndarray]) -> list[np.ndarray]:
             for e, x in zip(evs, xs, strict=True)]
 
 
-def _fd_points(fam: Family, x: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
-    lo, hi = fam.bounds
+def _fd_points(obj: Objective, x: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+    lo, hi = obj.bounds
     h = _FD_STEP * np.maximum(1.0, np.abs(x))
     h = np.where(x + h > hi, -h, h)  # step inwards at an upper bound
     pts = [x]
@@ -333,14 +354,13 @@ def _fd_points(fam: Family, x: np.ndarray) -> tuple[list[np.ndarray], np.ndarray
 
 def _reach(obj: Objective, x0: np.ndarray, max_nfev: int = 60) -> np.ndarray:
     """least_squares on the residual and the margins' hinges, from ``x0``."""
-    fam = obj.family
-    lo, hi = fam.bounds
+    lo, hi = obj.bounds
 
     def fun(x):
         return _penalised(obj, [x])[0]
 
     def jac(x):
-        pts, h = _fd_points(fam, x)
+        pts, h = _fd_points(obj, x)
         vals = _penalised(obj, pts)
         return np.stack([(v - vals[0]) / hj for v, hj in zip(vals[1:], h, strict=True)],
                         axis=1)
@@ -369,7 +389,7 @@ def _periodic_tol(obj: Objective) -> float:
 
 def _jacobian(obj: Objective, x: np.ndarray, what: Callable[[np.ndarray], np.ndarray]
               ) -> np.ndarray:
-    pts, h = _fd_points(obj.family, x)
+    pts, h = _fd_points(obj, x)
     obj.evaluate(pts)  # one batch
     vals = [what(p) for p in pts]
     return np.stack([(v - vals[0]) / hj for v, hj in zip(vals[1:], h, strict=True)], axis=1)
@@ -380,8 +400,7 @@ def _choose(obj: Objective, x: np.ndarray, tolerance: float, note) -> np.ndarray
     projected onto the null space of the residual's Jacobian (and of the margins that are
     active), each followed by :func:`_reach` back onto the target; a step is kept only if
     the target stays reached and the cost falls. Keeps ``x`` if nothing is better."""
-    fam = obj.family
-    lo, hi = fam.bounds
+    lo, hi = obj.bounds
     span = hi - lo
     before = cost = obj.cost(x)
     steps = 0
@@ -428,6 +447,24 @@ def _choose(obj: Objective, x: np.ndarray, tolerance: float, note) -> np.ndarray
     return x
 
 
+def _multiplier(obj: Objective, x: np.ndarray) -> float:
+    """Spectral radius of d xi(T) / d xi0 at an orbit (forward differences in xi0)."""
+    n = obj.family.size
+    T = obj.family.period
+    w = np.array([1.0, 1.0, 1.0 / LENGTH_SCALE]) / T  # the residual's weights, undone
+    pts = [x]
+    for j in range(3):
+        p = x.copy()
+        p[n + j] += 1e-6 * max(1.0, abs(x[n + j]))
+        pts.append(p)
+    evs = obj.evaluate(pts)
+    ends = [e.residual[3:] * w + obj.start_velocity(p, obj.gait(p))
+            for e, p in zip(evs, pts, strict=True)]
+    M = np.stack([(ends[j + 1] - ends[0]) / (pts[j + 1][n + j] - x[n + j])
+                  for j in range(3)], axis=1)
+    return float(np.abs(np.linalg.eigvals(M)).max())
+
+
 def _result(obj: Objective, x: np.ndarray, source: str, wall0: float,
             stages: list[str]) -> SynthesisResult:
     fam, target = obj.family, obj.target
@@ -443,7 +480,10 @@ def _result(obj: Objective, x: np.ndarray, source: str, wall0: float,
     periodicity = (float(np.linalg.norm(ev.residual[3:])) if target.from_rest is None
                    else math.nan)
     return SynthesisResult(
-        gait=gait, target=target, family=fam, x=fam.clip(x), achieved=achieved, error=err,
+        gait=gait, target=target, family=fam, x=fam.clip(x[:fam.size]),
+        initial_velocity=obj.start_velocity(x, gait),
+        orbit_multiplier=_multiplier(obj, x) if obj.orbit else None,
+        achieved=achieved, error=err,
         relative_error=(size(err) / target.size) if ev.ok else math.inf,
         periodicity=periodicity, cost_name=obj.cost_name, cost=obj.cost(x),
         peak_servo_speed=m.peak_speed, servo_travel=m.travel, energy=ev.energy,
