@@ -20,16 +20,19 @@ heading come as close as possible to the experiment's, aligned as ``compare`` al
 
 Uncertainties and identifiability
 ---------------------------------
-At the optimum, with J the Jacobian and s^2 = sum r^2 / (n - p) the residual variance,
-the covariance is s^2 (J^T J)^-1. It is computed from the singular values of J with its
-columns scaled by each parameter's span: a direction along which the standard
+At the optimum, with J the Jacobian and W the residuals' variances (one for the position
+residuals, one for the heading residuals, each estimated from the residuals themselves,
+sum r^2 / (n - p) of its kind: a tracker measures positions and headings with different
+accuracy), the covariance is the sandwich (J^T J)^-1 J^T W J (J^T J)^-1 (which is
+s^2 (J^T J)^-1 when the two variances are equal). It is computed from the singular value
+decomposition of J with its columns scaled by each parameter's span: a direction along which the standard
 uncertainty exceeds half a span (or whose singular value is below 1e-7 of the largest,
 numerically zero) is *undetermined*; the parameters with weight in it are reported as
 undetermined (their values are where the optimiser stopped, not estimates, and they get
 no uncertainty), and the direction is reported as the combination the data cannot fix
 (e.g. every mass scaled together: the motion depends only on mass ratios). The standard
-uncertainties assume independent residuals of equal variance (a tracking error that is
-white from frame to frame); a model that cannot reproduce the experiment makes them too
+uncertainties assume residuals independent from sample to sample (a tracking error that
+is white from frame to frame); a model that cannot reproduce the experiment makes them too
 small, which a large RMS gap after the fit shows.
 """
 
@@ -56,8 +59,11 @@ UNDETERMINED = 0.5     # standard uncertainty above this fraction of a span: und
 RCOND = 1e-7           # singular values below this fraction of the largest: zero
 WEIGHT = 0.05          # a parameter with more weight than this in an undetermined direction
 STEP = 1e-4            # finite-difference step, as a fraction of the parameter's span
+TOLERANCE = 1e-6       # optimiser's ftol and xtol: far below the values' uncertainties
 CORRELATED = 0.95      # |correlation| above this is reported
-OFFSET_MARGIN = 0.5    # the fitted time offset stays within this of the first estimate [s]
+OFFSET_MARGIN = 0.2    # the fitted time offset stays within this many periods of compare's
+#                        estimate (a periodic gait's motion repeats every period, a symmetric
+#                        one's every half period: the fit must not wander to the next copy)
 OFFSET_SPAN = 0.1      # plausible range of the time offset's correction [s]
 
 
@@ -114,6 +120,9 @@ class FitResult:
         The commanded gait's name.
     plant, given_plant : Plant
         The fitted plant and the plant as given.
+    notes : tuple of str
+        What the first comparison found worth saying (an ambiguous time offset, gaps in
+        the experiment, ...).
     before, after : Comparison
         The comparisons of the experiment with the plant as given and as fitted.
     """
@@ -143,6 +152,7 @@ class FitResult:
     gait: str
     plant: Plant = field(repr=False)
     given_plant: Plant = field(repr=False)
+    notes: tuple[str, ...] = ()
     before: Comparison | None = field(default=None, repr=False)
     after: Comparison | None = field(default=None, repr=False)
 
@@ -171,10 +181,11 @@ class FitResult:
     def to_dict(self) -> dict[str, Any]:
         """Every figure, JSON-ready (what ``fit --json`` writes; units in the key names:
         ``_m`` [m], ``_rad`` [rad], ``_s`` [s]; each parameter's own unit under
-        ``unit``)."""
+        ``unit``). Strict JSON: an infinite value (a servo without a rate limit) is
+        ``None``."""
         corr = [[None if not math.isfinite(c) else float(c) for c in row]
                 for row in self.correlation]
-        return {
+        return _strict({
             "gait": self.gait,
             "parameters": {
                 n: {"value": float(v), "uncertainty": u, "determined": d, "unit": un,
@@ -199,9 +210,10 @@ class FitResult:
             "wall_time_s": self.wall_time,
             "success": self.success,
             "message": self.message,
+            "notes": list(self.notes),
             "robot": self.plant.robot.to_dict(),
             "servos": self.plant.servos.to_dict(),
-        }
+        })
 
     def report(self) -> str:
         """A table for the terminal (also ``str(result)``)."""
@@ -216,7 +228,8 @@ class FitResult:
                 lines.append(f"  {n:<{w}}  undetermined by the data (optimiser stopped at "
                              f"{v:.4g}{unit})")
             else:
-                lines.append(f"  {n:<{w}}  {v:.4g} +- {u:.2g}{unit}  (given {g:.4g})")
+                was = "compare's estimate" if n == "time_offset" else "given"
+                lines.append(f"  {n:<{w}}  {v:.4g} +- {u:.2g}{unit}  ({was} {g:.4g})")
         for text in self.undetermined:
             lines.append(f"  undetermined: {text}")
         p = len(self.names)
@@ -233,6 +246,7 @@ class FitResult:
                   + ("fitted, from compare's estimate" if "time_offset" in self.names
                      else "given") + f"); {self.cycles:.6g} cycles per run at "
                   f"{self.rate:g} Hz"]
+        lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -257,6 +271,17 @@ class FitResult:
         return write_toml(path, self.file_tables(), "fitted robot file")
 
 
+def _strict(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by None (strict JSON)."""
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def _as_experiment(experiment: Experiment | str | Path) -> Experiment:
     if isinstance(experiment, Experiment):
         return experiment
@@ -274,18 +299,30 @@ def _as_gait(gait: Gait | str | Path) -> Gait:
     raise ParameterError("gait", type(gait).__name__, "a Gait, a gait name or a gait file")
 
 
+FOLLOW_TOL = 1e-7       # servo response represented to this [rad, m] in the fit's runs
+FOLLOW_KNOTS = 1024     # at most this many spline knots per cycle (follow's max_knots)
+
+
 class _Runner:
-    """Simulates trial plants and counts the runs."""
+    """Simulates trial plants and counts the runs; the followed gait of each servo model
+    is computed once (the masses' trials share it)."""
 
     def __init__(self, gait: Gait, rate: float, bar: Any) -> None:
         self.gait, self.rate, self.bar = gait, rate, bar
         self.count = 0
+        self._followed: dict[ServoDynamics, Gait] = {}
 
     def run(self, plant: Plant, cycles: float, what: str) -> Experiment:
         from ..simulation import simulate
 
         try:
-            followed = follow(self.gait, plant.servos).gait
+            followed = self._followed.get(plant.servos)
+            if followed is None:
+                followed = follow(self.gait, plant.servos, tol=FOLLOW_TOL,
+                                  max_knots=FOLLOW_KNOTS).gait
+                if len(self._followed) > 16:
+                    self._followed.clear()
+                self._followed[plant.servos] = followed
             res = simulate(plant.robot, followed, cycles=cycles, rate=self.rate)
         except RollerbladerError as exc:
             raise RollerbladerError(f"fit: {what} cannot be simulated: {exc}") from None
@@ -301,34 +338,33 @@ def _describe(values: np.ndarray, names: Sequence[str]) -> str:
 
 
 def _combination(v: np.ndarray, names: Sequence[str], values: np.ndarray,
-                 spans: np.ndarray) -> str:
-    """An undetermined direction ``v`` (in span units) in words: the relative changes
-    of the values it moves together (``M, m: all scaled together``)."""
+                 spans: np.ndarray, units: Sequence[str]) -> str:
+    """An undetermined direction ``v`` (in span units) in words: ``M, m, Ic, Ip scaled
+    together`` when it changes them by the same fraction, else the proportions of the
+    changes in the values' own units (``dIc : dIp = -2.00 : +1.00``)."""
     dv = v * spans
-    use = np.abs(v) > WEIGHT
-    rel = [dv[k] / values[k] if values[k] != 0 else math.nan for k in range(len(v))]
-    idx = [k for k in range(len(v)) if use[k]]
+    idx = [k for k in range(len(v)) if abs(v[k]) > WEIGHT]
     if len(idx) == 1:
         return f"{names[idx[0]]} (the path does not depend on it here)"
-    if all(math.isfinite(rel[k]) for k in idx):
-        ref = rel[idx[int(np.argmax([abs(rel[k]) for k in idx]))]]
-        ratios = [rel[k] / ref for k in idx]
-        text = " : ".join(f"{r:+.2f}" for r in ratios)
-        what = ", ".join(names[k] for k in idx)
-        if all(abs(r - 1.0) < 0.05 for r in ratios):
-            return (f"{what} scaled together (relative changes {text}): only their ratios "
-                    "are determined")
-        return f"{what} changed in the relative proportions {text}"
-    text = " : ".join(f"{dv[k]:+.3g}" for k in idx)
-    return f"{', '.join(names[k] for k in idx)} changed in the proportions {text}"
+    what = ", ".join(names[k] for k in idx)
+    if all(values[k] != 0 for k in idx):
+        rel = np.array([dv[k] / values[k] for k in idx])
+        if np.all(np.abs(rel / rel[np.argmax(np.abs(rel))] - 1.0) < 0.05):
+            return (f"{what} scaled together: only their ratios are determined")
+    ref = min(abs(dv[k]) for k in idx)
+    props = " : ".join(f"{dv[k] / ref:+.2f}" for k in idx)
+    diffs = " : ".join(f"d{names[k]}" for k in idx)
+    units_text = ", ".join(sorted({units[k] for k in idx}))
+    return (f"{what} changed together as {diffs} = {props} [{units_text}]: only a "
+            "combination of them is determined")
 
 
 def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
         robot: Robot | None = None, params: Sequence[str] | str = ("lag", "leg_gain"), *,
         servos: ServoDynamics | None = None, start: Mapping[str, Any] | None = None,
         cycles: float | None = None, rate: float = 100.0, align: str = "best",
-        time_offset: float | None = None, length_scale: float = 0.12,
-        max_iterations: int = 30, progress: bool | None = False) -> FitResult:
+        time_offset: float | None = None, branch: bool = True, length_scale: float = 0.12,
+        max_iterations: int = 50, progress: bool | None = False) -> FitResult:
     """Fit the chosen parameters of the plant to a tracked experiment.
 
     Parameters
@@ -359,6 +395,9 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
     time_offset : float, optional
         The experiment's time offset [s] (experiment time + offset = simulation time);
         default: estimated by the first comparison.
+    branch : bool
+        Let the first comparison choose the experiment's 90-degree heading branch (a
+        square marker's symmetry; as ``compare``); False keeps the file's headings.
     length_scale : float
         Weight of the heading residual, as a length [m] (> 0).
     max_iterations : int
@@ -440,13 +479,14 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
             exp.t[-1] + (time_offset or 0.0), exp.duration, 0.1 * period) / period
         sim0 = runner.run(given_plant, n0, "the plant as given")
         options = CompareOptions(time_offset=time_offset, align=align, period=period,
-                                 length_scale=length_scale)
+                                 length_scale=length_scale, branch=bool(branch))
         first = compare(sim0, exp, options)
         tau0, branch = first.time_offset, first.branch_offset
         end = max(exp.t[-1] + tau0, 0.1 * period)
         # the runs go a little past the last sample, so that a fitted time offset keeps
         # every sample inside the simulated time
-        n_fit = cycles if cycles is not None else (end + OFFSET_MARGIN) / period
+        margin = OFFSET_MARGIN * period
+        n_fit = cycles if cycles is not None else (end + margin) / period
         exp_b = (exp if not branch else
                  Experiment(exp.t, exp.x, exp.y, exp.theta + branch, exp.meta, exp.extra,
                             exp.dropped, exp.source))
@@ -462,8 +502,8 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
             names += ("time_offset",)
             units += ("s",)
             spans = np.append(spans, OFFSET_SPAN)
-            lo = np.append(lo, tau0 - OFFSET_MARGIN)
-            hi = np.append(hi, tau0 + OFFSET_MARGIN)
+            lo = np.append(lo, tau0 - margin)
+            hi = np.append(hi, tau0 + margin)
             given = np.append(given, tau0)
             x0 = np.append(x0, tau0)
         if n_res <= len(x0):
@@ -521,7 +561,8 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
 
         r_before, cmp_before = residuals(given, "the plant as given")
         sol = least_squares(fun, np.clip(x0, lo, hi), jac=jac, bounds=(lo, hi),
-                            x_scale=spans, method="trf", max_nfev=max_iterations)
+                            x_scale=spans, method="trf", max_nfev=max_iterations,
+                            ftol=TOLERANCE, xtol=TOLERANCE)
         x = np.asarray(sol.x, dtype=float)
         r_after, cmp_after = residuals(x, "the fitted plant")
         J = central_jac(x)
@@ -530,16 +571,26 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
     # uncertainties and identifiability (module docstring)
     n, p = r_after.size, x.size
     s = math.sqrt(float(r_after @ r_after) / (n - p))
+    # the variance of each kind of residual (positions, headings) on its own: a tracker
+    # measures one far better than the other, and the covariance must not pretend not
+    r3 = r_after.reshape(-1, 3)
+    dof = (n - p) / n
+    var = np.empty(n)
+    var.reshape(-1, 3)[:, :2] = float(np.mean(r3[:, :2] ** 2)) / dof
+    var.reshape(-1, 3)[:, 2] = float(np.mean(r3[:, 2] ** 2)) / dof
     U, S, Vt = np.linalg.svd(J * spans[None, :], full_matrices=False)
     zero = S <= RCOND * (S[0] if S.size else 0.0)
-    with np.errstate(divide="ignore"):
-        along = np.where(zero, math.inf, s / np.where(zero, 1.0, S))  # span units
-    bad_dir = zero | (along > UNDETERMINED)
+    M = (U.T * var) @ U                    # U^T W U: the residuals' covariance in U's frame
+    with np.errstate(divide="ignore", invalid="ignore"):
+        along = np.where(zero, math.inf, np.sqrt(np.diag(M)) / np.where(zero, 1.0, S))
+    bad_dir = zero | (along > UNDETERMINED)   # standard uncertainty along it, span units
     undetermined_par = np.zeros(p, dtype=bool)
     for i in np.flatnonzero(bad_dir):
         undetermined_par |= np.abs(Vt[i]) > WEIGHT
-    good = ~bad_dir
-    cov = (Vt[good].T * (along[good] ** 2)) @ Vt[good] * np.outer(spans, spans)
+    good = np.flatnonzero(~bad_dir)
+    # sandwich covariance (J^T J)^-1 J^T W J (J^T J)^-1 over the determined directions
+    core = M[np.ix_(good, good)] / np.outer(S[good], S[good])
+    cov = Vt[good].T @ core @ Vt[good] * np.outer(spans, spans)
     sig = np.sqrt(np.diag(cov))
     undetermined_par |= sig > UNDETERMINED * spans
     unc = tuple(None if undetermined_par[k] else float(sig[k]) for k in range(p))
@@ -549,7 +600,7 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
         for j in ok:
             corr[i, j] = cov[i, j] / (sig[i] * sig[j]) if sig[i] > 0 and sig[j] > 0 else \
                 float(i == j)
-    words = [_combination(Vt[i], names, x, spans) for i in np.flatnonzero(bad_dir)]
+    words = [_combination(Vt[i], names, x, spans, units) for i in np.flatnonzero(bad_dir)]
     for k in np.flatnonzero(undetermined_par):
         if not any(names[k] in w for w in words):
             words.append(f"{names[k]} (its uncertainty exceeds half its span of "
@@ -569,4 +620,5 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
         branch_offset=float(branch), cycles=float(n_fit), rate=float(rate),
         simulations=runner.count, wall_time=time.perf_counter() - t_wall,
         success=bool(sol.success), message=str(sol.message), gait=gait.name,
-        plant=plant_of(x), given_plant=given_plant, before=cmp_before, after=cmp_after)
+        plant=plant_of(x), given_plant=given_plant, before=cmp_before, after=cmp_after,
+        notes=tuple(first.notes))
