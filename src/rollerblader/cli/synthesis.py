@@ -21,7 +21,7 @@ FLAGS = {"target": "--target", "target.dx": "--target (DX)", "target.dy": "--tar
          "family": "--family", "cost": "--cost"}
 
 
-def _common(p: argparse.ArgumentParser) -> None:
+def _common(p: argparse.ArgumentParser, workers: int | None) -> None:
     p.add_argument("--family", choices=FAMILY_NAMES, default="type2",
                    help="type2: both blades down, gamma and d Fourier series (K = --order); "
                    "type1: PUSH/COAST/RETURN legs; mixed: a skating left leg and a Type I "
@@ -45,9 +45,9 @@ def _common(p: argparse.ArgumentParser) -> None:
                    "reference robot)")
     p.add_argument("--voltage", type=float, default=4.8,
                    help="servo supply [V] at which the rated speed limits the gait, 4.8..6.0")
-    p.add_argument("--workers", type=int, default=1, metavar="N",
-                   help="worker processes for the simulations (1: this process, fastest "
-                   "for cheap runs)")
+    p.add_argument("--workers", type=int, default=workers, metavar="N",
+                   help="worker processes (1: this process)"
+                   + (" (default: one per core)" if workers is None else ""))
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -67,13 +67,32 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "(docs/synthesis.md). Writes the gait file and prints a report.")
     p.add_argument("--target", required=True, metavar="DX,DY,DTHETA",
                    help="displacement per cycle [m, m, rad], e.g. 0.3,0,0")
-    _common(p)
+    _common(p, 1)
     p.add_argument("--out", metavar="GAIT.toml", help="write the gait file (default: none)")
     p.add_argument("--json", metavar="FILE", help="write the report as JSON (.json, or - for "
                    "standard output) (default: none)")
     p.add_argument("--plot", metavar="PNG|SVG|PDF", help="write a figure of the gait's path "
                    "over a few cycles against the target's poses (default: none)")
     p.set_defaults(func=cmd_synthesize)
+
+    p = sub.add_parser(
+        "synthesize-family", help="synthesise gaits over a grid of targets (for control)",
+        description="Synthesise a gait for every target of a grid (on the Dask sweep engine, "
+                    "in waves outward from the grid's middle, each gait starting from a "
+                    "solved neighbour) and store them with what they achieve, so that a "
+                    "controller can look up and interpolate a gait for a commanded motion "
+                    "per cycle (docs/synthesis.md).")
+    p.add_argument("--grid", required=True, metavar="DX=A:B:N,DTHETA=A:B:N",
+                   help="the targets: per axis (DX, DY, DTHETA) START:STOP:NUM or one VALUE; "
+                   "axes not given are 0")
+    p.add_argument("--out", required=True, metavar="FAMILY/",
+                   help="a new (or empty) folder for family.json, members.csv, gaits/")
+    _common(p, None)
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run on an existing Dask scheduler (default: a local cluster)")
+    p.add_argument("--plot", metavar="PNG|SVG|PDF", help="write a figure of the targets "
+                   "against what the members achieve (default: none)")
+    p.set_defaults(func=cmd_synthesize_family)
 
 
 def _robot(path):
@@ -145,4 +164,61 @@ def cmd_synthesize(args) -> int:
     report = outs.report({"--out": "gait", "--json": "report", "--plot": "figure"})
     if report:
         print(report, file=out)
+    return 0
+
+
+def cmd_synthesize_family(args) -> int:
+    """Run ``rollerblader synthesize-family``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
+    from pathlib import Path
+
+    from ..synthesis import family
+    from ..synthesis.gait_family import parse_grid, synthesize_family
+
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError("--workers", args.workers, "a whole number >= 1")
+    out = Path(args.out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ParameterError("--out", args.out, "a new or empty folder")
+    if not out.resolve().parent.is_dir():
+        raise ParameterError("--out", args.out, "a folder whose parent exists")
+    with Outputs() as outs:
+        plot = outs.add("--plot", args.plot, PLOT_EXT, inputs=[args.robot] if args.robot
+                        else [])
+        robot = _robot(args.robot)
+        limits = _limits(args.voltage)
+        with user_names({**FLAGS, "grid": "--grid"}):
+            axes = parse_grid(args.grid)
+            fam = family(args.family, order=args.order, period=args.period)
+            if args.from_rest is not None:
+                from ..synthesis import Target
+
+                Target(1.0, 0.0, 0.0, from_rest=args.from_rest)  # checks --from-rest
+            result = synthesize_family(fam, axes, robot=robot, cost=args.cost,
+                                       from_rest=args.from_rest, limits=limits,
+                                       tolerance=args.tolerance, seed=args.seed,
+                                       workers=args.workers, scheduler=args.scheduler,
+                                       progress=None if sys.stderr.isatty() else False)
+        result.save(out)
+        if plot:
+            from ..synthesis.plots import plot_family
+
+            plot_family(result, plot)
+    n, ok = len(result.members), result.reached
+    sims = sum(m.simulations for m in result.members)
+    print(f"{fam.name} family: {ok} of {n} targets reached ({sims} simulations); wrote "
+          f"{out}/family.json, members.csv and {ok} gait files")
+    for m in result.members:
+        if m.x is None:
+            t, a = m.target, m.achieved
+            print(f"  unreachable: target ({t[0]:g}, {t[1]:g}, {t[2]:g}); closest "
+                  f"({a[0]:.4f}, {a[1]:.4f}, {a[2]:.4f})")
+    report = outs.report({"--plot": "figure"})
+    if report:
+        print(report)
     return 0

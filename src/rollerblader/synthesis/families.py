@@ -79,6 +79,17 @@ class Family(ABC):
         """Whether both blades stay down the whole cycle (the height functions apply)."""
         return False
 
+    @abstractmethod
+    def still(self, x: np.ndarray) -> np.ndarray:
+        """``x`` with its motion taken out (a gait that leaves a robot at rest where it is):
+        no harmonics, no change of reach in PUSH.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The parameters.
+        """
+
     @property
     def size(self) -> int:
         return len(self.names)
@@ -181,6 +192,9 @@ class Type2Family(Family):
             legs = (FourierLeg(g1, d1), FourierLeg(g2, d2))
         return Gait(name, legs[0], legs[1], T, description, family="type2")
 
+    def still(self, x):
+        return self.vector([FourierSeries(s.offset) for s in self.series(x)])
+
     def starts(self):
         # legs swept back, in antiphase (a forward skate) and in phase (a turn), each
         # offset from the singular configuration gamma1 = gamma2 = 0
@@ -247,6 +261,11 @@ class Type1Family(Family):
             legs.append(_stroke(g, ds, de, push * scale, coast * scale, off))
         return Gait(name, legs[0], legs[1], self.period, description, family="type1")
 
+    def still(self, x):
+        x = np.array(x, dtype=float)
+        x[2], x[7] = x[1], x[6]  # d_end = d_start: PUSH pushes nothing
+        return x
+
     def starts(self):
         # the paper's GAIT 2 and GAIT 1 (legs swept back, half a cycle apart)
         return [np.array([0.4, 0.27, 0.42, 0.5, 0.0, -0.4, 0.27, 0.42, 0.5, 0.0, 0.5]),
@@ -291,6 +310,12 @@ class MixedFamily(Family):
         scale = min(1.0, (1.0 - _MIN_RETURN) / (push + coast))
         right = _stroke(g, ds, de, push * scale, coast * scale, float(x[11]))
         return Gait(name, left, right, T, description, family="mixed")
+
+    def still(self, x):
+        x = np.array(x, dtype=float)
+        x[[1, 2, 4, 5]] = 0.0
+        x[8] = x[7]
+        return x
 
     def starts(self):
         # the built-in skate-and-stride

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.robot import Robot
+from .gait_family import AXES, GaitFamily
 from .search import SynthesisResult
 from .target import compose
 
@@ -64,4 +65,53 @@ def plot_synthesis(result: SynthesisResult, robot: Robot, path: str | os.PathLik
                  f"{result.simulations} simulations, {result.wall_time:.1f} s", fontsize=9)
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
+    return save_figure(fig, path)
+
+
+_LABELS = {"dx": "dx [m]", "dy": "dy [m]", "dtheta": "dtheta [rad]"}
+
+
+def plot_family(family: GaitFamily, path: str | os.PathLike) -> Path:
+    """Write a figure of a gait family: each member's target and what it achieves, over
+    the family's (up to two) varied axes, and each member's relative error.
+
+    Parameters
+    ----------
+    family : GaitFamily
+        The family.
+    path : str or path-like
+        The figure file (.png, .svg or .pdf).
+    """
+    from ..analysis.plots import _new_figure, save_figure
+
+    varied = [k for k, a in enumerate(AXES) if len(family.axes[a]) > 1] or [0]
+    u = varied[0]
+    v = varied[1] if len(varied) > 1 else None
+    fig = _new_figure((10.0, 4.6))
+    ax, ax2 = fig.subplots(1, 2)
+    tg = np.array([m.target for m in family.members])
+    ac = np.array([m.achieved for m in family.members])
+    ok = np.array([m.x is not None for m in family.members])
+    yv = (lambda a: a[:, v]) if v is not None else (lambda a: np.zeros(len(a)))
+    ax.plot(tg[ok, u], yv(tg)[ok], "o", mfc="none", color="tab:blue", ms=9,
+            label="target (reached)")
+    ax.plot(tg[~ok, u], yv(tg)[~ok], "o", mfc="none", color="tab:red", ms=9,
+            label="target (unreachable)")
+    ax.plot(ac[:, u], yv(ac), "x", color="k", label="achieved (exact)")
+    for a, b in zip(tg[~ok], ac[~ok], strict=True):
+        ax.annotate("", xy=(b[u], b[v] if v is not None else 0.0),
+                    xytext=(a[u], a[v] if v is not None else 0.0),
+                    arrowprops={"arrowstyle": "->", "color": "tab:red"})
+    ax.set_xlabel(_LABELS[AXES[u]])
+    ax.set_ylabel(_LABELS[AXES[v]] if v is not None else "")
+    ax.set_title(f"{family.family.name} family: targets per cycle", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    err = np.array([m.relative_error for m in family.members])
+    shown = np.where(np.isfinite(err), np.maximum(err, 1e-16), np.nan)
+    ax2.semilogy(np.arange(len(err)), shown, "o", color="tab:blue")
+    ax2.set_xlabel("member")
+    ax2.set_ylabel("relative error of the displacement")
+    ax2.set_title("members' errors (exact simulation)", fontsize=9)
+    ax2.grid(alpha=0.3, which="both")
     return save_figure(fig, path)

@@ -216,7 +216,7 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
                limits: Limits | None = None, seed: int = 0,
                tolerance: float = DEFAULT_TOLERANCE, workers: int | None = 1,
                client: Any = None, progress: Callable[[str], None] | None = None,
-               start: np.ndarray | None = None) -> SynthesisResult:
+               start: np.ndarray | None = None, choose: bool = True) -> SynthesisResult:
     """Find a gait of ``family`` that moves ``robot`` by ``target`` per cycle.
 
     Parameters
@@ -251,6 +251,9 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
         Called with one line per stage.
     start : numpy.ndarray, optional
         A starting point to use instead of the seeds.
+    choose : bool, optional
+        Run the cost stage (default); False returns the first gait that reaches the target
+        (a quick refinement from a good start).
 
     Returns
     -------
@@ -294,7 +297,7 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
         if err <= tolerance:
             break
     err, x, s = best
-    if err <= tolerance:
+    if err <= tolerance and choose:
         x = _choose(obj, x, tolerance, note)
     result = _result(obj, x, s.source, wall0, stages)
     if result.relative_error > tolerance:
