@@ -11,7 +11,8 @@
   kinetic-energy metric, onto the motions the new contacts allow. The brake
 
   1. lifts both blades and, in the air, swings leg 2 until it is parallel to leg 1
-     (shape A: gamma2 = gamma1). Both blades then touch down (at t = 0.3 T). With the
+     (shape A: gamma2 = gamma1, both reaches 0.345 m). Both blades then touch down
+     (at t = 0.4 T). With the
      axles parallel the only motion left is a translation along the rolling direction
      (angle gamma1 in the body frame): the touchdown removes every rotation and the
      momentum across that direction;
@@ -19,7 +20,7 @@
      down the centre of mass keeps its velocity and, since the angular momentum about it
      is zero after step 1, the platform turns by a purely geometric angle (it depends on
      the path in shape space only, not on the speed);
-  3. puts both blades down at shape B (t = 0.7 T). There the only motion allowed is a
+  3. puts both blades down at shape B (t = 0.8 T). There the only motion allowed is a
      rotation about the point where the two axle lines meet; its momentum is the linear
      momentum's moment about that point. ``c`` is chosen so that the line of the
      momentum passes through it: the moment is zero and the touchdown removes the rest.
@@ -52,9 +53,11 @@ from .sinusoidal import Sinusoid, SinusoidalLeg
 # gaits (gamma1 = +0.4, gamma2 = -0.4 rad) at the Type II gaits' mean reach (0.345 m).
 REFERENCE_SHAPE = (0.4, 0.345, -0.4, 0.345)
 # Brake timing, fractions of its period: touchdown A, liftoff, touchdown B, liftoff.
-BRAKE_TIMES = (0.3, 0.4, 0.7, 0.8)
+BRAKE_TIMES = (0.35, 0.42, 0.72, 0.78)
 # Default period of the brake [s] (inside the prototype's servo speeds at 4.8 V).
 BRAKE_PERIOD = 1.0
+# Reach of both legs [m] at the two touchdowns (the Type II gaits' mean reach).
+BRAKE_REACH = 0.345
 # Range of gamma searched for the second touchdown [rad]: the prototype's joint limits
 # (+-60 deg, data/leg.toml) less a margin.
 BRAKE_GAMMA_RANGE = (-1.0, 1.0)
@@ -217,7 +220,7 @@ def brake_for(robot=None, shape=REFERENCE_SHAPE, period: float = BRAKE_PERIOD
         Where the brake starts and ends (gamma1 [rad], d1 [m], gamma2 [rad], d2 [m]):
         in a sequence, where the segment before ends.
     period : float
-        The brake's period [s]; the robot is at rest from 0.7 x period on.
+        The brake's period [s]; the robot is at rest from 0.8 x period on.
 
     Returns
     -------
@@ -247,6 +250,7 @@ def brake_for(robot=None, shape=REFERENCE_SHAPE, period: float = BRAKE_PERIOD
             continue
         a = list(r0)
         a[k] = keep
+        a[1] = a[3] = BRAKE_REACH  # both reaches to mid range: less inertia to swing
         c = _second_touchdown(P, a, moving, r0[k])
         if c is not None:
             break
