@@ -80,10 +80,7 @@ def test_an_orbit_of_a_lifting_family_repeats_from_its_start_velocity():
     run = simulate(ROBOT, res.gait, cycles=3, initial_velocity=res.initial_velocity)
     for d in run.cycle_displacements():
         assert np.allclose(d, [0.2, 0.05, 0.3], atol=1e-6)
-    # the multiplier says whether a nearby start converges: check it on a perturbed start
-    kick = res.initial_velocity + np.array([0.0, 0.0, 0.0])
-    near = simulate(ROBOT, res.gait, cycles=1, initial_velocity=kick)
-    assert np.allclose(near.cycle_xi[-1], res.initial_velocity, atol=1e-6)
+    assert np.allclose(run.cycle_xi, res.initial_velocity, atol=1e-6)
 
 
 def test_an_impossible_target_is_reported_with_the_closest_motion(tmp_path, capsys):
