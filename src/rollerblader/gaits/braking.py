@@ -41,7 +41,6 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .._validation import ParameterError, finite
 from .gait import Gait
@@ -190,6 +189,8 @@ def _residual(P, shape_a, c: float, moving: int) -> float:
 def _second_touchdown(P, shape_a, moving: int, near: float) -> float | None:
     """The gamma of the moving leg at which the second touchdown stops the robot, the
     root nearest ``near``; None if there is none in ``BRAKE_GAMMA_RANGE``."""
+    from scipy.optimize import brentq  # late: importing the package stays light
+
     k = 2 * moving
     grid = np.linspace(*BRAKE_GAMMA_RANGE, 81)
     # keep away from the parallel (translation) shape itself and from gamma1 = gamma2 = 0

@@ -214,6 +214,16 @@ class SequenceGait(Gait):
 
     Parameters
     ----------
+    name : str
+        The sequence's name.
+    left, right : SequenceLeg
+        Leg 1 and leg 2: the members' legs laid end to end.
+    period : float
+        The whole sequence's duration [s].
+    description : str
+        One line for listings.
+    family : str
+        ``"sequence"``; not compared.
     parts : tuple of Part
         The segments, in order.
     """
@@ -226,11 +236,6 @@ class SequenceGait(Gait):
         sampled over its own cycle, so a long sequence is not undersampled)."""
         rates = [p.gait.peak_shape_rates for p in self.parts]
         return max(r[0] for r in rates), max(r[1] for r in rates)
-
-    @property
-    def segment_times(self) -> list[tuple[float, float]]:
-        """(start, end) of each segment in the sequence [s]."""
-        return [(p.start, p.end) for p in self.parts]
 
     def mirrored(self) -> SequenceGait:
         """The mirror image (y -> -y) of every member, in the same order."""
