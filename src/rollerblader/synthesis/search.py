@@ -49,7 +49,7 @@ DEFAULT_TOLERANCE = 1e-3   # relative error of the reached displacement accepted
 _HINGE = 10.0              # weight of a broken margin in the residual [m per unit]
 _FD_STEP = 1e-6
 MAX_COST_STEPS = 8          # projected steps of the cost stage
-COST_BUDGET = 6.0           # wall seconds the cost stage may take
+TIME_BUDGET = 9.0           # wall seconds a search may take before its cost stage stops
 PERIODIC_TOL = 1e-9         # m: change of body velocity over a cycle x T, two-blade gaits
 SETTLED_TOL = 1e-6          # m: the same after SETTLE_CYCLES, gaits that lift blades
 
@@ -298,7 +298,7 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
             break
     err, x, s = best
     if err <= tolerance and choose:
-        x = _choose(obj, x, tolerance, note)
+        x = _choose(obj, x, tolerance, note, wall0 + TIME_BUDGET)
     result = _result(obj, x, s.source, wall0, stages)
     if result.relative_error > tolerance:
         a = result.achieved
@@ -398,7 +398,8 @@ def _jacobian(obj: Objective, x: np.ndarray, what: Callable[[np.ndarray], np.nda
     return np.stack([(v - vals[0]) / hj for v, hj in zip(vals[1:], h, strict=True)], axis=1)
 
 
-def _choose(obj: Objective, x: np.ndarray, tolerance: float, note) -> np.ndarray:
+def _choose(obj: Objective, x: np.ndarray, tolerance: float, note, deadline: float
+            ) -> np.ndarray:
     """Lower the cost while keeping the target reached: steps along the cost's gradient
     projected onto the null space of the residual's Jacobian (and of the margins that are
     active), each followed by :func:`_reach` back onto the target; a step is kept only if
@@ -408,10 +409,9 @@ def _choose(obj: Objective, x: np.ndarray, tolerance: float, note) -> np.ndarray
     before = cost = obj.cost(x)
     steps = 0
     alpha = 0.05
-    t0 = time.perf_counter()
     for _ in range(MAX_COST_STEPS):
-        if time.perf_counter() - t0 > COST_BUDGET:
-            note(f"cost stage stopped at its budget of {COST_BUDGET:g} s")
+        if time.perf_counter() > deadline:
+            note(f"cost stage stopped: the search's {TIME_BUDGET:g} s budget is spent")
             break
         J = _jacobian(obj, x, lambda p: obj.evaluate([p])[0].residual)
         g = _jacobian(obj, x, lambda p: np.array([obj.cost(p)]))[0]
