@@ -386,11 +386,14 @@ def gait_sequence(segments: Sequence, *, name: str = "sequence",
     src = list(sources) if sources is not None else ["inline"] * len(resolved)
     for i, (_, n) in enumerate(resolved):
         prev_end = None if not parts else _end_shape(parts[-1].gait, parts[-1].cycles)
-        g = _place(resolved, i, prev_end)
+        try:
+            g = _place(resolved, i, prev_end)
+        except ParameterError as exc:  # coast or brake cannot stand here
+            raise exc.renamed(f"segment[{i}].{exc.field}") from None
         parts.append(Part(g, n, t, src[i]))
         t = parts[-1].end
-    for i in range(1, len(parts)):
-        _check_join(parts[i - 1], parts[i], f"segment[{i}]", parts[i].start)
+        if i:
+            _check_join(parts[i - 1], parts[i], f"segment[{i}]", parts[i].start)
     if len(parts) > 1 or parts[0].gait.period > 0:
         try:
             _check_join(parts[-1], parts[0], "segment[0]", t)
