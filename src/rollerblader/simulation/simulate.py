@@ -463,6 +463,12 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     sinks = [output] if hasattr(output, "write") else list(output)
     check_shape_rates(gait)
 
+    if not robot.ideal:  # finite friction or losses: the slip plant (docs/slip.md)
+        from .slipping import simulate_slip
+
+        return simulate_slip(robot, gait, cycles=cycles, rate=rate,
+                             initial_velocity=initial_velocity, options=options,
+                             progress=progress, sinks=sinks, max_samples=max_samples)
     T = gait.period
     t_end = cycles * T
     run = _HybridRun(robot, gait, formulation, options, cycles, rate, initial_velocity)

@@ -1,0 +1,641 @@
+"""The hybrid run of the slip plant: blades that stick and slip, rolling and caster losses
+(docs/slip.md).
+
+:func:`~rollerblader.simulation.simulate` runs this when the robot has a finite friction
+coefficient or any loss (``not robot.ideal``). The run is cut into pieces at every
+scheduled contact change, shape-path knot and cycle boundary, as the exact simulator's;
+within a piece SciPy's DOP853 (``solve_ivp``) integrates the compiled right-hand side of
+:mod:`rollerblader.dynamics.slip`, and its event functions locate, by root finding on the
+dense output, each instant where
+
+* a sticking blade's lateral force |lambda_i| reaches mu N_i (it starts to slip, in the
+  direction the force can no longer prevent), or
+* a slipping blade's lateral velocity returns to zero (it sticks again if the force
+  needed to hold it is within mu N_i, else it slides on the other way).
+
+After every such event (and every scheduled contact change) the blade states are
+settled: a state is kept only if it is consistent (every sticking blade within its limit).
+
+Touchdowns. With mu = inf a touchdown is the exact model's impulse (paper Eq. 16). With a
+finite mu no finite friction force can deliver an impulse, so the velocities are
+continuous: the blade lands slipping at the lateral velocity it has and Coulomb friction
+brings it to stick in finite time; as mu -> inf this tends to the exact impulse (the
+friction impulse acts along the constraint row, as the exact one does, until the
+constraint holds). The start is the model's (MODEL.md section 5: zero momentum along S_q
+of the blades that can hold, with its impulsive limit at a singular configuration).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .._progress import progress_bar
+from ..dynamics import slip as sp
+from ..dynamics import transitions as tr
+from ..dynamics.common import MODE_NAMES, N_OBS, fibre_dim, mode_index, observe
+from ..frames import body_from_world
+from ..gaits.gait import Gait
+from ..model.robot import Robot
+from . import singular
+from .result import ContactChange, EventLog, RunStatus, SimResult
+from .samples import Keeper, SampleChunk
+
+# Lateral velocity [m/s] below which a slipping blade counts as having stopped sliding.
+STOP_TOL = 1e-9
+# A sliding blade's stop is located where its velocity has passed zero by this [m/s] (so
+# that the round-off of a slide that has just started is not taken for a stop).
+STOP_OFFSET = 1e-12
+# Most stick/slip events at one instant before the run is declared stuck (Zeno).
+MAX_EVENTS_AT_ONCE = 8
+
+
+class SlipSimulationError(Exception):
+    """Raised through :class:`~rollerblader.simulation.simulate.SimulationError`."""
+
+
+@dataclass
+class SlipResult(SimResult):
+    """A :class:`~rollerblader.simulation.result.SimResult` of the slip plant, with what
+    friction adds.
+
+    Attributes
+    ----------
+    slip : ndarray of bool (n, 2)
+        Whether each blade is sliding sideways (stick-slip: SLIP; smooth model: always
+        while down).
+    lateral_force : ndarray (n, 2)
+        Each blade's lateral force along its axle w_i [N] (the multiplier while it
+        sticks, the friction force while it slides, 0 while lifted).
+    lateral_velocity : ndarray (n, 2)
+        Each blade's velocity along its axle, v_Bi . w_i [m/s].
+    energy_balance : dict
+        Energies [J] over the run: ``start`` (kinetic energy at t = 0+), ``actuator_work``,
+        ``slip_loss``, ``rolling_loss``, ``caster_loss``, ``touchdown_loss``, ``final``,
+        ``residual`` (start + work - losses - final), ``scale`` (the largest of them).
+    friction : dict
+        The friction parameters used (``mu``, the normal loads ``N1``, ``N2``, ``N_caster``
+        [N] and the loss coefficients).
+    """
+
+    slip: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=bool))
+    lateral_force: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    lateral_velocity: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    energy_balance: dict[str, float] = field(default_factory=dict)
+    friction: dict[str, float] = field(default_factory=dict)
+
+    def slip_intervals(self, blade: int) -> list[tuple[float, float]]:
+        """The time intervals [s] in which ``blade`` slides, from the event log (exact
+        times, not samples).
+
+        Parameters
+        ----------
+        blade : int
+            0 (left) or 1 (right).
+        """
+        out, start = [], None
+        for e in self.event_log:
+            if e.blade != blade:
+                continue
+            if e.kind == "slip" and start is None:
+                start = e.t
+            elif e.kind in ("stick", "liftoff") and start is not None:
+                out.append((start, e.t))
+                start = None
+        if start is not None:
+            out.append((start, float(self.t[-1])))
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON summary of :class:`SimResult` plus ``energy_balance``, ``friction`` and
+        the numbers of slip and stick events (``docs/slip.md``)."""
+        out = super().summary()
+        out["plant"] = "slip"
+        out["energy_balance"] = dict(self.energy_balance)
+        out["friction"] = {k: (None if math.isinf(v) else v) for k, v in self.friction.items()}
+        out["slip_events"] = self.event_log.count("slip")
+        out["stick_events"] = self.event_log.count("stick")
+        return out
+
+    def report(self) -> str:
+        """The lines of :meth:`SimResult.report` plus the energy balance."""
+        eb = self.energy_balance
+        return super().report() + "\n" + (
+            f"energy balance  work {eb['actuator_work']:.4g} J, lost to slip "
+            f"{eb['slip_loss']:.4g}, rolling {eb['rolling_loss']:.4g}, casters "
+            f"{eb['caster_loss']:.4g}, touchdowns {eb['touchdown_loss']:.4g} J "
+            f"(residual {eb['residual']:.2g} J); "
+            f"{self.event_log.count('slip')} slip events")
+
+
+class _SlipRun:
+    """The state of one slip-plant run and the steps that advance it."""
+
+    def __init__(self, robot: Robot, gait: Gait, options, cycles: float, rate: float,
+                 initial_velocity):
+        from .simulate import _SampleClock
+
+        self.robot, self.gait, self.opt = robot, gait, options
+        self.initial_velocity = initial_velocity
+        self.P = robot.params
+        self.F = sp.friction_vector(robot)
+        self.mu = robot.mu
+        self.smooth = robot.viscous_lateral > 0.0
+        self.path = gait.path
+        self.table = self.path.table()
+        self.t_end = cycles * gait.period
+        self.cycles = cycles
+        self.whole_cycles = abs(cycles - round(cycles)) < 1e-9
+        self.clock = _SampleClock(self.t_end, rate)
+        self.log = EventLog()
+        self.contacts = tuple(bool(c) for c in gait.contacts(0.0))
+        self.st = np.zeros(2, dtype=np.int64)
+        self.sgn = np.ones(2)
+        self.y = np.zeros(sp.N_STATE)
+        self.sing = np.empty(0)
+        self.piece = (0.0, 0.0)
+        self.nfev = self.nsteps = 0
+        self.touchdown_loss = 0.0
+        self.cycle_t: list[float] = []
+        self.cycle_q: list[np.ndarray] = []
+        self.cycle_gd: list[np.ndarray] = []
+
+    # -- evaluation ------------------------------------------------------------------------
+    def holds(self, blade: int) -> bool:
+        """Whether a blade that is down can carry a lateral force (mu N_i > 0)."""
+        return math.isinf(self.mu) or self.mu * self.F[1 + blade] > 0.0
+
+    def limit(self, blade: int) -> float:
+        """mu N_i [N] (inf for the ideal blade)."""
+        return math.inf if math.isinf(self.mu) else self.mu * float(self.F[1 + blade])
+
+    def down_state(self, blade: int) -> int:
+        """The state a blade that is down starts in before it is settled."""
+        if not self.holds(blade):
+            return sp.FREE
+        return sp.SMOOTH if self.smooth else sp.STICK
+
+    def evaluate(self, t: float, y: np.ndarray, st=None, sgn=None):
+        """(dy, aux) at (t, y) in the current piece, blade states ``st`` (default: the
+        current ones)."""
+        ta, tb = self.piece
+        tt = min(t, np.nextafter(tb, -np.inf)) if tb > ta else t  # left limit at tb
+        dy = np.empty(sp.N_STATE)
+        aux = np.empty(sp.N_AUX)
+        rows, first, periods = self.table
+        sp.plant(tt, y, rows, first, periods, self.P, self.F,
+                 self.st if st is None else st, self.sgn if sgn is None else sgn,
+                 self.sing, self.opt.window, ta, tb, dy, aux)
+        return dy, aux
+
+    def stick_mode(self, st=None) -> int:
+        st = self.st if st is None else st
+        return mode_index((bool(st[0] == sp.STICK), bool(st[1] == sp.STICK)))
+
+    def contact_mode(self) -> int:
+        return mode_index(self.contacts)
+
+    def observe(self, t: float, y: np.ndarray, aux: np.ndarray):
+        """(qdot (7,), obs (N_OBS,)) at t: momenta along S_q of the contact mode, residual
+        over the sticking blades."""
+        shape = self.path(t)
+        ta, tb = self.piece
+        if tb > ta and t >= tb:
+            shape = self.path.before(t)
+        gd = aux[8:11].copy()
+        q = np.concatenate([y[:3], shape.r])
+        xi = body_from_world(float(y[2]), gd)
+        obs = np.empty(N_OBS)
+        observe(self.contact_mode(), q, shape.rdot, xi, self.P, obs)
+        o2 = np.empty(N_OBS)
+        observe(self.stick_mode(), q, shape.rdot, xi, self.P, o2)
+        obs[7] = o2[7]
+        return np.concatenate([gd, shape.rdot]), obs
+
+    def commit_velocity(self, t: float) -> None:
+        """Make the state's group velocity the one projected onto the sticking
+        constraints (as the exact simulator does at every event), so that dropping a
+        constraint never releases the round-off drift the projection hid."""
+        _, aux = self.evaluate(t, self.y)
+        self.y[3:6] = aux[8:11]
+
+    def snapshot(self, t: float):
+        _, aux = self.evaluate(t, self.y)
+        qd, obs = self.observe(t, self.y, aux)
+        return qd, obs, aux
+
+    # -- blade states ----------------------------------------------------------------------
+    def settle(self, t: float, rising=()) -> list[tuple[int, str]]:
+        """Choose consistent blade states at t; returns the changes (blade, "slip" or
+        "stick"). The blades at zero lateral velocity (sticking, or sliding ones that
+        have stopped) may each stick or slide either way; a choice is consistent when
+        every sticking blade's force is within mu N_i and every sliding blade
+        accelerates the way it slides (so friction opposes the motion that follows).
+        The consistent choice with the most sticking blades, then the fewest changes,
+        wins. The ``rising`` blades are at their limit with the force rising (their
+        stick event fired): they cannot stay stuck."""
+        self.commit_velocity(t)
+        _, aux = self.evaluate(t, self.y)
+        free = [i for i in range(2) if self.st[i] == sp.STICK or
+                (self.st[i] == sp.SLIP and abs(aux[2 + i]) <= STOP_TOL)]
+        if not free:
+            return []
+        options = {i: ([] if i in rising else [(sp.STICK, 1.0)]) +
+                   [(sp.SLIP, 1.0), (sp.SLIP, -1.0)] for i in free}
+        best, best_key = None, None
+        for choice in itertools.product(*(options[i] for i in free)):
+            st, sgn = self.st.copy(), self.sgn.copy()
+            for i, (state, s) in zip(free, choice, strict=True):
+                st[i], sgn[i] = state, s
+            _, a2 = self.evaluate(t, self.y, st, sgn)
+            viol = 0.0
+            for i in free:
+                if st[i] == sp.STICK:
+                    viol = max(viol, (abs(a2[i]) - self.limit(i)) /
+                               max(1.0, self.limit(i)))
+                else:
+                    viol = max(viol, -sgn[i] * a2[11 + i])
+            if st[0] == sp.STICK and st[1] == sp.STICK and not self.holds_through(t):
+                viol = math.inf  # both stuck would need an impulse at a singular instant
+            n_stick = sum(st[i] == sp.STICK for i in free)
+            n_change = sum((st[i] != self.st[i]) or (st[i] == sp.SLIP and sgn[i] !=
+                                                     self.sgn[i]) for i in free)
+            key = (viol > 1e-9, viol if viol > 1e-9 else 0.0, -n_stick, n_change)
+            if best_key is None or key < best_key:
+                best, best_key = (st, sgn), key
+        st, sgn = best
+        changes = []
+        for i in free:
+            if st[i] != self.st[i]:
+                changes.append((i, "stick" if st[i] == sp.STICK else "slip"))
+        self.st[:], self.sgn[:] = st, sgn
+        return changes
+
+    def holds_through(self, t: float) -> bool:
+        """Whether both blades can stick at t without an impulse: away from a singular
+        instant always; at one (within the window), only if the group velocity already
+        is the limit t -> t+ that both constraints imply (the exact model's jump there
+        needs an unbounded force)."""
+        w = self.opt.window
+        if not np.any(np.abs(self.sing - t) < w) or math.isinf(self.mu):
+            return True
+        st = np.array([sp.STICK, sp.STICK], dtype=np.int64)
+        nodes = t + w * np.arange(1, 5)
+        vals = []
+        dy, aux = np.empty(sp.N_STATE), np.empty(sp.N_AUX)
+        rows, first, periods = self.table
+        for s in nodes:
+            sp.plant_at(s, self.y, rows, first, periods, self.P, self.F, st, self.sgn, dy,
+                        aux)
+            vals.append(aux[8:11].copy())
+        weights = [np.prod([(t - nodes[j]) / (nodes[i] - nodes[j]) for j in range(4)
+                            if j != i]) for i in range(4)]
+        limit = sum(wt * v for wt, v in zip(weights, vals, strict=True))
+        gap = float(np.max(np.abs(limit - self.y[3:6])))
+        return gap <= 1e-6 * max(1e-3, float(np.max(np.abs(self.y[3:6]))))
+
+    def log_changes(self, t: float, changes, qd_b, obs_b) -> None:
+        if not changes:
+            return
+        qd_a, obs_a, _ = self.snapshot(t)
+        mode = self.contact_mode()
+        for blade, kind in changes:
+            self.log.append(ContactChange(
+                t, kind, blade, MODE_NAMES[mode], MODE_NAMES[mode], float(obs_b[6]),
+                float(obs_a[6]), tuple(qd_b), tuple(qd_a), _momenta(obs_b, mode),
+                _momenta(obs_a, mode), False))
+
+    # -- start and scheduled events --------------------------------------------------------
+    def start(self, tb: float) -> None:
+        """The state at t = 0+: the exact model's start with the blades that can hold."""
+        from .simulate import _HybridRun
+
+        self.piece = (0.0, tb)
+        holding = tuple(c and self.holds(i) and not self.smooth
+                        for i, c in enumerate(self.contacts))
+        exact = _HybridRun(Robot(**{k: getattr(self.robot, k) for k in
+                                    ("M", "Ic", "Ip", "m", "b")}),
+                           self.gait, "full", self.opt, self.cycles, self.clock.rate,
+                           self.initial_velocity)
+        exact.contacts, exact.mode = holding, mode_index(holding)
+        exact.plan(0.0, min(self.gait.period, self.t_end))
+        exact.start(tb)
+        e0 = exact.log[0]
+        for i in range(2):
+            self.st[i] = self.down_state(i) if self.contacts[i] else sp.UP
+        self.y[:6] = exact.y[:6]
+        self.y[6:] = 0.0
+        self.set_singular(0.0, tb)
+        changes = self.settle(0.0)
+        qd_a, obs_a, _ = self.snapshot(0.0)
+        mode = self.contact_mode()
+        self.log.append(ContactChange(
+            0.0, "start", None, MODE_NAMES[mode], MODE_NAMES[mode], e0.energy_before,
+            float(obs_a[6]), e0.qdot_before, tuple(qd_a), (), _momenta(obs_a, mode),
+            e0.singular))
+        self.log_changes(0.0, changes, qd_a, obs_a)
+
+    def set_singular(self, ta: float, tb: float) -> None:
+        """The singular instants of the piece [ta, tb] (used while both blades stick)."""
+        sel = (self.sing_all >= ta - 1e-12) & (self.sing_all <= tb + 1e-12)
+        self.sing = np.ascontiguousarray(self.sing_all[sel])
+
+    def apply_events(self, t: float, events) -> None:
+        """The scheduled contact changes at t (liftoffs first), then settle the states."""
+        events = sorted(events, key=lambda e: e.kind != "liftoff")
+        for ev in events:
+            self.commit_velocity(t)
+            qd_b, obs_b, _ = self.snapshot(t)
+            if ev.kind == "touchdown":
+                qd_b[3:] = self.path.before(t).rdot
+                e_b = _energy(self.P, self.y, qd_b, self.path.before(t).r)
+            else:
+                e_b = float(obs_b[6])
+            old_mode = self.contact_mode()
+            contacts = list(self.contacts)
+            contacts[ev.blade] = ev.kind == "touchdown"
+            self.contacts = tuple(contacts)
+            if ev.kind == "liftoff":
+                self.st[ev.blade] = sp.UP
+            else:
+                self.st[ev.blade] = self.down_state(ev.blade)
+                if self.st[ev.blade] == sp.STICK and not math.isinf(self.mu):
+                    # no impulse from a finite force: land sliding at the velocity it has
+                    free = self.st.copy()
+                    free[ev.blade] = sp.FREE
+                    _, aux = self.evaluate(t, self.y, free)
+                    v = aux[2 + ev.blade]
+                    if abs(v) > STOP_TOL:
+                        self.st[ev.blade] = sp.SLIP
+                        self.sgn[ev.blade] = math.copysign(1.0, v)
+                elif self.st[ev.blade] == sp.STICK:
+                    mode = self.stick_mode()
+                    q = np.concatenate([self.y[:3], self.path(t).r])
+                    self.y[3:6] = tr.full_impulse(mode, q, self.y[3:6], qd_b[3:],
+                                                  self.path(t).rdot, self.P)
+            qd_a, obs_a, _ = self.snapshot(t)
+            new_mode = self.contact_mode()
+            if ev.kind == "touchdown":
+                self.touchdown_loss += e_b - float(obs_a[6])
+            self.log.append(ContactChange(
+                t, ev.kind, ev.blade, MODE_NAMES[old_mode], MODE_NAMES[new_mode], e_b,
+                float(obs_a[6]), tuple(qd_b), tuple(qd_a), _momenta(obs_b, old_mode),
+                _momenta(obs_a, new_mode), False))
+            if ev.kind == "touchdown" and self.st[ev.blade] == sp.SLIP:
+                self.log.append(ContactChange(
+                    t, "slip", ev.blade, MODE_NAMES[new_mode], MODE_NAMES[new_mode],
+                    float(obs_a[6]), float(obs_a[6]), tuple(qd_a), tuple(qd_a),
+                    _momenta(obs_a, new_mode), _momenta(obs_a, new_mode), False))
+        qd_b, obs_b, _ = self.snapshot(t)
+        self.log_changes(t, self.settle(t), qd_b, obs_b)
+
+    # -- integration -----------------------------------------------------------------------
+    def _events(self):
+        """Event functions for the current blade states (terminal, with direction)."""
+        fns = []
+        for i in range(2):
+            if self.st[i] == sp.STICK and not math.isinf(self.limit(i)):
+                lim = self.limit(i)
+
+                def g(t, y, i=i, lim=lim):
+                    return abs(self.evaluate(t, y)[1][i]) - lim
+                g.terminal, g.direction = True, 1.0
+                fns.append((i, "slip", g))
+            elif self.st[i] == sp.SLIP:
+                s = self.sgn[i]
+
+                def g(t, y, i=i, s=s):  # offset: round-off at a fresh slip is no stop
+                    return s * self.evaluate(t, y)[1][2 + i] + STOP_OFFSET
+                g.terminal, g.direction = True, -1.0
+                fns.append((i, "stop", g))
+        return fns
+
+    def integrate_piece(self, ta: float, tb: float, t_out: np.ndarray, sink) -> None:
+        """Advance from ta to tb, with stick and slip events on the way; the samples at
+        ``t_out`` go to ``sink(t, y, aux)``."""
+        self.piece = (ta, tb)
+        self.set_singular(ta, tb)
+        t = ta
+        k = 0  # next sample
+        n_at_once, t_last = 0, -math.inf
+        while True:
+            fns = self._events()
+
+            def fun(tt, y):
+                return self.evaluate(tt, y)[0]
+            sol = solve_ivp(fun, (t, tb), self.y, method="DOP853", rtol=self.opt.rtol,
+                            atol=self.opt.atol, max_step=self.opt.max_step,
+                            dense_output=True, events=[g for _, _, g in fns] or None)
+            self.nfev += sol.nfev
+            self.nsteps += len(sol.t) - 1
+            if sol.status < 0:
+                raise SlipSimulationError(f"{self.gait.name}: integration stopped at "
+                                          f"t = {sol.t[-1]:.6g} s: {sol.message}")
+            t_stop = float(sol.t[-1])
+            done = sol.status == 0
+            while k < len(t_out) and (t_out[k] < t_stop or (done and t_out[k] <= tb)):
+                yk = sol.sol(t_out[k])
+                sink(t_out[k], yk, self.evaluate(t_out[k], yk)[1])
+                k += 1
+            self.y = sol.y[:, -1].copy()
+            if done:
+                return
+            t = t_stop
+            self.commit_velocity(t)
+            n_at_once = n_at_once + 1 if t - t_last < 1e-12 else 0
+            t_last = t
+            if n_at_once > MAX_EVENTS_AT_ONCE:
+                raise SlipSimulationError(f"{self.gait.name}: stick and slip events pile "
+                                          f"up at t = {t:.9g} s")
+            qd_b, obs_b, _ = self.snapshot(t)
+            rising = [i for j, (i, kind, g) in enumerate(fns) if kind == "slip" and
+                      (len(sol.t_events[j]) or g(t, self.y) >= -1e-9 * self.limit(i))]
+            # a blade at its limit at the same instant as the one that fired slides too
+            # (a mirror-symmetric run slips on both sides at once)
+            self.log_changes(t, self.settle(t, rising), qd_b, obs_b)
+
+
+def _energy(P, y, qd, r) -> float:
+    from ..dynamics.common import kinetic_energy
+
+    xi = body_from_world(float(y[2]), np.asarray(qd[:3]))
+    return kinetic_energy(P, np.asarray(r), xi, np.asarray(qd[3:]))
+
+
+def _momenta(obs: np.ndarray, mode: int) -> tuple[float, ...]:
+    return tuple(float(v) for v in obs[3:3 + fibre_dim(mode)])
+
+
+def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
+                  initial_velocity, options, progress, sinks, max_samples) -> SlipResult:
+    """Run the slip plant (called by :func:`~rollerblader.simulation.simulate`, which has
+    checked the arguments).
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot, with finite ``mu`` or some loss.
+    gait : Gait
+        The gait.
+    cycles : float
+        Duration in gait cycles.
+    rate : float
+        Output sampling rate [Hz].
+    initial_velocity : numpy.ndarray or None
+        Body velocity at t = 0 [m/s, m/s, rad/s], or None (from rest).
+    options : SolverOptions
+        Tolerances (SciPy's DOP853 takes ``rtol``, ``atol``, ``max_step``) and the
+        singular window [s].
+    progress : bool or None
+        Whether to show a progress bar.
+    sinks : list of SampleSink
+        Where every sample goes as it is made.
+    max_samples : int or None
+        Keep at most about this many samples.
+
+    Returns
+    -------
+    SlipResult
+    """
+    from .simulate import SimulationError, _knots
+
+    run = _SlipRun(robot, gait, options, cycles, rate, initial_velocity)
+    T = gait.period
+    t_end = run.t_end
+    run.sing_all, _ = singular.scan(run.path, 0.0, t_end, run.P, options.window)
+    keeper = Keeper(run.clock.total, max_samples)
+    sinks = [keeper, *sinks]
+    extras: list[np.ndarray] = []
+    n_windows = max(1, math.ceil(cycles - 1e-9))
+    wall0 = time.perf_counter()
+    bar = progress_bar(t_end, f"simulate {gait.name}", "s", show=progress, seconds=True)
+    seen = 0
+    pending: list = []  # scheduled contact changes not yet applied
+
+    def due(t):
+        now = [e for e in pending if e.t <= t + 1e-12]
+        for e in now:
+            pending.remove(e)
+        return now
+    try:
+        for kw in range(n_windows):
+            w0 = kw * T
+            last = kw == n_windows - 1
+            w1 = t_end if last else (kw + 1) * T
+            events = gait.contact_events(w0, w1)  # those in (w0, w1]
+            pending.extend(events)
+            cuts = sorted({w0, w1, *(e.t for e in events), *_knots(run.path, w0, w1)})
+            cuts = [c for i, c in enumerate(cuts) if i == 0 or c - cuts[i - 1] > 1e-12]
+            if cuts[-1] != w1 and len(cuts) > 1:
+                cuts[-1] = w1
+            t_w = run.clock.between(w0, w1, last)
+            rowsbuf: list[tuple] = []
+
+            def sink(t, y, aux, rowsbuf=rowsbuf):
+                qd, obs = run.observe(t, y, aux)
+                rowsbuf.append((t, y.copy(), qd, obs, aux.copy(), run.st.copy(),
+                                run.contacts))
+            for ia in range(len(cuts) - 1):
+                ta, tb = cuts[ia], cuts[ia + 1]
+                if kw == 0 and ia == 0:
+                    run.start(tb)
+                else:
+                    run.piece = (ta, tb)
+                    run.set_singular(ta, tb)
+                    now = due(ta)
+                    if now:
+                        run.apply_events(ta, now)
+                if ia == 0:
+                    _, aux0 = run.evaluate(ta, run.y)
+                    run.cycle_t.append(ta)
+                    run.cycle_q.append(run.y[:3].copy())
+                    run.cycle_gd.append(aux0[8:11].copy())
+                end_piece = last and ia == len(cuts) - 2
+                sel = (t_w >= ta - 1e-12) & ((t_w < tb - 1e-12) | end_piece)
+                run.integrate_piece(ta, tb, np.clip(t_w[sel], ta, tb), sink)
+            if last:
+                run.piece = (t_end, t_end)
+                now = due(t_end)
+                if now:
+                    run.apply_events(t_end, now)
+                    if rowsbuf and abs(rowsbuf[-1][0] - t_end) < 1e-12:
+                        _, aux = run.evaluate(t_end, run.y)
+                        rowsbuf.pop()
+                        sink(t_end, run.y, aux)
+                if run.whole_cycles:
+                    _, aux = run.evaluate(t_end, run.y)
+                    run.cycle_t.append(t_end)
+                    run.cycle_q.append(run.y[:3].copy())
+                    run.cycle_gd.append(aux[8:11].copy())
+            chunk, extra = _chunk(run, rowsbuf)
+            for s in sinks:
+                s.write(chunk)
+            idx = seen + np.arange(len(chunk))
+            seen += len(chunk)
+            keep = (idx % keeper.stride == 0) | (idx == keeper.total - 1)
+            extras.append(extra[keep])
+            bar.update(w1 - w0)
+    except SlipSimulationError as exc:
+        raise SimulationError(str(exc)) from None
+    finally:
+        bar.close()
+    wall = time.perf_counter() - wall0
+    kept = keeper.kept()
+    run.log.trim()
+    ex = np.concatenate(extras) if extras else np.zeros((0, 6))
+    cycle_q = np.array(run.cycle_q).reshape(-1, 3)
+    cycle_gd = np.array(run.cycle_gd).reshape(-1, 3)
+    e_start = run.log[0].energy_after
+    e_final = float(kept.energy[-1])
+    W, Ls, Lr, Lc = (float(v) for v in run.y[6:10])
+    Ltd = float(run.touchdown_loss)
+    residual = e_start + W - Ls - Lr - Lc - Ltd - e_final
+    scale = max(abs(e_start), abs(e_final), abs(W), Ls, Lr, Lc, abs(Ltd),
+                keeper.energy_max, 1e-300)
+    balance = {"start": e_start, "actuator_work": W, "slip_loss": Ls, "rolling_loss": Lr,
+               "caster_loss": Lc, "touchdown_loss": Ltd, "final": e_final,
+               "residual": residual, "scale": scale}
+    return SlipResult(
+        t=kept.t, q=kept.q, qdot=kept.qdot, momenta=kept.momenta, energy=kept.energy,
+        residual=kept.residual, contacts=kept.contacts, event_log=run.log,
+        cycle_t=np.array(run.cycle_t), cycle_q=cycle_q,
+        cycle_xi=body_from_world(cycle_q[:, 2], cycle_gd), robot=robot, gait=gait,
+        formulation="full", cycles=cycles, status=RunStatus.OK, message="ok",
+        nfev=run.nfev, nsteps=run.nsteps, nrejected=0, sample_stride=keeper.stride,
+        n_samples=keeper.total,
+        extremes={"energy_min": keeper.energy_min, "energy_max": keeper.energy_max,
+                  "residual_max": keeper.residual_max},
+        options={"solver": {"rtol": options.rtol, "atol": options.atol,
+                            "max_step": options.max_step, "window": options.window,
+                            "integrator": "scipy DOP853 with events"},
+                 "rate": rate, "wall_time": wall},
+        slip=ex[:, 0:2] > 0.5, lateral_force=ex[:, 2:4], lateral_velocity=ex[:, 4:6],
+        energy_balance=balance, friction=dict(zip(sp.F_NAMES, map(float, run.F),
+                                                  strict=True)))
+
+
+def _chunk(run: _SlipRun, rowsbuf) -> tuple[SampleChunk, np.ndarray]:
+    n = len(rowsbuf)
+    t = np.array([r[0] for r in rowsbuf])
+    Q, QD = np.zeros((n, 7)), np.zeros((n, 7))
+    OBS = np.zeros((n, N_OBS))
+    CON = np.zeros((n, 2), dtype=bool)
+    extra = np.zeros((n, 6))
+    if n:
+        shape = run.path(t)
+    for j, (_, y, qd, obs, aux, st, contacts) in enumerate(rowsbuf):
+        Q[j, :3] = y[:3]
+        Q[j, 3:] = shape.r[j]
+        QD[j] = qd
+        OBS[j] = obs
+        CON[j] = contacts
+        extra[j, 0:2] = (st == sp.SLIP) | (st == sp.SMOOTH)
+        extra[j, 2:4] = aux[0:2]
+        extra[j, 4:6] = aux[2:4]
+    return SampleChunk(t, Q, QD, OBS[:, 3:6], OBS[:, 6], OBS[:, 7], CON), extra
