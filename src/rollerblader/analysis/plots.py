@@ -361,6 +361,20 @@ def _shade_lifts(ax: Axes, result: SimResult) -> None:
             ax.axvspan(ta, tb, color=BLADE_COLORS[i], alpha=0.08, linewidth=0, zorder=0)
 
 
+def _mark_slips(ax: Axes, result: SimResult) -> None:
+    """With friction (docs/slip.md): each blade's slip intervals as a bar in its colour
+    along the bottom of the axes (gid ``"slip"``), at the exact event times."""
+    intervals = getattr(result, "slip_intervals", None)
+    if intervals is None:
+        return
+    for i in (0, 1):
+        for k, (ta, tb) in enumerate(intervals(i)):
+            ax.axvspan(ta, max(tb, ta + 1e-6 * float(result.gait.period)),
+                       ymin=0.02 + 0.05 * i, ymax=0.06 + 0.05 * i, color=BLADE_COLORS[i],
+                       alpha=0.8, linewidth=0, gid="slip",
+                       label=f"blade {i + 1} slips" if k == 0 else None)
+
+
 def _cycle_lines(ax: Axes, result: SimResult) -> None:
     T = float(result.gait.period)
     t0, t1 = float(result.t[0]), float(result.t[-1])
@@ -467,7 +481,8 @@ def plot_result(result: SimResult, path: str | os.PathLike | None = None, *,
     start and end marked; (b) theta(t); (c) the body velocity xi_x, xi_y [m/s] (left axis)
     and xi_theta [rad/s] (right axis); (d) the kinetic energy, each touchdown marked and
     annotated with the energy it cost. Intervals in which a blade is lifted are shaded in
-    (b)-(d), and cycle boundaries are dotted.
+    (b)-(d), and cycle boundaries are dotted; in a run with friction each blade's slip
+    intervals are bars along the bottom of (b)-(d) (gid ``"slip"``).
 
     Parameters
     ----------
@@ -532,6 +547,7 @@ def plot_result(result: SimResult, path: str | os.PathLike | None = None, *,
     for ax in (ax_th, ax_v, ax_e):
         _shade_lifts(ax, result)
         _cycle_lines(ax, result)
+        _mark_slips(ax, result)
         ax.grid(True, linewidth=0.4, alpha=0.5)
         ax.set_xlim(float(result.t[0]), float(result.t[-1]))
     if wide:

@@ -381,8 +381,12 @@ class _SlipRun:
                                                   self.path(t).rdot, self.P)
             qd_a, obs_a, _ = self.snapshot(t)
             new_mode = self.contact_mode()
-            if ev.kind == "touchdown":
+            impulse = ev.kind == "touchdown" and self.st[ev.blade] == sp.STICK and \
+                math.isinf(self.mu)
+            if impulse:
                 self.touchdown_loss += e_b - float(obs_a[6])
+            else:  # velocities continuous: the energy too (up to round-off)
+                e_b = float(obs_a[6])
             self.log.append(ContactChange(
                 t, ev.kind, ev.blade, MODE_NAMES[old_mode], MODE_NAMES[new_mode], e_b,
                 float(obs_a[6]), tuple(qd_b), tuple(qd_a), _momenta(obs_b, old_mode),
