@@ -23,7 +23,7 @@ M_TOT = M + 2 * MB
 
 
 def blades(q):
-    """World positions of the two blades (MODEL.md section 2), for samples q (n, 7)."""
+    """World positions of the two blades (docs/conventions.md, "Geometry"), for samples q (n, 7)."""
     x, y, th, g1, d1, g2, d2 = q.T
     b1 = np.stack([x - B * np.sin(th) - d1 * np.sin(th + g1),
                    y + B * np.cos(th) + d1 * np.cos(th + g1)], axis=1)

@@ -89,7 +89,7 @@ def test_a_jump_in_shape_rate_while_blades_stay_down_is_refused():
 def test_a_jump_in_shape_rate_where_no_blade_stays_down_is_allowed_and_runs():
     # coast (blades up, shape held) -> symmetric (blades down, gamma moving): both blades
     # touch down at the join, at the singular shape gamma1 = gamma2 = 0; the touchdown
-    # takes the shape rate after it (MODEL.md section 5)
+    # takes the shape rate after it (docs/conventions.md, "Contact transitions")
     seq = gait_sequence([("coast", 1), ("symmetric", 1)])
     res = simulate(ROBOT, seq, initial_velocity=(0.3, 0.0, 0.0))
     td = [e for e in res.events if e.kind == "touchdown"]

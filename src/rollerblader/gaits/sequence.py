@@ -17,7 +17,8 @@ What a join must satisfy (docs/control.md, "Gait sequences"):
   blade would be dragged sideways, which an ideal blade forbids and a real one answers
   by skidding. With no blade staying down (all up, or each blade touching down or
   lifting off at the join) a jump in r' is admissible: a touchdown takes the shape rate
-  just after it (MODEL.md section 5) and with every blade up only the actuators act.
+  just after it (docs/conventions.md, "Contact transitions") and with every blade up
+  only the actuators act.
 
 The sequence repeats with its period like any gait, so the join from the last segment
 back to the first (the wrap) is checked as well: a sequence ends at the shape it
