@@ -72,6 +72,7 @@ class Member:
     simulations: int = 0
 
     def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready form (:meth:`from_dict` reads it back)."""
         return {"index": list(self.index), "target": self.target.tolist(),
                 "x": None if self.x is None else self.x.tolist(),
                 "achieved": [None if math.isnan(v) else float(v) for v in self.achieved],
@@ -80,6 +81,13 @@ class Member:
 
     @classmethod
     def from_dict(cls, d: dict) -> Member:
+        """A member from :meth:`to_dict`'s form.
+
+        Parameters
+        ----------
+        d : dict
+            The form.
+        """
         return cls(tuple(d["index"]), np.array(d["target"], dtype=float),
                    None if d["x"] is None else np.array(d["x"], dtype=float),
                    np.array([math.nan if v is None else v for v in d["achieved"]],

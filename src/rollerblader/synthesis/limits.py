@@ -87,17 +87,6 @@ class GaitMeasures:
     peak_speed: float
     travel: float
 
-    def violations(self, tol: float = 1e-9) -> list[str]:
-        """The margins that are not met, as ``name (margin)``.
-
-        Parameters
-        ----------
-        tol : float, optional
-            Margin below which a limit counts as broken.
-        """
-        return [f"{n} ({m:.3g})" for n, m in zip(self.names, self.margins, strict=True)
-                if m < -tol]
-
 
 def measure(gait: Gait, limits: Limits, always_down: bool) -> GaitMeasures:
     """Margins and servo figures of ``gait`` on ``limits``' prototype.

@@ -22,7 +22,6 @@ Every batch of candidates goes to :func:`rollerblader.simulation.batch.simulate_
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -100,7 +99,6 @@ class Objective:
         self.workers, self.client = workers, client
         self.cache: dict[bytes, Evaluation] = {}
         self.simulations = 0
-        self.sim_wall = 0.0
         self.cycles = target.from_rest if target.from_rest is not None else 1
         # a lifting family's periodic orbit: the start velocity is searched for too
         self.orbit = target.from_rest is None and not family.always_down
@@ -221,14 +219,12 @@ class Objective:
                     gaits.append((k, g, self.start_velocity(x, g)))
                 except Exception as exc:  # noqa: BLE001 - out of the family's range
                     bad[k] = str(exc).splitlines()[0]
-            t0 = time.perf_counter()
             runs = []
             # one batch per start velocity given or not (a batch shares its keywords)
             if gaits and not self.orbit:
                 runs = self._batch([g for _, g, _ in gaits])
             for _, g, xi0 in (gaits if self.orbit else []):
                 runs += self._batch([g], initial_velocity=xi0)
-            self.sim_wall += time.perf_counter() - t0
             self.simulations += len(gaits)
             for (k, _, xi0), run in zip(gaits, runs, strict=True):
                 self.cache[k] = self._read(todo[k], run, xi0)
