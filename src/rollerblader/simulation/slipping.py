@@ -162,6 +162,7 @@ class _SlipRun:
         self.piece = (0.0, 0.0)
         self.nfev = self.nsteps = 0
         self.touchdown_loss = 0.0
+        self.impulsive_work = 0.0
         self.cycle_t: list[float] = []
         self.cycle_q: list[np.ndarray] = []
         self.cycle_gd: list[np.ndarray] = []
@@ -231,7 +232,7 @@ class _SlipRun:
         return qd, obs, aux
 
     # -- blade states ----------------------------------------------------------------------
-    def settle(self, t: float, rising=()) -> list[tuple[int, str]]:
+    def settle(self, t: float, rising=(), stopped=()) -> list[tuple[int, str]]:
         """Choose consistent blade states at t; returns the changes (blade, "slip" or
         "stick"). The blades at zero lateral velocity (sticking, or sliding ones that
         have stopped) may each stick or slide either way; a choice is consistent when
@@ -239,11 +240,12 @@ class _SlipRun:
         accelerates the way it slides (so friction opposes the motion that follows).
         The consistent choice with the most sticking blades, then the fewest changes,
         wins. The ``rising`` blades are at their limit with the force rising (their
-        stick event fired): they cannot stay stuck."""
+        stick event fired): they cannot stay stuck; the ``stopped`` ones are sliding
+        blades whose stop event fired (their velocity has just passed zero)."""
         self.commit_velocity(t)
         _, aux = self.evaluate(t, self.y)
         free = [i for i in range(2) if self.st[i] == sp.STICK or
-                (self.st[i] == sp.SLIP and abs(aux[2 + i]) <= STOP_TOL)]
+                (self.st[i] == sp.SLIP and (abs(aux[2 + i]) <= STOP_TOL or i in stopped))]
         if not free:
             return []
         options = {i: ([] if i in rising else [(sp.STICK, 1.0)]) +
@@ -257,8 +259,9 @@ class _SlipRun:
             viol = 0.0
             for i in free:
                 if st[i] == sp.STICK:
-                    viol = max(viol, (abs(a2[i]) - self.limit(i)) /
-                               max(1.0, self.limit(i)))
+                    if not math.isinf(self.limit(i)):
+                        viol = max(viol, (abs(a2[i]) - self.limit(i)) /
+                                   max(1.0, self.limit(i)))
                 else:
                     viol = max(viol, -sgn[i] * a2[11 + i])
             if st[0] == sp.STICK and st[1] == sp.STICK and not self.holds_through(t):
@@ -399,6 +402,21 @@ class _SlipRun:
         qd_b, obs_b, _ = self.snapshot(t)
         self.log_changes(t, self.settle(t), qd_b, obs_b)
 
+    def cut(self, ta: float, tb: float, events) -> None:
+        """Start the piece [ta, tb]: apply the contact changes due at ta. A jump of the
+        kinetic energy there that is not a touchdown's loss (a jump of the prescribed
+        shape rate) is impulsive work of the actuators, and is counted as such."""
+        self.piece = (ta, tb)
+        self.set_singular(ta, tb)
+        before = self.path.before(ta)
+        _, aux = self.evaluate(ta, self.y)
+        e_left = _energy(self.P, self.y, np.concatenate([aux[8:11], before.rdot]), before.r)
+        lost = self.touchdown_loss
+        if events:
+            self.apply_events(ta, events)
+        _, obs, _ = self.snapshot(ta)
+        self.impulsive_work += float(obs[6]) - e_left + (self.touchdown_loss - lost)
+
     # -- integration -----------------------------------------------------------------------
     def _events(self):
         """Event functions for the current blade states (terminal, with direction)."""
@@ -462,7 +480,9 @@ class _SlipRun:
                       (len(sol.t_events[j]) or g(t, self.y) >= -1e-9 * self.limit(i))]
             # a blade at its limit at the same instant as the one that fired slides too
             # (a mirror-symmetric run slips on both sides at once)
-            self.log_changes(t, self.settle(t, rising), qd_b, obs_b)
+            stopped = [i for j, (i, kind, _) in enumerate(fns) if kind == "stop" and
+                       len(sol.t_events[j])]
+            self.log_changes(t, self.settle(t, rising, stopped), qd_b, obs_b)
 
 
 def _energy(P, y, qd, r) -> float:
@@ -550,11 +570,7 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
                 if kw == 0 and ia == 0:
                     run.start(tb)
                 else:
-                    run.piece = (ta, tb)
-                    run.set_singular(ta, tb)
-                    now = due(ta)
-                    if now:
-                        run.apply_events(ta, now)
+                    run.cut(ta, tb, due(ta))
                 if ia == 0:
                     _, aux0 = run.evaluate(ta, run.y)
                     run.cycle_t.append(ta)
@@ -567,7 +583,7 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
                 run.piece = (t_end, t_end)
                 now = due(t_end)
                 if now:
-                    run.apply_events(t_end, now)
+                    run.cut(t_end, t_end, now)
                     if rowsbuf and abs(rowsbuf[-1][0] - t_end) < 1e-12:
                         _, aux = run.evaluate(t_end, run.y)
                         rowsbuf.pop()
@@ -598,6 +614,7 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
     e_start = run.log[0].energy_after
     e_final = float(kept.energy[-1])
     W, Ls, Lr, Lc = (float(v) for v in run.y[6:10])
+    W += run.impulsive_work
     Ltd = float(run.touchdown_loss)
     residual = e_start + W - Ls - Lr - Lc - Ltd - e_final
     scale = max(abs(e_start), abs(e_final), abs(W), Ls, Lr, Lc, abs(Ltd),
