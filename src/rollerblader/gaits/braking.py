@@ -256,8 +256,10 @@ def brake_for(robot=None, shape=REFERENCE_SHAPE, period: float = BRAKE_PERIOD
         if c is not None:
             break
     else:
+        shown = ", ".join(f"{n} = {v:.4g}" for n, v in zip(("gamma1", "d1", "gamma2", "d2"),
+                                                           r0, strict=True))
         raise ParameterError(
-            "brake.shape", r0, "a shape with a leg at |gamma| >= "
+            "brake.shape", shown, "a shape with a leg at |gamma| >= "
             f"{MIN_PARALLEL_GAMMA} rad from which two touchdowns stop the robot (legs "
             "parallel, then an axle crossing the line of the momentum)")
     b = list(a)
