@@ -18,15 +18,16 @@ COST_NAMES = ("energy", "servo-speed", "path-length")
 FLAGS = {"target": "--target", "target.dx": "--target (DX)", "target.dy": "--target (DY)",
          "target.dtheta": "--target (DTHETA)", "target.from_rest": "--from-rest",
          "order": "--order", "period": "--period", "tolerance": "--tolerance",
-         "family": "--family", "cost": "--cost"}
+         "family": "--family", "cost": "--cost", "join": "--join",
+         **{f"join.{n}": "--join" for n in ("gamma1", "d1", "gamma2", "d2")}}
 
 
-def _common(p: argparse.ArgumentParser, workers: int | None) -> None:
+def _common(p: argparse.ArgumentParser, workers: int | None, order: int = 1) -> None:
     p.add_argument("--family", choices=FAMILY_NAMES, default="type2",
                    help="type2: both blades down, gamma and d Fourier series (K = --order); "
                    "type1: PUSH/COAST/RETURN legs; mixed: a skating left leg and a Type I "
                    "right leg")
-    p.add_argument("--order", type=int, default=1, metavar="K",
+    p.add_argument("--order", type=int, default=order, metavar="K",
                    help="Fourier order of a type2 gait, 1..6 (1: the paper's Eq. 18)")
     p.add_argument("--period", type=float, default=1.0, metavar="T",
                    help="the gait's period [s], 0.05..60")
@@ -68,6 +69,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--target", required=True, metavar="DX,DY,DTHETA",
                    help="displacement per cycle [m, m, rad], e.g. 0.3,0,0")
     _common(p, 1)
+    p.add_argument("--join", metavar="G1,D1,G2,D2",
+                   help="make every cycle begin and end at this shape [rad, m, rad, m] with "
+                   "the legs momentarily still, so that gaits with the same join can follow "
+                   "one another (type2; use --order 2 or more) (default: none)")
     p.add_argument("--out", metavar="GAIT.toml", help="write the gait file (default: none)")
     p.add_argument("--json", metavar="FILE", help="write the report as JSON (.json, or - for "
                    "standard output) (default: none)")
@@ -87,7 +92,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "axes not given are 0")
     p.add_argument("--out", required=True, metavar="FAMILY/",
                    help="a new (or empty) folder for family.json, members.csv, gaits/")
-    _common(p, None)
+    _common(p, None, order=2)
+    p.add_argument("--join", metavar="G1,D1,G2,D2", default="0.35,0.345,-0.35,0.345",
+                   help="the shape every member begins and ends its cycles at, legs still, "
+                   "so that a controller can switch members at cycle boundaries (type2)")
+    p.add_argument("--no-join", action="store_true",
+                   help="members free at their boundaries (not switchable); the default for "
+                   "type1 and mixed families")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="run on an existing Dask scheduler (default: a local cluster)")
     p.add_argument("--plot", metavar="PNG|SVG|PDF", help="write a figure of the targets "
@@ -108,6 +119,21 @@ def _limits(voltage: float):
         return Limits(voltage=voltage)
     except ParameterError as exc:
         raise exc.renamed("--voltage") from None
+
+
+def _join(text: str | None):
+    from ..synthesis import Join
+
+    if text is None:
+        return None
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise ParameterError("--join", text, "four numbers G1,D1,G2,D2 [rad, m, rad, m]"
+                             ) from None
+    if len(values) != 4:
+        raise ParameterError("--join", text, "four numbers G1,D1,G2,D2 [rad, m, rad, m]")
+    return Join(values)
 
 
 def cmd_synthesize(args) -> int:
@@ -142,7 +168,7 @@ def cmd_synthesize(args) -> int:
             try:
                 res = synthesize(target, fam, robot=robot, cost=args.cost, limits=limits,
                                  seed=args.seed, tolerance=args.tolerance,
-                                 workers=args.workers, progress=say)
+                                 workers=args.workers, progress=say, join=_join(args.join))
             except UnreachableTarget as exc:
                 print(f"rollerblader synthesize: {exc}", file=sys.stderr)
                 outs.discard()
@@ -199,7 +225,8 @@ def cmd_synthesize_family(args) -> int:
                 from ..synthesis import Target
 
                 Target(1.0, 0.0, 0.0, from_rest=args.from_rest)  # checks --from-rest
-            result = synthesize_family(fam, axes, robot=robot, cost=args.cost,
+            join = None if args.no_join or fam.name != "type2" else _join(args.join)
+            result = synthesize_family(fam, axes, robot=robot, cost=args.cost, join=join,
                                        from_rest=args.from_rest, limits=limits,
                                        tolerance=args.tolerance, seed=args.seed,
                                        workers=args.workers, scheduler=args.scheduler,

@@ -8,10 +8,10 @@ height functions), :mod:`.search` (the search).
 
 from .families import FAMILIES, Family, MixedFamily, Type1Family, Type2Family, family
 from .limits import Limits
-from .objective import COSTS
+from .objective import COSTS, Join
 from .search import SynthesisResult, UnreachableTarget, synthesize
 from .target import LENGTH_SCALE, Target
 
-__all__ = ["COSTS", "FAMILIES", "LENGTH_SCALE", "Family", "Limits", "MixedFamily",
+__all__ = ["COSTS", "FAMILIES", "LENGTH_SCALE", "Family", "Join", "Limits", "MixedFamily",
            "SynthesisResult", "Target", "Type1Family", "Type2Family", "UnreachableTarget",
            "family", "synthesize"]

@@ -82,7 +82,8 @@ class Family(ABC):
     @abstractmethod
     def still(self, x: np.ndarray) -> np.ndarray:
         """``x`` with its motion taken out (a gait that leaves a robot at rest where it is):
-        no harmonics, no change of reach in PUSH.
+        a two-blade gait held at the shape it starts from, a Type I leg that pushes
+        nothing.
 
         Parameters
         ----------
@@ -193,7 +194,9 @@ class Type2Family(Family):
         return Gait(name, legs[0], legs[1], T, description, family="type2")
 
     def still(self, x):
-        return self.vector([FourierSeries(s.offset) for s in self.series(x)])
+        # held at the shape the gait starts from (its join, if it has one)
+        t0 = np.zeros(1)
+        return self.vector([FourierSeries(float(s.values(t0)[0])) for s in self.series(x)])
 
     def starts(self):
         # legs swept back, in antiphase (a forward skate) and in phase (a turn), each

@@ -33,6 +33,7 @@ from ..model.robot import Robot
 from .families import Family
 from .families import family as make_family
 from .limits import Limits
+from .objective import Join
 from .search import UnreachableTarget, synthesize
 from .target import Target, size
 
@@ -160,6 +161,9 @@ class GaitFamily:
         The targets' mode (see :class:`~rollerblader.synthesis.Target`).
     robot : Robot
         The robot they were synthesised for.
+    join : Join or None
+        The boundary shape (rates zero) every member begins and ends its cycles at, so
+        that members follow one another at cycle boundaries (two-blade families).
     """
 
     family: Family
@@ -168,6 +172,7 @@ class GaitFamily:
     cost: str = "energy"
     from_rest: int | None = None
     robot: Robot = Robot()
+    join: Join | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -274,7 +279,7 @@ class GaitFamily:
             try:
                 res = synthesize(Target(dx, dy, dtheta, self.from_rest), self.family,
                                  robot=self.robot, cost=self.cost, start=x, choose=False,
-                                 tolerance=tolerance)
+                                 tolerance=tolerance, join=self.join)
                 return self.family.gait(res.x, name, "refined " + desc)
             except UnreachableTarget:
                 pass
@@ -286,6 +291,7 @@ class GaitFamily:
         return {"format": FORMAT, "family": fam.name, "order": getattr(fam, "order", 1),
                 "period": fam.period, "cost": self.cost, "from_rest": self.from_rest,
                 "robot": self.robot.to_dict(), "axes": {a: list(v) for a, v in self.axes.items()},
+                "join": None if self.join is None else list(self.join.shape),
                 "parameter_names": list(fam.names),
                 "members": [m.to_dict() for m in self.members]}
 
@@ -352,12 +358,13 @@ class GaitFamily:
         fam = make_family(d["family"], order=d["order"], period=d["period"])
         return cls(fam, {a: tuple(d["axes"][a]) for a in AXES},
                    tuple(Member.from_dict(m) for m in d["members"]), d["cost"],
-                   d["from_rest"], Robot.from_dict(d["robot"]))
+                   d["from_rest"], Robot.from_dict(d["robot"]),
+                   None if d.get("join") is None else Join(tuple(d["join"])))
 
 
 def _solve(job: tuple) -> Member:
     """Synthesise one member (a Dask task; module level so that it pickles)."""
-    robot, fam, index, target_vec, from_rest, cost, limits, tolerance, seed, start = job
+    robot, fam, index, target_vec, from_rest, cost, limits, tolerance, seed, start, join = job
     try:
         t = Target(*target_vec, from_rest=from_rest)
     except ParameterError:
@@ -365,11 +372,11 @@ def _solve(job: tuple) -> Member:
                       math.inf)
     try:
         res = synthesize(t, fam, robot=robot, cost=cost, limits=limits, seed=seed,
-                         tolerance=tolerance, start=start)
+                         tolerance=tolerance, start=start, join=join)
     except UnreachableTarget as exc:
         if start is not None:  # the neighbour's branch failed: try the usual seeds
             return _solve((robot, fam, index, target_vec, from_rest, cost, limits, tolerance,
-                           seed, None))
+                           seed, None, join))
         r = exc.closest
         return Member(index, t.vector, None, r.achieved, "unreachable", r.relative_error,
                       r.simulations)
@@ -382,7 +389,8 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
                       cost: str = "energy", from_rest: int | None = None,
                       limits: Limits | None = None, tolerance: float = 1e-3, seed: int = 0,
                       workers: int | None = None, scheduler: str | None = None,
-                      client: Any = None, progress: bool = False) -> GaitFamily:
+                      client: Any = None, progress: bool = False,
+                      join: Join | None = None) -> GaitFamily:
     """Synthesise a gait for every target of a grid (see the module's notes).
 
     Parameters
@@ -415,6 +423,10 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
         An existing Dask client (left open).
     progress : bool, optional
         Show a progress bar over the members.
+    join : Join, optional
+        A boundary shape every member begins its cycles at with its rates zero, so that a
+        controller can switch members at cycle boundaries (two-blade families; give them
+        order >= 2: order 1 has no freedom left once the 8 boundary equations hold).
 
     Returns
     -------
@@ -464,7 +476,7 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
                             and int(np.abs(np.array(i) - np.array(j)).max()) == 1]
                     start = near[0].x if near else None
                     jobs.append((robot, fam, i, tuple(targets[i]), from_rest, cost, limits,
-                                 tolerance, seed, start))
+                                 tolerance, seed, start, join))
                 for m in run(jobs):
                     solved[m.index] = m
                     bar.update(1)
@@ -475,7 +487,8 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
         solved[i] = (Member(i, targets[i], fam.still(ref), np.zeros(3), "still", 0.0)
                      if ref is not None else
                      Member(i, targets[i], None, np.full(3, np.nan), "unreachable", math.inf))
-    return GaitFamily(fam, grid, tuple(solved[i] for i in indices), cost, from_rest, robot)
+    return GaitFamily(fam, grid, tuple(solved[i] for i in indices), cost, from_rest, robot,
+                      join)
 
 
 __all__ = ["GaitFamily", "Member", "parse_grid", "synthesize_family"]

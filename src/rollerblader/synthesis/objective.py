@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from .._validation import ParameterError, finite
 from ..gaits import Gait
 from ..model.robot import Robot
 from ..simulation.batch import simulate_many
@@ -41,6 +42,46 @@ SAMPLES_PER_CYCLE = 128
 RTOL = 1e-10         # simulator tolerance inside the loop (smooth in the parameters)
 _WEIGHT = np.array([1.0, 1.0, LENGTH_SCALE])
 _FAILED = 10.0       # residual [m] of a candidate whose simulation failed
+
+
+@dataclass(frozen=True)
+class Join:
+    """Where a gait's cycles begin and end so that gaits can follow one another: the shape
+    ``shape`` = (gamma1, d1, gamma2, d2) [rad, m, rad, m] with every shape rate zero.
+
+    With the rates zero at the boundary, a join keeps the blades' constraints whatever gait
+    comes next (the sequence rule: the shape continuous, and its rate too while a blade
+    stays down), and a two-blade gait periodic from rest has the robot momentarily at rest
+    at every boundary.
+
+    Parameters
+    ----------
+    shape : tuple of 4 float
+        The boundary shape.
+    """
+
+    shape: tuple[float, float, float, float] = (0.35, 0.345, -0.35, 0.345)
+
+    def __post_init__(self) -> None:
+        if len(self.shape) != 4:
+            raise ParameterError("join", self.shape, "four values gamma1,d1,gamma2,d2")
+        object.__setattr__(self, "shape", tuple(
+            finite(f"join.{n}", v) for n, v in zip(("gamma1", "d1", "gamma2", "d2"),
+                                                   self.shape, strict=True)))
+
+    def residual(self, gait: Gait) -> np.ndarray:
+        """(r(0) - shape) and r'(0) T, weighted like displacements [m] (gamma by
+        LENGTH_SCALE): 8 values.
+
+        Parameters
+        ----------
+        gait : Gait
+            The gait.
+        """
+        s = gait.shape(0.0)
+        w = np.array([LENGTH_SCALE, 1.0, LENGTH_SCALE, 1.0])
+        return np.concatenate([(np.asarray(s.r) - self.shape) * w,
+                               np.asarray(s.rdot) * w * gait.period])
 
 
 @dataclass(frozen=True)
@@ -90,18 +131,36 @@ class Objective:
         Worker processes (1: this process; None: one per core).
     client : distributed.Client, optional
         A Dask client to run the batches on (it is left open).
+    join : Join, optional
+        Boundary shape (rates zero) every cycle must begin at: 8 more residuals.
     """
 
     def __init__(self, robot: Robot, family: Family, target: Target, limits: Limits,
-                 cost: str, workers: int | None = 1, client: Any = None):
+                 cost: str, workers: int | None = 1, client: Any = None,
+                 join: Join | None = None):
         self.robot, self.family, self.target, self.limits = robot, family, target, limits
         self.cost_name = cost
         self.workers, self.client = workers, client
         self.cache: dict[bytes, Evaluation] = {}
         self.simulations = 0
+        if join is not None and not family.always_down:
+            raise ParameterError("join", join.shape, "a two-blade (type2) family: legs that "
+                                 "lift have their own boundary shapes")
+        self.join = join
         self.cycles = target.from_rest if target.from_rest is not None else 1
         # a lifting family's periodic orbit: the start velocity is searched for too
         self.orbit = target.from_rest is None and not family.always_down
+
+    @property
+    def periodic_rows(self) -> slice:
+        """Where the periodicity residuals sit in an evaluation's residual."""
+        return slice(3, 3 if self.target.from_rest is not None else 6)
+
+    @property
+    def join_rows(self) -> slice:
+        """Where the join's residuals sit (empty without a join)."""
+        start = self.periodic_rows.stop
+        return slice(start, start + (8 if self.join is not None else 0))
 
     # -- the search vector: the family's parameters, then (orbits) the start velocity ------
     @property
@@ -238,7 +297,7 @@ class Objective:
                              rtol=RTOL, atol=RTOL * 1e-2, **kwargs)
 
     def _failed(self, x, message):
-        n = 3 if self.target.from_rest is not None else 6
+        n = (3 if self.target.from_rest is not None else 6) + (8 if self.join else 0)
         return Evaluation(x, np.full(n, _FAILED), np.full(3, np.nan), math.inf, False, message)
 
     def _read(self, x, run, xi0) -> Evaluation:
@@ -258,6 +317,8 @@ class Objective:
             start = xi[-2] if xi0 is None else xi0  # an orbit must return to its start
             residual = np.concatenate([(achieved - target) * _WEIGHT,
                                        (xi[-1] - start) * _WEIGHT * T])
+        if self.join is not None:
+            residual = np.concatenate([residual, self.join.residual(run.gait)])
         return Evaluation(x, residual, achieved, _actuator_work(run, self.cycles, T), True)
 
     # -- costs ---------------------------------------------------------------------------

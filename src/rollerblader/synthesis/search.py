@@ -41,7 +41,7 @@ from ..model.robot import Robot
 from .families import Family
 from .families import family as make_family
 from .limits import Limits, measure
-from .objective import COSTS, Evaluation, Objective
+from .objective import COSTS, Evaluation, Join, Objective
 from .seed import Seed, geometric_seeds
 from .target import LENGTH_SCALE, Target, size
 
@@ -216,7 +216,8 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
                limits: Limits | None = None, seed: int = 0,
                tolerance: float = DEFAULT_TOLERANCE, workers: int | None = 1,
                client: Any = None, progress: Callable[[str], None] | None = None,
-               start: np.ndarray | None = None, choose: bool = True) -> SynthesisResult:
+               start: np.ndarray | None = None, choose: bool = True,
+               join: Join | None = None) -> SynthesisResult:
     """Find a gait of ``family`` that moves ``robot`` by ``target`` per cycle.
 
     Parameters
@@ -254,6 +255,10 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
     choose : bool, optional
         Run the cost stage (default); False returns the first gait that reaches the target
         (a quick refinement from a good start).
+    join : Join, optional
+        Make the gait start (and, being periodic in shape, end) every cycle at this shape,
+        with the shape rates zero there, so that gaits with the same join can follow one
+        another at cycle boundaries (a controller's family). Two-blade families only.
 
     Returns
     -------
@@ -278,7 +283,8 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
     robot = robot or Robot()
     limits = limits or Limits()
     say = progress or (lambda line: None)
-    obj = Objective(robot, fam, target, limits, cost, workers=workers, client=client)
+    obj = Objective(robot, fam, target, limits, cost, workers=workers, client=client,
+                    join=join)
     stages: list[str] = []
 
     def note(line: str) -> None:
@@ -381,7 +387,10 @@ def _relative_error(obj: Objective, x: np.ndarray) -> float:
     e = obj.evaluate([x])[0]
     if not e.ok or obj.margins(x).min() < -1e-9:
         return math.inf
-    if obj.target.from_rest is None and np.linalg.norm(e.residual[3:]) > _periodic_tol(obj):
+    if obj.target.from_rest is None and \
+            np.linalg.norm(e.residual[obj.periodic_rows]) > _periodic_tol(obj):
+        return math.inf
+    if np.linalg.norm(e.residual[obj.join_rows]) > PERIODIC_TOL:
         return math.inf
     return size(e.achieved - obj.target.vector) / obj.target.size
 
@@ -461,7 +470,7 @@ def _multiplier(obj: Objective, x: np.ndarray) -> float:
         p[n + j] += 1e-6 * max(1.0, abs(x[n + j]))
         pts.append(p)
     evs = obj.evaluate(pts)
-    ends = [e.residual[3:] * w + obj.start_velocity(p, obj.gait(p))
+    ends = [e.residual[obj.periodic_rows] * w + obj.start_velocity(p, obj.gait(p))
             for e, p in zip(evs, pts, strict=True)]
     M = np.stack([(ends[j + 1] - ends[0]) / (pts[j + 1][n + j] - x[n + j])
                   for j in range(3)], axis=1)
@@ -480,7 +489,7 @@ def _result(obj: Objective, x: np.ndarray, source: str, wall0: float,
     gait = obj.gait(x, "synthesized", desc)
     achieved = ev.achieved
     err = achieved - target.vector
-    periodicity = (float(np.linalg.norm(ev.residual[3:])) if target.from_rest is None
+    periodicity = (float(np.linalg.norm(ev.residual[obj.periodic_rows])) if target.from_rest is None
                    else math.nan)
     return SynthesisResult(
         gait=gait, target=target, family=fam, x=fam.clip(x[:fam.size]),
