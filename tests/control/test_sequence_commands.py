@@ -5,6 +5,7 @@ emulator over a real socket) take a sequence like any gait."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,22 +17,8 @@ from rollerblader.hardware import PlaybackOptions, Rig, plan_playback
 from rollerblader.hardware.emulator import Emulator, received_counts
 from rollerblader.simulation import simulate
 
-ROLL_AND_STOP = '''# five cycles of gait2, coast for three, then brake
-name = "roll-and-stop"
-description = "gait2 x 5, coast x 3, brake x 1"
-
-[[segment]]
-gait = "gait2"
-cycles = 5
-
-[[segment]]
-gait = "coast"
-cycles = 3
-
-[[segment]]
-gait = "brake"
-cycles = 1
-'''
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "gaits" / "roll-and-stop.toml"
+ROLL_AND_STOP = EXAMPLE.read_text()  # gait2 x 5, coast x 3, brake x 1
 
 
 @pytest.fixture
