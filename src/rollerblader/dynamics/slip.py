@@ -44,12 +44,11 @@ rolling_rows = _jit(_rolling_rows_py)
 
 # Blade states.
 UP, FREE, STICK, SLIP, SMOOTH = 0, 1, 2, 3, 4
-STATE_NAMES = ("up", "free", "stick", "slip", "smooth")
 # Velocity [m/s] below which Coulomb rolling and caster friction are made continuous.
 VEL_SCALE = 1e-3
-# State: x, y, theta, xdot, ydot, thetadot, then the quadratures.
+# State: x, y, theta, xdot, ydot, thetadot, then the quadratures actuator_work,
+# slip_loss, rolling_loss, caster_loss [J].
 N_STATE = 10
-QUADRATURES = ("actuator_work", "slip_loss", "rolling_loss", "caster_loss")
 # Auxiliary outputs of one evaluation.
 AUX_NAMES = ("lambda1", "lambda2", "v_lat1", "v_lat2", "v_roll1", "v_roll2",
              "actuator_power", "energy", "xdot", "ydot", "thetadot", "a_lat1", "a_lat2")

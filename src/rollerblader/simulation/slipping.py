@@ -21,7 +21,7 @@ finite mu no finite friction force can deliver an impulse, so the velocities are
 continuous: the blade lands slipping at the lateral velocity it has and Coulomb friction
 brings it to stick in finite time; as mu -> inf this tends to the exact impulse (the
 friction impulse acts along the constraint row, as the exact one does, until the
-constraint holds). The start is the model's (MODEL.md section 5: zero momentum along S_q
+constraint holds). The start is the model's (docs/conventions.md, Contact transitions: zero momentum along S_q
 of the blades that can hold, with its impulsive limit at a singular configuration).
 """
 
@@ -67,6 +67,12 @@ class SlipResult(SimResult):
 
     Attributes
     ----------
+    t, q, qdot, momenta, energy, residual, contacts, event_log, cycle_t, cycle_q, \
+cycle_xi, robot, gait, formulation, cycles, status, message, nfev, nsteps, nrejected, \
+sample_stride, n_samples, extremes, options
+        As in :class:`~rollerblader.simulation.result.SimResult` (``formulation`` is
+        ``"full"``: the plant extends the full formulation); the event log also holds
+        the ``slip`` and ``stick`` events.
     slip : ndarray of bool (n, 2)
         Whether each blade is sliding sideways (stick-slip: SLIP; smooth model: always
         while down).
@@ -113,12 +119,16 @@ class SlipResult(SimResult):
         return out
 
     def summary(self) -> dict[str, Any]:
-        """The JSON summary of :class:`SimResult` plus ``energy_balance``, ``friction`` and
-        the numbers of slip and stick events (``docs/slip.md``)."""
+        """The JSON summary of :class:`SimResult` plus ``energy_balance``, ``friction``,
+        the largest lateral force [N] and slip speed [m/s] over the samples and the
+        numbers of slip and stick events (``docs/slip.md``)."""
         out = super().summary()
         out["plant"] = "slip"
         out["energy_balance"] = dict(self.energy_balance)
         out["friction"] = {k: (None if math.isinf(v) else v) for k, v in self.friction.items()}
+        out["max_lateral_force"] = float(np.max(np.abs(self.lateral_force), initial=0.0))
+        out["max_slip_speed"] = float(np.max(np.abs(self.lateral_velocity) * self.slip,
+                                             initial=0.0))
         out["slip_events"] = self.event_log.count("slip")
         out["stick_events"] = self.event_log.count("stick")
         return out
@@ -427,14 +437,16 @@ class _SlipRun:
 
                 def g(t, y, i=i, lim=lim):
                     return abs(self.evaluate(t, y)[1][i]) - lim
-                g.terminal, g.direction = True, 1.0
+                setattr(g, "terminal", True)  # noqa: B010  (read by SciPy's solve_ivp)
+                g.direction = 1.0
                 fns.append((i, "slip", g))
             elif self.st[i] == sp.SLIP:
                 s = self.sgn[i]
 
                 def g(t, y, i=i, s=s):  # offset: round-off at a fresh slip is no stop
                     return s * self.evaluate(t, y)[1][2 + i] + STOP_OFFSET
-                g.terminal, g.direction = True, -1.0
+                setattr(g, "terminal", True)  # noqa: B010  (read by SciPy's solve_ivp)
+                g.direction = -1.0
                 fns.append((i, "stop", g))
         return fns
 
