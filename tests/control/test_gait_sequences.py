@@ -208,3 +208,21 @@ def test_the_mirrored_sequence_mirrors_the_motion():
     a = simulate(ROBOT, seq)
     b = simulate(ROBOT, seq.mirrored())
     assert np.abs(b.q[-1, :3] - a.q[-1, :3] * np.array([1, -1, -1])).max() < 1e-9
+
+
+def test_a_member_with_layered_pieces_runs_as_it_does_alone():
+    # Fourier legs are one layer per harmonic over the whole period: laid end to end they
+    # must still add up in every cycle
+    from rollerblader.gaits import FourierLeg, FourierSeries
+
+    left = FourierLeg(FourierSeries(0.35, (0.05, 0.0), (0.2, 0.03)),
+                      FourierSeries(0.345, (-0.06, 0.01), (0.0, 0.0)))
+    right = FourierLeg(FourierSeries(-0.35, (0.0, 0.02), (0.12, 0.0)),
+                       FourierSeries(0.345, (0.0, 0.0), (0.04, 0.0)))
+    g = Gait("layered", left, right, 1.0)
+    seq = gait_sequence([(g, 3)])
+    t = np.linspace(0.0, 3.0, 301)
+    assert np.abs(seq.shape(t).r - g.shape(t).r).max() < 1e-12
+    a = simulate(ROBOT, seq)
+    b = simulate(ROBOT, g, cycles=3)
+    assert np.abs(a.q[-1, :3] - b.q[-1, :3]).max() < 1e-9
