@@ -200,3 +200,21 @@ def test_brake_and_coast_are_inside_the_prototypes_servo_limits():
     for name in ("brake", "coast"):
         report = check_gait(get_gait(name), rig).speeds
         assert report.refusal() is None, name
+
+
+def test_the_turn_in_the_air_is_geometric():
+    # while leg 2 swings with both blades up after the first touchdown, the platform
+    # turns by the integral of the zero-momentum connection along the path (quadrature),
+    # whatever the robot's speed
+    from rollerblader.gaits.braking import air_turn
+
+    g = get_gait("brake")
+    a = g.parts[2].gait.shape(0.0).r
+    b = g.parts[2].gait.path.before(g.parts[2].duration).r
+    expected = air_turn(ROBOT.params, a, b, 1)
+    assert 0.1 < expected < 0.4
+    t0, t1 = BRAKE_TIMES[1], BRAKE_TIMES[2]
+    for xi in [(0.2, 0.0, 0.0), (1.0, -0.3, 2.0)]:
+        res = simulate(ROBOT, g, initial_velocity=xi)
+        k0, k1 = (int(np.argmin(np.abs(res.t - t))) for t in (t0, t1))
+        assert res.q[k1, 2] - res.q[k0, 2] == pytest.approx(expected, abs=1e-9)
