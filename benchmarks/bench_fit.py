@@ -30,8 +30,13 @@ def main() -> int:
     from rollerblader.fitting import fit
     from rollerblader.hardware.servo_model import ServoDynamics, follow
     from rollerblader.simulation import simulate
-    from rollerblader.tracking import (CameraEffects, RenderOptions, auto_camera,
-                                       render_video, track_video)
+    from rollerblader.tracking import (
+        CameraEffects,
+        RenderOptions,
+        auto_camera,
+        render_video,
+        track_video,
+    )
 
     gait = get_gait("asymmetric")
     truth = ServoDynamics(tau=TRUE["lag"], gain=(TRUE["leg_gain.left"],
