@@ -250,3 +250,12 @@ def test_rolling_rows_are_current_and_match_the_blade_velocity():
             w = sign * np.array([-math.sin(phi), math.cos(phi)])
             roll = np.array([-w[1], w[0]])  # J w
             assert R[i] @ qd == pytest.approx(v[i] @ roll, abs=1e-8)
+
+
+def test_symmetric_gait_with_slip_stays_on_its_axis():
+    # mirror symmetry survives Coulomb friction: both blades slip and stick together
+    res = simulate(Robot(mu=0.5), get_gait("symmetric"), cycles=2)
+    assert res.event_log.count("slip") >= 2
+    assert np.max(np.abs(res.q[:, 1:3])) <= 1e-9
+    times = [e.t for e in res.events if e.kind == "slip"]
+    assert times[0::2] == times[1::2]  # in pairs, one per blade, at the same instant
