@@ -107,6 +107,32 @@ def _lay(segs: Sequence[Segment], p: float, start: float, length: float) -> list
     return out
 
 
+def _same_constant(a: Segment, b: Segment) -> bool:
+    """Whether ``a`` and ``b`` hold the same constant value."""
+    return (a.poly == b.poly and a.poly[1:] == (0.0, 0.0, 0.0) and a.amplitude == 0.0
+            and b.amplitude == 0.0)
+
+
+def _merge(segs: list[Segment]) -> list[Segment]:
+    """Join consecutive single-layer pieces that hold the same constant (a leg angle held
+    through many cycles), so a long sequence has fewer pieces to search. Moving pieces are
+    kept one per member cycle (the simulator cuts its pieces there); pieces that overlap
+    (layers) are left as they are."""
+    starts = [s.start for s in segs]
+    if len(set(starts)) != len(starts):
+        return segs
+    out: list[Segment] = []
+    for s in sorted(segs, key=lambda x: x.start):
+        prev = out[-1] if out else None
+        if prev is not None and abs(prev.end - s.start) <= 1e-12 * max(1.0, s.start) \
+                and _same_constant(prev, s):
+            out[-1] = Segment(prev.start, s.end, prev.tau0, prev.poly, prev.amplitude,
+                              prev.omega, prev.phase)
+        else:
+            out.append(s)
+    return out
+
+
 @dataclass(frozen=True)
 class SequenceLeg(Leg):
     """One leg of a compiled sequence: the members' legs laid end to end.
@@ -136,7 +162,7 @@ class SequenceLeg(Leg):
             leg, T = self._member(part), part.gait.period
             segs = leg.gamma_segments(T) if which == 0 else leg.d_segments(T)
             out.extend(_lay(segs, leg.variable_periods(T)[which], part.start, part.duration))
-        return tuple(out)
+        return tuple(_merge(out))
 
     def gamma_segments(self, period):
         """gamma [rad]: each member's pieces over its cycles, moved to the member's start.

@@ -53,6 +53,20 @@ def _f(path: ShapePath, t):
     return np.sin(r[..., 0]) ** 2 + np.sin(r[..., 2]) ** 2
 
 
+def _time_scale(path: ShapePath) -> float | None:
+    """The time [s] over which the scan takes 512 samples: the shortest of the gammas'
+    periods, of their periods per piece (a gait sequence's period is the whole sequence,
+    with pieces of its members' cycles) and of their sinusoids' own periods. Only the
+    gammas decide whether a shape is singular."""
+    scales = []
+    for k in (0, 2):
+        period, segs = path.periods[k], path.segments[k]
+        if math.isfinite(period):
+            scales.append(period / max(1, len({s.start for s in segs})))
+        scales += [2 * math.pi / abs(s.omega) for s in segs if s.amplitude and s.omega]
+    return min(scales) if scales else None
+
+
 def scan(path: ShapePath, t0: float, t1: float, P: np.ndarray,
          window: float) -> tuple[np.ndarray, np.ndarray]:
     """All instants in [t0, t1] where the shape is singular, and at each the factor (+1 or
@@ -70,12 +84,7 @@ def scan(path: ShapePath, t0: float, t1: float, P: np.ndarray,
         Distance either side of each singular instant at which the basis is compared to
         find its flip [s].
     """
-    # 512 samples per period, or per piece where a variable's period holds many pieces
-    # (a gait sequence's period is the whole sequence: one piece per member cycle)
-    finite_periods = [p / max(1, len({s.start for s in segs}))
-                      for p, segs in zip(path.periods, path.segments, strict=True)
-                      if math.isfinite(p)]
-    base = min(finite_periods) if finite_periods else (t1 - t0)
+    base = _time_scale(path) or (t1 - t0)
     n = max(16, int(math.ceil(512 * (t1 - t0) / base)) + 1)
     grid = np.linspace(t0, t1, n)
     f = _f(path, grid)
