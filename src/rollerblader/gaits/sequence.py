@@ -421,14 +421,13 @@ def gait_sequence(segments: Sequence, *, name: str = "sequence",
         t = parts[-1].end
         if i:
             _check_join(parts[i - 1], parts[i], f"segment[{i}]", parts[i].start)
-    if len(parts) > 1 or parts[0].gait.period > 0:
-        try:
-            _check_join(parts[-1], parts[0], "segment[0]", t)
-        except ParameterError as exc:
-            raise ParameterError(
-                exc.field, exc.value, exc.allowed + " (this is the wrap: a sequence "
-                "repeats like any gait, so it must end at the shape it starts from)"
-            ) from None
+    try:  # the wrap, last segment -> first (one segment: the member's own wrap)
+        _check_join(parts[-1], parts[0], "segment[0]", t)
+    except ParameterError as exc:
+        raise ParameterError(
+            exc.field, exc.value, exc.allowed + " (this is the wrap: a sequence "
+            "repeats like any gait, so it must end at the shape it starts from)"
+        ) from None
     ptuple = tuple(parts)
     return SequenceGait(name, SequenceLeg(0, ptuple), SequenceLeg(1, ptuple), t,
                         description, family="sequence", parts=ptuple)
