@@ -11,16 +11,16 @@
   kinetic-energy metric, onto the motions the new contacts allow. The brake
 
   1. lifts both blades and, in the air, swings leg 2 until it is parallel to leg 1
-     (shape A: gamma2 = gamma1, both reaches 0.345 m). Both blades then touch down
-     (at t = 0.4 T). With the
-     axles parallel the only motion left is a translation along the rolling direction
-     (angle gamma1 in the body frame): the touchdown removes every rotation and the
-     momentum across that direction;
+     (shape A: gamma2 = gamma1, both reaches 0.345 m; from a shape with gamma1 near 0,
+     leg 1 swings instead). Both blades then touch down (at t = 0.35 T). With the axles
+     parallel the only motion left is a translation along the rolling direction (angle
+     gamma1 in the body frame): the touchdown removes every rotation and the momentum
+     across that direction;
   2. lifts both blades again and swings leg 2 to gamma2 = c in the air. With no blade
      down the centre of mass keeps its velocity and, since the angular momentum about it
      is zero after step 1, the platform turns by a purely geometric angle (it depends on
      the path in shape space only, not on the speed);
-  3. puts both blades down at shape B (t = 0.8 T). There the only motion allowed is a
+  3. puts both blades down at shape B (t = 0.72 T). There the only motion allowed is a
      rotation about the point where the two axle lines meet; its momentum is the linear
      momentum's moment about that point. ``c`` is chosen so that the line of the
      momentum passes through it: the moment is zero and the touchdown removes the rest.
@@ -221,7 +221,7 @@ def brake_for(robot=None, shape=REFERENCE_SHAPE, period: float = BRAKE_PERIOD
         Where the brake starts and ends (gamma1 [rad], d1 [m], gamma2 [rad], d2 [m]):
         in a sequence, where the segment before ends.
     period : float
-        The brake's period [s]; the robot is at rest from 0.8 x period on.
+        The brake's period [s]; the robot is at rest from 0.72 x period on.
 
     Returns
     -------
