@@ -13,7 +13,7 @@ GAIT_EXT = (".toml",)
 JSON_EXT = (".json",)
 PLOT_EXT = (".png", ".svg", ".pdf")
 FAMILY_NAMES = ("type2", "type1", "mixed")
-COST_NAMES = ("energy", "servo-speed", "path-length")
+COST_NAMES = ("energy", "servo-speed", "path-length", "robust")
 # The API's field names -> the flags that set them
 FLAGS = {"target": "--target", "target.dx": "--target (DX)", "target.dy": "--target (DY)",
          "target.dtheta": "--target (DTHETA)", "target.from_rest": "--from-rest",
@@ -37,7 +37,8 @@ def _common(p: argparse.ArgumentParser, workers: int | None, order: int = 1) -> 
                    "target every cycle)")
     p.add_argument("--cost", choices=COST_NAMES, default="energy",
                    help="what to minimise among the gaits that reach the target: the shape "
-                   "actuators' work per cycle, the peak servo speed, or the servos' travel")
+                   "actuators' work per cycle, the peak servo speed, the servos' travel, or "
+                   "(robust) how much a leg 10%% weak changes the motion")
     p.add_argument("--seed", type=int, default=0, help="seed of the extra random starting "
                    "points (same seed, same gait)")
     p.add_argument("--tolerance", type=float, default=1e-3,
@@ -103,6 +104,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="run on an existing Dask scheduler (default: a local cluster)")
     p.add_argument("--plot", metavar="PNG|SVG|PDF", help="write a figure of the targets "
                    "against what the members achieve (default: none)")
+    p.add_argument("--budget", type=float, default=9.0, metavar="S",
+                   help="wall seconds each member's search may spend, cost stage included")
     p.set_defaults(func=cmd_synthesize_family)
 
 
@@ -230,6 +233,7 @@ def cmd_synthesize_family(args) -> int:
                                        from_rest=args.from_rest, limits=limits,
                                        tolerance=args.tolerance, seed=args.seed,
                                        workers=args.workers, scheduler=args.scheduler,
+                                       time_budget=args.budget,
                                        progress=None if sys.stderr.isatty() else False)
         result.save(out)
         if plot:

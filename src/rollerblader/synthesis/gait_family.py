@@ -364,7 +364,8 @@ class GaitFamily:
 
 def _solve(job: tuple) -> Member:
     """Synthesise one member (a Dask task; module level so that it pickles)."""
-    robot, fam, index, target_vec, from_rest, cost, limits, tolerance, seed, start, join = job
+    (robot, fam, index, target_vec, from_rest, cost, limits, tolerance, seed, start, join,
+     budget) = job
     try:
         t = Target(*target_vec, from_rest=from_rest)
     except ParameterError:
@@ -372,11 +373,11 @@ def _solve(job: tuple) -> Member:
                       math.inf)
     try:
         res = synthesize(t, fam, robot=robot, cost=cost, limits=limits, seed=seed,
-                         tolerance=tolerance, start=start, join=join)
+                         tolerance=tolerance, start=start, join=join, time_budget=budget)
     except UnreachableTarget as exc:
         if start is not None:  # the neighbour's branch failed: try the usual seeds
             return _solve((robot, fam, index, target_vec, from_rest, cost, limits, tolerance,
-                           seed, None, join))
+                           seed, None, join, budget))
         r = exc.closest
         return Member(index, t.vector, None, r.achieved, "unreachable", r.relative_error,
                       r.simulations)
@@ -390,7 +391,7 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
                       limits: Limits | None = None, tolerance: float = 1e-3, seed: int = 0,
                       workers: int | None = None, scheduler: str | None = None,
                       client: Any = None, progress: bool = False,
-                      join: Join | None = None) -> GaitFamily:
+                      join: Join | None = None, time_budget: float = 9.0) -> GaitFamily:
     """Synthesise a gait for every target of a grid (see the module's notes).
 
     Parameters
@@ -427,6 +428,8 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
         A boundary shape every member begins its cycles at with its rates zero, so that a
         controller can switch members at cycle boundaries (two-blade families; give them
         order >= 2: order 1 has no freedom left once the 8 boundary equations hold).
+    time_budget : float, optional
+        Wall seconds each member's search may take before its cost stage stops.
 
     Returns
     -------
@@ -476,7 +479,7 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
                             and int(np.abs(np.array(i) - np.array(j)).max()) == 1]
                     start = near[0].x if near else None
                     jobs.append((robot, fam, i, tuple(targets[i]), from_rest, cost, limits,
-                                 tolerance, seed, start, join))
+                                 tolerance, seed, start, join, time_budget))
                 for m in run(jobs):
                     solved[m.index] = m
                     bar.update(1)

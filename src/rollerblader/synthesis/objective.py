@@ -33,9 +33,10 @@ from ..model.robot import Robot
 from ..simulation.batch import simulate_many
 from .families import Family
 from .limits import Limits, measure
-from .target import LENGTH_SCALE, Target, power
+from .target import LENGTH_SCALE, Target, power, size
 
-COSTS = ("energy", "servo-speed", "path-length")
+COSTS = ("energy", "servo-speed", "path-length", "robust")
+ROBUST_STEP = 0.1  # leg gain change of the robust cost
 SETTLE_CYCLES = 12   # cycles from rest that give a lifting family's first orbit guess
 _XI_BOUND = np.array([3.0, 3.0, 15.0])  # bounds of an orbit's start velocity [m/s, rad/s]
 SAMPLES_PER_CYCLE = 128
@@ -133,11 +134,15 @@ class Objective:
         A Dask client to run the batches on (it is left open).
     join : Join, optional
         Boundary shape (rates zero) every cycle must begin at: 8 more residuals.
+    initial_velocity : numpy.ndarray, optional
+        Start the cycle from this body velocity (xi_x [m/s], xi_y [m/s], xi_theta [rad/s])
+        instead of from rest, and end it at rest: a periodic target's second residual is
+        then the body velocity at the cycle's end (a controller's one-cycle correction).
     """
 
     def __init__(self, robot: Robot, family: Family, target: Target, limits: Limits,
                  cost: str, workers: int | None = 1, client: Any = None,
-                 join: Join | None = None):
+                 join: Join | None = None, initial_velocity: np.ndarray | None = None):
         self.robot, self.family, self.target, self.limits = robot, family, target, limits
         self.cost_name = cost
         self.workers, self.client = workers, client
@@ -150,6 +155,13 @@ class Objective:
         self.cycles = target.from_rest if target.from_rest is not None else 1
         # a lifting family's periodic orbit: the start velocity is searched for too
         self.orbit = target.from_rest is None and not family.always_down
+        self.initial_velocity = None
+        if initial_velocity is not None:
+            if self.orbit or target.from_rest is not None:
+                raise ParameterError("initial_velocity", initial_velocity, "a periodic "
+                                     "target of a two-blade family (one cycle from that "
+                                     "state to rest)")
+            self.initial_velocity = np.asarray(initial_velocity, dtype=float)
 
     @property
     def periodic_rows(self) -> slice:
@@ -209,9 +221,9 @@ class Objective:
         return np.concatenate([x, xi])
 
     def start_velocity(self, x: np.ndarray, gait: Gait) -> np.ndarray | None:
-        """The admissible body velocity at t = 0 of an orbit's search vector (None for
-        runs from rest): the searched xi0 less its component that the blades down at
-        t = 0 do not allow (least squares).
+        """The admissible body velocity at t = 0 (None for runs from rest): an orbit's
+        searched xi0, or the given initial velocity, less its component that the blades
+        down at t = 0 with the gait's shape rate do not allow (least squares).
 
         Parameters
         ----------
@@ -220,11 +232,12 @@ class Objective:
         gait : Gait
             Its gait.
         """
-        if not self.orbit:
+        if not self.orbit and self.initial_velocity is None:
             return None
         from ..model.kernels import body_terms
 
-        xi = np.asarray(x[self.family.size:], dtype=float)
+        xi = (np.asarray(x[self.family.size:], dtype=float) if self.orbit
+              else self.initial_velocity)
         sample = gait.shape(0.0)
         rows = [b for b, down in enumerate(gait.contacts(0.0)) if down]
         if not rows:
@@ -280,9 +293,10 @@ class Objective:
                     bad[k] = str(exc).splitlines()[0]
             runs = []
             # one batch per start velocity given or not (a batch shares its keywords)
-            if gaits and not self.orbit:
+            each = self.orbit or self.initial_velocity is not None
+            if gaits and not each:
                 runs = self._batch([g for _, g, _ in gaits])
-            for _, g, xi0 in (gaits if self.orbit else []):
+            for _, g, xi0 in (gaits if each else []):  # a start velocity per gait
                 runs += self._batch([g], initial_velocity=xi0)
             self.simulations += len(gaits)
             for (k, _, xi0), run in zip(gaits, runs, strict=True):
@@ -315,6 +329,8 @@ class Objective:
             achieved = disp[-1]
             xi = run.cycle_xi
             start = xi[-2] if xi0 is None else xi0  # an orbit must return to its start
+            if self.initial_velocity is not None:
+                start = np.zeros(3)  # from the given state to rest
             residual = np.concatenate([(achieved - target) * _WEIGHT,
                                        (xi[-1] - start) * _WEIGHT * T])
         if self.join is not None:
@@ -324,7 +340,9 @@ class Objective:
     # -- costs ---------------------------------------------------------------------------
     def cost(self, x: np.ndarray) -> float:
         """The chosen cost of the gait at ``x``: energy [J per cycle], peak servo speed
-        [fraction of the allowed speed] or servo travel [rad per cycle].
+        [fraction of the allowed speed], servo travel [rad per cycle], or (robust) how
+        much the motion per cycle changes when one leg's stroke is 10 % short [m per
+        unit of leg gain, both legs summed].
 
         Parameters
         ----------
@@ -333,8 +351,36 @@ class Objective:
         """
         if self.cost_name == "energy":
             return self.evaluate([x])[0].energy
+        if self.cost_name == "robust":
+            return self._sensitivity(x)
         m = measure(self.gait(x), self.limits, self.family.always_down)
         return m.peak_speed if self.cost_name == "servo-speed" else m.travel
+
+
+    def _sensitivity(self, x: np.ndarray) -> float:
+        """Sum over the legs of size(D(weak leg) - D) / ROBUST_STEP, D the motion per
+        cycle (first cycle from rest; from-rest targets: the mean over their cycles)."""
+        from ..gaits.scaling import scale_strokes
+
+        key = b"robust" + np.asarray(x, dtype=float).tobytes()
+        if key in self.cache:
+            return self.cache[key].energy
+        base = self.evaluate([x])[0]
+        gait = self.gait(x)
+        about = np.asarray(gait.shape(0.0).r)
+        weak = [scale_strokes(gait, gains, about) for gains in
+                ((1.0 - ROBUST_STEP, 1.0), (1.0, 1.0 - ROBUST_STEP))]
+        runs = self._batch(weak)
+        self.simulations += len(weak)
+        total = 0.0
+        for run in runs:
+            if not run.success:
+                total = math.inf
+                break
+            moved = _per_cycle(run.cycle_q[-1] - run.cycle_q[0], self.cycles)
+            total += size(moved - base.achieved) / ROBUST_STEP
+        self.cache[key] = Evaluation(np.asarray(x), np.zeros(0), np.zeros(3), total, True)
+        return total
 
 
 def _per_cycle(pose: np.ndarray, n: int) -> np.ndarray:

@@ -217,7 +217,8 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
                tolerance: float = DEFAULT_TOLERANCE, workers: int | None = 1,
                client: Any = None, progress: Callable[[str], None] | None = None,
                start: np.ndarray | None = None, choose: bool = True,
-               join: Join | None = None) -> SynthesisResult:
+               join: Join | None = None, initial_velocity: np.ndarray | None = None,
+               time_budget: float = TIME_BUDGET) -> SynthesisResult:
     """Find a gait of ``family`` that moves ``robot`` by ``target`` per cycle.
 
     Parameters
@@ -259,6 +260,12 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
         Make the gait start (and, being periodic in shape, end) every cycle at this shape,
         with the shape rates zero there, so that gaits with the same join can follow one
         another at cycle boundaries (a controller's family). Two-blade families only.
+    initial_velocity : numpy.ndarray, optional
+        A periodic target of a two-blade family only: start the cycle from this body
+        velocity (xi_x [m/s], xi_y [m/s], xi_theta [rad/s]) and end it at rest, moving by
+        the target on the way (a controller's correction of left-over momentum).
+    time_budget : float, optional
+        Wall seconds after which the cost stage stops (default 9 s).
 
     Returns
     -------
@@ -284,7 +291,7 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
     limits = limits or Limits()
     say = progress or (lambda line: None)
     obj = Objective(robot, fam, target, limits, cost, workers=workers, client=client,
-                    join=join)
+                    join=join, initial_velocity=initial_velocity)
     stages: list[str] = []
 
     def note(line: str) -> None:
@@ -304,7 +311,7 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
             break
     err, x, s = best
     if err <= tolerance and choose:
-        x = _choose(obj, x, tolerance, note, wall0 + TIME_BUDGET)
+        x = _choose(obj, x, tolerance, note, wall0 + time_budget)
     result = _result(obj, x, s.source, wall0, stages)
     if result.relative_error > tolerance:
         a = result.achieved
@@ -420,7 +427,7 @@ def _choose(obj: Objective, x: np.ndarray, tolerance: float, note, deadline: flo
     alpha = 0.05
     for _ in range(MAX_COST_STEPS):
         if time.perf_counter() > deadline:
-            note(f"cost stage stopped: the search's {TIME_BUDGET:g} s budget is spent")
+            note("cost stage stopped: the search's time budget is spent")
             break
         J = _jacobian(obj, x, lambda p: obj.evaluate([p])[0].residual)
         g = _jacobian(obj, x, lambda p: np.array([obj.cost(p)]))[0]
@@ -493,7 +500,7 @@ def _result(obj: Objective, x: np.ndarray, source: str, wall0: float,
                    else math.nan)
     return SynthesisResult(
         gait=gait, target=target, family=fam, x=fam.clip(x[:fam.size]),
-        initial_velocity=obj.start_velocity(x, gait),
+        initial_velocity=obj.start_velocity(x, gait) if obj.orbit else None,
         orbit_multiplier=_multiplier(obj, x) if obj.orbit else None,
         achieved=achieved, error=err,
         relative_error=(size(err) / target.size) if ev.ok else math.inf,
