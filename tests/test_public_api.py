@@ -13,7 +13,8 @@ import pytest
 MODULES = ["rollerblader", "rollerblader.simulation", "rollerblader.gaits",
            "rollerblader.model", "rollerblader.tracking", "rollerblader.hardware",
            "rollerblader.dynamics", "rollerblader.sweep", "rollerblader.studio",
-           "rollerblader.geometry"]
+           "rollerblader.geometry", "rollerblader.synthesis", "rollerblader.control",
+           "rollerblader.fitting"]
 
 # name -> module that defines it (the exports the issue asks for, checked by identity)
 EXPECTED = {

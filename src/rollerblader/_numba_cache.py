@@ -31,6 +31,8 @@ KERNEL_MODULES = (
     "dynamics/full.py",
     "simulation/rhs.py",
     "simulation/dop853.py",
+    "dynamics/slip.py",
+    "dynamics/_slip_generated.py",
 )
 
 

@@ -7,7 +7,7 @@ import tomllib
 
 import numpy as np
 import pytest
-from conftest import noisy_experiment
+from fitting_data import noisy_experiment
 
 from rollerblader import Robot, RollerbladerError, get_gait
 from rollerblader.hardware.servo_model import ServoDynamics, follow

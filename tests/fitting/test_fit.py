@@ -10,7 +10,7 @@ from dataclasses import fields
 
 import numpy as np
 import pytest
-from conftest import noisy_experiment
+from fitting_data import noisy_experiment
 
 from rollerblader import Robot, RollerbladerError, get_gait
 from rollerblader._validation import ParameterError

@@ -132,6 +132,9 @@ def cmd_simulate(args) -> int:
         robot = Robot.from_toml(args.robot) if args.robot else Robot()
         gait = load_gait(args.gait)
         servo_note = None
+        if args.robot and not args.servo_model and "servos" in read_toml(args.robot, "robot"):
+            print(f"note: {args.robot} has a [servos] table; it is used only with "
+                  f"--servo-model {args.robot}", file=sys.stderr)
         if args.servo_model:
             from ..hardware.servo_model import ServoDynamics, follow
 

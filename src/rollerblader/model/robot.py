@@ -139,7 +139,9 @@ class Robot:
         """Read a robot from a TOML file.
 
         The parameters stand either all at the top level or all in a ``[robot]`` table;
-        missing ones take their defaults. Anything else (an unknown key or table, or
+        missing ones take their defaults. A ``[servos]`` table (the servo model that
+        ``rollerblader fit`` writes beside the robot, read by ``--servo-model``) is not a
+        robot parameter and is passed over here. Anything else (an unknown key or table, or
         parameters both at the top level and in ``[robot]``) is refused, naming it, so
         that no setting is silently dropped.
 
@@ -154,6 +156,8 @@ class Robot:
             The file cannot be read, is not TOML, or holds an unknown or misplaced key.
         """
         data = read_toml(path, "robot")
+        if isinstance(data.get("servos"), dict):
+            data = {k: v for k, v in data.items() if k != "servos"}
         names = [f.name for f in fields(cls)]
         with in_file(path, "robot"):
             if "robot" not in data:
