@@ -95,6 +95,20 @@ class Family(ABC):
     def size(self) -> int:
         return len(self.names)
 
+    def raw_shape(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The shape (n, 4) at phases ``u`` = t / T, also where ``x`` is no valid gait (a
+        reach or angle out of the gait's own ranges), so that its margins can say how far
+        out it is. The default builds the gait (valid vectors only).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The parameters.
+        u : numpy.ndarray
+            Phases in [0, 1).
+        """
+        return np.asarray(self.gait(x).shape(np.asarray(u) * self.period).r)
+
     def clip(self, x: np.ndarray) -> np.ndarray:
         """``x`` moved inside the bounds.
 
@@ -192,6 +206,9 @@ class Type2Family(Family):
         else:
             legs = (FourierLeg(g1, d1), FourierLeg(g2, d2))
         return Gait(name, legs[0], legs[1], T, description, family="type2")
+
+    def raw_shape(self, x, u):
+        return np.stack([s.values(np.asarray(u)) for s in self.series(x)], axis=-1)
 
     def still(self, x):
         # held at the shape the gait starts from (its join, if it has one)

@@ -103,6 +103,35 @@ def measure(gait: Gait, limits: Limits, always_down: bool) -> GaitMeasures:
     T = gait.period
     t = np.arange(SAMPLES) * (T / SAMPLES)
     r = gait.shape(t).r
+    try:
+        series = gait_series(gait, limits.leg, limits.lift, t)
+        rates = np.abs(series.servo_rates)
+        peaks = rates.max(axis=0) / limits.allowed_speed
+        travel = float(rates.sum() * (T / SAMPLES))
+    except ReachError:  # out of reach somewhere: the reach margins say where
+        peaks = np.full(6, 10.0)
+        travel = math.inf
+    return shape_measures(r, peaks, travel, limits, always_down)
+
+
+def shape_measures(r: np.ndarray, peaks: np.ndarray, travel: float, limits: Limits,
+                   always_down: bool) -> GaitMeasures:
+    """:func:`measure` from shape samples and servo figures already computed (also for a
+    shape that is no valid gait: its margins say how far out it is).
+
+    Parameters
+    ----------
+    r : numpy.ndarray, shape (n, 4)
+        Shape samples over a cycle [rad, m].
+    peaks : numpy.ndarray, shape (6,)
+        Each servo's peak speed as a fraction of the allowed one.
+    travel : float
+        Servo travel per cycle [rad].
+    limits : Limits
+        The prototype.
+    always_down : bool
+        Whether both blades stay down (then the singular margin is included).
+    """
     lo, hi = limits.reach
     glo, ghi = limits.leg.gamma_limits
     names, margins = [], []
@@ -113,18 +142,10 @@ def measure(gait: Gait, limits: Limits, always_down: bool) -> GaitMeasures:
                   f"{side} gamma <= {math.degrees(ghi):.0f} deg"]
         margins += [d.min() - lo, hi - d.max(), g.min() - glo, ghi - g.max()]
     allowed = limits.allowed_speed
-    try:
-        series = gait_series(gait, limits.leg, limits.lift, t)
-        rates = np.abs(series.servo_rates)
-        peaks = rates.max(axis=0) / allowed
-        travel = float(rates.sum() * (T / SAMPLES))
-    except ReachError:  # out of reach somewhere: the reach margins say where
-        peaks = np.full(6, 10.0)
-        travel = math.inf
     names += [f"servo {k + 1} speed <= {math.degrees(allowed):.0f} deg/s" for k in range(6)]
-    margins += list(1.0 - peaks)
+    margins += list(1.0 - np.asarray(peaks))
     if always_down:
         names.append(f"hypot(gamma1, gamma2) >= {SINGULAR_MARGIN} rad (singular)")
         margins.append(float(np.hypot(r[:, 0], r[:, 2]).min()) - SINGULAR_MARGIN)
-    return GaitMeasures(np.array(margins, dtype=float), tuple(names), float(peaks.max()),
-                        travel)
+    return GaitMeasures(np.array(margins, dtype=float), tuple(names),
+                        float(np.max(peaks)), travel)

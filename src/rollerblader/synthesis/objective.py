@@ -32,7 +32,7 @@ from ..gaits import Gait
 from ..model.robot import Robot
 from ..simulation.batch import simulate_many
 from .families import Family
-from .limits import Limits, measure
+from .limits import SAMPLES, Limits, measure, shape_measures
 from .target import LENGTH_SCALE, Target, power, size
 
 COSTS = ("energy", "servo-speed", "path-length", "robust")
@@ -269,7 +269,14 @@ class Objective:
         x : numpy.ndarray
             The parameters.
         """
-        return measure(self.gait(x), self.limits, self.family.always_down).margins
+        try:
+            gait = self.gait(x)
+        except ParameterError:  # out of the gait's own ranges: margins from the raw shape
+            r = self.family.raw_shape(self.family.clip(np.asarray(x)[:self.family.size]),
+                                      np.arange(SAMPLES) / SAMPLES)
+            return shape_measures(r, np.full(6, 10.0), math.inf, self.limits,
+                                  self.family.always_down).margins
+        return measure(gait, self.limits, self.family.always_down).margins
 
     # -- simulated figures ---------------------------------------------------------------
     def evaluate(self, xs: list[np.ndarray]) -> list[Evaluation]:
