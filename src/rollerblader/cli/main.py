@@ -30,6 +30,7 @@ COMMAND_MODULES: dict[str, tuple[tuple[str, ...], str | None]] = {
     "rollerblader.cli.geometry": (("connection",), None),
     "rollerblader.cli.fitting": (("fit",), None),
     "rollerblader.cli.synthesis": (("synthesize", "synthesize-family"), None),
+    "rollerblader.cli.control": (("plan", "follow", "teleop"), None),
 }
 
 

@@ -58,3 +58,41 @@ def plot_follow(result, path: str | os.PathLike, robot=None, title: str = "") ->
                   f"{100 * s['cross_track_last']:.2f} cm", fontsize=9)
     ax2.grid(alpha=0.3)
     return save_figure(fig, path)
+
+
+def plot_plan(plan, run, path: str | os.PathLike) -> Path:
+    """Write the figure of a plan: its simulated path with the robot at each cycle
+    boundary, start and goal.
+
+    Parameters
+    ----------
+    plan : MotionPlan
+        The plan.
+    run : SimResult
+        Its simulation from rest (poses relative to the plan's start).
+    path : str or path-like
+        The figure file (.png, .svg or .pdf).
+    """
+    from ..analysis.plots import _new_figure, draw_robot, save_figure
+    from .plant import place
+
+    tr = place(run.trajectory, plan.start, 0.0)
+    fig = _new_figure((6.6, 5.6))
+    ax = fig.add_subplot()
+    ax.plot(tr.q[:, 0], tr.q[:, 1], color="tab:blue", lw=1.0, label="planned path (O)")
+    period = plan.legs[0][3].period
+    at = np.searchsorted(tr.t, np.arange(plan.cycles + 1) * period - 1e-9)
+    for k, i in enumerate(np.minimum(at, len(tr.t) - 1)):
+        draw_robot(ax, tr.q[i], run.robot, tuple(bool(c) for c in tr.contacts[i]),
+                   alpha=0.8 if k in (0, plan.cycles) else 0.3, gid=None)
+    g = plan.goal
+    ax.plot([g[0]], [g[1]], "x", color="tab:red", ms=10, mew=2, label="goal")
+    ax.quiver([g[0]], [g[1]], [np.cos(g[2])], [np.sin(g[2])], color="tab:red",
+              angles="xy", scale=12, width=0.006)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(plan.description, fontsize=9)
+    return save_figure(fig, path)

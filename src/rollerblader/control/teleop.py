@@ -142,8 +142,8 @@ class TeleopResult:
 
 def teleoperate(commands: Callable[[float], Command] | Iterable[Command],
                 chooser: GaitChooser, plant, *, duration: float,
-                on_cycle: Callable[[int, np.ndarray, Command, np.ndarray], None] | None = None
-                ) -> TeleopResult:
+                on_cycle: Callable[..., None] | None = None,
+                stop: type[BaseException] | None = None) -> TeleopResult:
     """Run the plant under a command stream for ``duration`` seconds (whole cycles).
 
     Parameters
@@ -157,7 +157,10 @@ def teleoperate(commands: Callable[[float], Command] | Iterable[Command],
     duration : float
         How long [s] (rounded up to whole cycles, at most 10,000 cycles).
     on_cycle : callable, optional
-        Called after each cycle with (cycle, pose, command, achieved (v, omega)).
+        Called after each cycle with (cycle, pose, command, achieved (v, omega), the
+        cycle's trajectory).
+    stop : exception type, optional
+        If ``commands`` raises it, the run ends there (the keyboard's quit).
     """
     if not callable(commands):
         script = list(commands)
@@ -173,7 +176,12 @@ def teleoperate(commands: Callable[[float], Command] | Iterable[Command],
     parts, poses, times = [], [plant.state.pose.copy()], [plant.state.t]
     cmds, got, keys = [], [], []
     for k in range(n):
-        c = commands(plant.state.t)
+        try:
+            c = commands(plant.state.t)
+        except BaseException as exc:
+            if stop is not None and isinstance(exc, stop):
+                break
+            raise
         v = plant.state.velocity
         gait = None
         asked = (math.nan, math.nan)
@@ -188,7 +196,8 @@ def teleoperate(commands: Callable[[float], Command] | Iterable[Command],
                 brake = chooser.brake()
             gait = brake
         before = plant.state.pose.copy()
-        parts.append(plant.step(gait))
+        traj = plant.step(gait)
+        parts.append(traj)
         pose = plant.state.pose.copy()
         cs, sn = math.cos(before[2]), math.sin(before[2])
         rel = pose[:2] - before[:2]
@@ -199,6 +208,11 @@ def teleoperate(commands: Callable[[float], Command] | Iterable[Command],
         got.append(ach)
         keys.append(key)
         if on_cycle is not None:
-            on_cycle(k, pose, c, ach)
+            on_cycle(k, pose, c, ach, traj)
+    if not parts:  # stopped before the first cycle: the robot where it stood
+        q = np.concatenate([plant.state.pose, chooser.family.join.shape])[None, :]
+        parts = [Trajectory(np.array([plant.state.t]), q, np.zeros((1, 7)),
+                            np.ones((1, 2), dtype=bool))]
     return TeleopResult(_concat(parts), np.array(times), np.array(poses),
-                        np.array(cmds, dtype=float), np.array(got), tuple(keys))
+                        np.array(cmds, dtype=float).reshape(-1, 2),
+                        np.array(got).reshape(-1, 2), tuple(keys))
