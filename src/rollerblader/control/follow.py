@@ -30,7 +30,7 @@ from ..synthesis.target import size
 from ..trajectory import Trajectory
 from .paths import ReferencePath
 
-COMMAND_STEP = (0.005, 0.01)  # commands are rounded to 5 mm and 0.01 rad per cycle
+COMMAND_STEP = (0.01, 0.02)  # commands are rounded to 1 cm and 0.02 rad per cycle
 CORRECT_ABOVE = 1e-6  # m per cycle of drift from left-over momentum that is corrected
 BRAKE_ABOVE = 0.5  # m per cycle of drift beyond which the next cycle is a brake
 ADAPT = 0.5  # gain of the controller's estimate of the plant's steady mismatch
@@ -75,9 +75,51 @@ class GaitChooser:
         dtheta = round(min(max(dtheta, t0), t1) / COMMAND_STEP[1]) * COMMAND_STEP[1]
         return min(max(dx, x0), x1), min(max(dtheta, t0), t1)
 
-    def _make(self, dx: float, dtheta: float) -> Gait:
-        return self.family.gait(dx, 0.0, dtheta, f"cmd-{dx:+.3f}-{dtheta:+.2f}",
-                                refine=self.refine)
+    def _make(self, dx: float, dtheta: float) -> tuple[Gait, np.ndarray, np.ndarray]:
+        """The command's gait, its parameters, and the correction matrix K with which
+        x + K s is, to first order, the gait that moves by the command from a start
+        velocity s n (n the direction the blades allow at the join, legs still) and ends
+        at rest: K = -pinv(J_x) J_s, J_x the residual's Jacobian in the parameters and
+        J_s its derivative in s, by forward differences (one batch of simulations)."""
+        from ..synthesis import Limits, Target
+        from ..synthesis.objective import Objective
+        from ..synthesis.search import _fd_points
+
+        fam = self.family
+        x = fam.parameters(dx, 0.0, dtheta)
+        target = Target(dx, 0.0, dtheta) if abs(dx) + abs(dtheta) >= 1e-4 else None
+        if self.refine and target is not None:
+            from ..synthesis import UnreachableTarget, synthesize
+            try:
+                x = synthesize(target, fam.family, robot=fam.robot, cost=fam.cost, start=x,
+                               choose=False, join=fam.join).x
+            except UnreachableTarget:
+                pass
+        gait = fam.family.gait(x, f"cmd-{dx:+.3f}-{dtheta:+.2f}")
+        obj = Objective(fam.robot, fam.family, target or Target(1e-3, 0.0, 0.0), Limits(),
+                        "path-length", join=fam.join)
+        pts, h = _fd_points(obj, x)
+        evs = obj.evaluate(pts)
+        Jx = np.stack([(e.residual - evs[0].residual) / hj for e, hj in zip(evs[1:], h,
+                                                                            strict=True)],
+                      axis=1)
+        eps = 1e-4
+        kick = Objective(fam.robot, fam.family, target or Target(1e-3, 0.0, 0.0),
+                         Limits(), "path-length", join=fam.join,
+                         initial_velocity=eps * self.direction)
+        Js = (kick.evaluate([x])[0].residual - evs[0].residual) / eps
+        return gait, x, -np.linalg.pinv(Jx, rcond=1e-9) @ Js
+
+    @property
+    def direction(self) -> np.ndarray:
+        """The unit body velocity the blades allow at the join with the legs still."""
+        from ..model.kernels import body_terms
+
+        Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
+        body_terms(np.asarray(self.family.join.shape, dtype=float), self.family.robot.params,
+                   Mb, Ab)
+        n = np.linalg.svd(Ab[:, :3])[2][-1]
+        return n / np.linalg.norm(n)
 
     def brake(self) -> Gait:
         """The brake for the family's robot, from and back to the join shape."""
@@ -91,9 +133,10 @@ class GaitChooser:
 
         With a body velocity left over at the boundary (a plant unlike the model gathers
         momentum that the family's gaits, periodic from rest, would keep), the gait is
-        solved afresh for that start: the command's displacement, and at rest at the
-        cycle's end (a one-cycle deadbeat correction on the model). None if no gait of
-        the family does that (the caller brakes).
+        corrected for that start, to first order (see :meth:`_make`): it moves by the
+        command and ends the cycle at rest, on the model (a one-cycle deadbeat
+        correction). None if the correction leaves the family's ranges (the caller
+        brakes).
 
         Parameters
         ----------
@@ -103,23 +146,15 @@ class GaitChooser:
             The measured body velocity at the boundary [m/s, m/s, rad/s].
         """
         dx, dtheta = self.clip(dx, dtheta)
-        base = self._gait(dx, dtheta)
+        base, x, K = self._gait(dx, dtheta)
         if velocity is None or drift(velocity, self.period) < CORRECT_ABOVE:
             return base, dx, dtheta
-        from ..synthesis import Target, UnreachableTarget, synthesize
-
-        fam = self.family
-        xi = self.admissible(velocity)
-        start = fam.family_vector(base) if hasattr(fam, "family_vector") else None
+        s = float(self.direction @ self.admissible(velocity))
         try:
-            res = synthesize(Target(dx, 0.0, dtheta) if abs(dx) + abs(dtheta) > 1e-4
-                             else Target(1e-4, 0.0, 0.0), fam.family, robot=fam.robot,
-                             cost=fam.cost, start=start if start is not None
-                             else fam.parameters(dx, 0.0, dtheta), choose=False,
-                             join=fam.join, initial_velocity=xi)
-        except UnreachableTarget:
+            return (self.family.family.gait(x + K * s, base.name + "-corrected"), dx,
+                    dtheta)
+        except ParameterError:
             return None, dx, dtheta
-        return fam.family.gait(res.x, base.name + "-corrected"), dx, dtheta
 
     def admissible(self, velocity: np.ndarray) -> np.ndarray:
         """``velocity`` less its part that the model's blades, at the join shape with the

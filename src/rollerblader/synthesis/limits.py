@@ -19,7 +19,7 @@ from ..hardware.lift import LiftProfile
 from ..hardware.playback import gait_series
 from ..hardware.servos import HS805BB, ServoModel
 
-SAMPLES = 256          # samples per cycle for the margins and the servo costs
+SAMPLES = 128          # samples per cycle for the margins and the servo costs
 SINGULAR_MARGIN = 0.05  # rad: hypot(gamma1, gamma2) kept above this with both blades down
 REACH_MARGIN = 0.002    # m kept inside the leg's reach
 
