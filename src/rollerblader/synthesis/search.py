@@ -313,15 +313,14 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
     if err <= tolerance and choose:
         x = _choose(obj, x, tolerance, note, wall0 + time_budget)
     result = _result(obj, x, s.source, wall0, stages)
-    if result.relative_error > tolerance:
+    why = _shortfall(obj, x, tolerance)
+    if why:
         a = result.achieved
         raise UnreachableTarget(
             f"the {fam.name} family cannot reach the target (dx {target.dx:g} m, dy "
             f"{target.dy:g} m, dtheta {target.dtheta:g} rad per cycle) within the limits: the "
             f"closest it came is dx {a[0]:.4f} m, dy {a[1]:.4f} m, dtheta {a[2]:.4f} rad "
-            f"({100 * result.relative_error:.1f} % off)"
-            + ("" if result.periodic is not False else ", and that motion is not periodic"),
-            result)
+            f"({why})", result)
     return result
 
 
@@ -400,6 +399,34 @@ def _relative_error(obj: Objective, x: np.ndarray) -> float:
     if np.linalg.norm(e.residual[obj.join_rows]) > PERIODIC_TOL:
         return math.inf
     return size(e.achieved - obj.target.vector) / obj.target.size
+
+
+def _shortfall(obj: Objective, x: np.ndarray, tolerance: float) -> str:
+    """Why the gait at ``x`` does not do what was asked ("" if it does): the same tests
+    as :func:`_relative_error`, named."""
+    e = obj.evaluate([x])[0]
+    if not e.ok:
+        return f"its simulation failed: {e.message}"
+    out = []
+    err = size(e.achieved - obj.target.vector) / obj.target.size
+    if err > tolerance:
+        out.append(f"{100 * err:.1f} % off")
+    per = float(np.linalg.norm(e.residual[obj.periodic_rows]))
+    if obj.target.from_rest is None and per > _periodic_tol(obj):
+        out.append(f"that motion is not periodic (body velocity change x T {per:.1e} m)"
+                   if obj.initial_velocity is None else
+                   f"it does not end at rest ({per:.1e} m)")
+    j = float(np.linalg.norm(e.residual[obj.join_rows]))
+    if j > PERIODIC_TOL:
+        out.append(f"it misses the join by {j:.1e} m")
+    try:
+        m = measure(obj.gait(x), obj.limits, obj.family.always_down)
+        broken = [n for n, v in zip(m.names, m.margins, strict=True) if v < -1e-9]
+    except ParameterError as exc:
+        broken = [str(exc)]
+    if broken:
+        out.append("it breaks " + ", ".join(broken))
+    return "; ".join(out)
 
 
 def _periodic_tol(obj: Objective) -> float:
