@@ -43,20 +43,19 @@ def test_the_shipped_family_members_do_what_the_family_says():
 
 
 def test_a_plan_ends_at_its_goal_at_rest(tmp_path, capsys):
+    # the plan through the CLI, read back by the gait reader, simulated from rest
     start, goal = (0.2, -0.1, 0.3), (1.0, 0.5, -0.4)
-    plan = plan_motion(goal, FAMILY, start)
-    run = simulate(FAMILY.robot, plan.sequence(), cycles=1)
-    want = relative(np.array(start), np.array(goal))
-    assert np.allclose(run.q[-1, :3], want, atol=1e-6)
-    assert np.abs(run.cycle_xi[-1]).max() < 1e-8
-    # the file the CLI writes is a sequence that simulate reads and that ends there too
     out = tmp_path / "plan.toml"
     assert main(["plan", "--to", "1,0.5,-0.4", "--from", "0.2,-0.1,0.3", "--out", str(out),
                  "--plot", str(tmp_path / "plan.png")]) == 0
     assert "gap" in capsys.readouterr().out
-    again = simulate(FAMILY.robot, load_gait(out), cycles=1)
-    assert np.allclose(again.q[-1, :3], want, atol=1e-6)
+    run = simulate(FAMILY.robot, load_gait(out), cycles=1)
+    want = relative(np.array(start), np.array(goal))
+    assert np.allclose(run.q[-1, :3], want, atol=1e-6)
+    assert np.abs(run.cycle_xi[-1]).max() < 1e-8  # at rest
     assert (tmp_path / "plan.png").stat().st_size > 0
+    with pytest.raises(Exception, match="away from the start"):
+        plan_motion(start, FAMILY, start)
 
 
 def test_following_converges_from_a_20_cm_offset(chooser):

@@ -18,7 +18,7 @@ TOML_EXT = (".toml",)
 def _family_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument("--family", metavar="FAMILY/", help="a joined gait family from "
                    "synthesize-family (default: the shipped type2 family, dx 0..0.3 m and "
-                   "dtheta -0.6..0.6 rad per cycle, robust to a weak leg)")
+                   "dtheta -0.5..0.5 rad per cycle, robust to a weak leg)")
 
 
 def _plant_args(p: argparse.ArgumentParser) -> None:

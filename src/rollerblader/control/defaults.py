@@ -2,7 +2,7 @@
 
 It was made by the package itself (nothing in it is typed by hand), with
 
-    rollerblader synthesize-family --grid "DX=0:0.3:4,DTHETA=-0.6:0.6:5" \\
+    rollerblader synthesize-family --grid "DX=0:0.3:4,DTHETA=-0.5:0.5:5" \\
         --out src/rollerblader/data/families/type2-join --cost robust --budget 30
 
 (type2, order 2, joined at (0.35, 0.345, -0.35, 0.345) with the legs still, each member

@@ -120,6 +120,8 @@ def plan_motion(goal, family: GaitFamily, start=(0.0, 0.0, 0.0), *,
     ------
     ParameterError
         For a family that cannot turn in place or go straight.
+    UnreachableTarget
+        If the family has no gait for one of the plan's motions per cycle.
     """
     goal = np.array([finite(f"--to ({n})", v) for n, v in zip("x y theta".split(), goal,
                                                               strict=True)])
@@ -147,7 +149,7 @@ def plan_motion(goal, family: GaitFamily, start=(0.0, 0.0, 0.0), *,
         motion = np.zeros(3)
         motion[axis] = total / n
         gait = family.gait(motion[0], 0.0, motion[2], f"plan-{kind}-{len(legs)}",
-                           tolerance=tolerance)
+                           tolerance=tolerance, strict=True)
         legs.append((kind, motion, n, gait))
 
     add("turn", face, turn_max, 2)

@@ -248,16 +248,43 @@ class GaitFamily:
             out = out + w * m.x
         return np.asarray(out, dtype=float)
 
+    def corners(self, dx: float, dy: float, dtheta: float) -> list[np.ndarray]:
+        """The parameters of the reached members at the corners of the grid cell that
+        holds a motion, nearest first.
+
+        Parameters
+        ----------
+        dx, dy : float
+            Displacement per cycle forward and left [m].
+        dtheta : float
+            Turn per cycle [rad].
+        """
+        want = np.array([dx, dy, dtheta])
+        spans = np.array([max(np.ptp(self.axes[a]), 1e-9) for a in AXES])
+        ranges = []
+        for k, a in enumerate(AXES):
+            grid = np.array(self.axes[a])
+            if len(grid) == 1:
+                ranges.append([0])
+                continue
+            i = int(np.clip(np.searchsorted(grid, want[k], side="right") - 1, 0,
+                            len(grid) - 2))
+            ranges.append([i, i + 1])
+        found = [self.member(idx) for idx in product(*ranges)]
+        found = [m for m in found if m.x is not None]
+        found.sort(key=lambda m: float(np.linalg.norm((m.target - want) / spans)))
+        return [m.x for m in found]
+
     def gait(self, dx: float, dy: float, dtheta: float, name: str = "family", *,
-             refine: bool = True, tolerance: float = 1e-3) -> Gait:
+             refine: bool = True, tolerance: float = 1e-3, strict: bool = False) -> Gait:
         """The gait for a motion per cycle: interpolated (see :meth:`parameters`), then
-        refined onto the target by the synthesis' reach step from there.
+        refined onto the target by the synthesis' reach step from there (or, if that
+        fails, from each member at the cell's corners, nearest first).
 
         Interpolated parameters alone miss: the displacement is not linear in them, and
         for two-blade gaits the interpolated gait is in general not periodic (its momentum
         drifts from cycle to cycle). The refinement takes a few Jacobians (tens of
-        simulations, well under a second for two-blade gaits); if it cannot reach the
-        target, the interpolated gait is returned.
+        simulations, well under a second for two-blade gaits).
 
         Parameters
         ----------
@@ -271,18 +298,26 @@ class GaitFamily:
             Refine the interpolated gait onto the target (default).
         tolerance : float, optional
             Relative error the refinement must reach.
+        strict : bool, optional
+            Raise :class:`~rollerblader.synthesis.UnreachableTarget` if no refinement
+            reaches the target (default: return the interpolated gait).
         """
         x = self.parameters(dx, dy, dtheta)
         desc = (f"from the {self.family.name} family for ({dx:g} m, {dy:g} m, "
                 f"{dtheta:g} rad) per cycle")
-        if refine and size(np.array([dx, dy, dtheta])) >= 1e-4:
+        if not refine or size(np.array([dx, dy, dtheta])) < 1e-4:
+            return self.family.gait(x, name, "interpolated " + desc)
+        last = None
+        for start in [x, *self.corners(dx, dy, dtheta)]:
             try:
                 res = synthesize(Target(dx, dy, dtheta, self.from_rest), self.family,
-                                 robot=self.robot, cost=self.cost, start=x, choose=False,
-                                 tolerance=tolerance, join=self.join)
+                                 robot=self.robot, cost=self.cost, start=start,
+                                 choose=False, tolerance=tolerance, join=self.join)
                 return self.family.gait(res.x, name, "refined " + desc)
-            except UnreachableTarget:
-                pass
+            except UnreachableTarget as exc:
+                last = exc
+        if strict:
+            raise last
         return self.family.gait(x, name, "interpolated " + desc)
 
     # -- storage ---------------------------------------------------------------------------
