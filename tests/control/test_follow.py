@@ -9,8 +9,14 @@ import numpy as np
 import pytest
 
 from rollerblader.cli.main import main
-from rollerblader.control import Circle, GaitChooser, PlantState, Polyline, SimulatedPlant
-from rollerblader.control import follow_path
+from rollerblader.control import (
+    Circle,
+    GaitChooser,
+    PlantState,
+    Polyline,
+    SimulatedPlant,
+    follow_path,
+)
 from rollerblader.control.defaults import default_family
 from rollerblader.control.plan import plan_motion, relative
 from rollerblader.control.plant import touchdown
