@@ -37,7 +37,13 @@ ADAPT = 0.5  # gain of the controller's estimate of the plant's steady mismatch
 
 
 def family_range(family: GaitFamily) -> tuple[tuple[float, float], tuple[float, float]]:
-    """The (dx, dtheta) ranges per cycle a family covers [m, rad]."""
+    """The (dx, dtheta) ranges per cycle a family covers [m, rad].
+
+    Parameters
+    ----------
+    family : GaitFamily
+        The family.
+    """
     dx, dth = family.axes["dx"], family.axes["dtheta"]
     return (min(dx), max(dx)), (min(dth), max(dth))
 
@@ -69,7 +75,13 @@ class GaitChooser:
         self._gait = lru_cache(maxsize=4096)(self._make)
 
     def clip(self, dx: float, dtheta: float) -> tuple[float, float]:
-        """The command moved into the family's range and rounded to the command grid."""
+        """The command moved into the family's range and rounded to the command grid.
+
+        Parameters
+        ----------
+        dx, dtheta : float
+            The command per cycle [m, rad].
+        """
         (x0, x1), (t0, t1) = self.range
         dx = round(min(max(dx, x0), x1) / COMMAND_STEP[0]) * COMMAND_STEP[0]
         dtheta = round(min(max(dtheta, t0), t1) / COMMAND_STEP[1]) * COMMAND_STEP[1]
@@ -159,7 +171,13 @@ class GaitChooser:
     def admissible(self, velocity: np.ndarray) -> np.ndarray:
         """``velocity`` less its part that the model's blades, at the join shape with the
         legs still, do not allow (least squares; a plant of another hip width measures a
-        velocity its own blades allow)."""
+        velocity its own blades allow).
+
+        Parameters
+        ----------
+        velocity : numpy.ndarray
+            Body velocity (xi_x [m/s], xi_y [m/s], xi_theta [rad/s]).
+        """
         from ..model.kernels import body_terms
 
         r0 = np.asarray(self.family.join.shape, dtype=float)
@@ -309,7 +327,15 @@ def _concat(parts: list[Trajectory]) -> Trajectory:
 
 def drift(velocity: np.ndarray | None, period: float) -> float:
     """How far a body velocity left over at a cycle boundary carries the robot in one
-    cycle, ``size(xi) * T`` [m] (a turn weighs LENGTH_SCALE m per rad); 0 if unknown."""
+    cycle, ``size(xi) * T`` [m] (a turn weighs LENGTH_SCALE m per rad); 0 if unknown.
+
+    Parameters
+    ----------
+    velocity : numpy.ndarray or None
+        Body velocity (xi_x [m/s], xi_y [m/s], xi_theta [rad/s]).
+    period : float
+        The cycle's period T [s].
+    """
     if velocity is None:
         return 0.0
     return size(np.asarray(velocity)) * period

@@ -21,7 +21,6 @@ from .._io import dumps_toml, write_text_atomic
 from .._validation import ParameterError, finite
 from ..gaits import Gait, gait_sequence
 from ..synthesis.gait_family import GaitFamily
-from ..synthesis.target import compose
 from .follow import family_range
 
 TURN_MARGIN = 0.98  # use at most this fraction of the family's turn and step per cycle
@@ -71,14 +70,6 @@ class MotionPlan:
         g = self.goal
         return (f"plan to ({g[0]:g} m, {g[1]:g} m, {g[2]:g} rad): "
                 + ", ".join(f"{kind} x {n}" for kind, _, n, _ in self.legs))
-
-    def predicted(self) -> np.ndarray:
-        """The pose the plan's motions per cycle compose to, from the start."""
-        pose = np.array(self.start, dtype=float)
-        for _, g, n, _ in self.legs:
-            for _ in range(n):
-                pose = compose(pose, g)
-        return pose
 
     def to_dict(self) -> dict:
         """The plan as a sequence file's table (inline gaits)."""

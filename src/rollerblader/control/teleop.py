@@ -30,8 +30,19 @@ KEYS = ("drive", "coast", "brake")
 
 @dataclass(frozen=True)
 class Command:
-    """One command: from time ``t`` [s] on, ``key`` with speed ``v`` [m/s] and turn rate
-    ``omega`` [rad/s] (used by ``drive``)."""
+    """One command, in force from its time on.
+
+    Parameters
+    ----------
+    t : float
+        When it starts [s].
+    v : float
+        Forward speed [m/s] (``drive``).
+    omega : float
+        Turn rate [rad/s] (``drive``).
+    key : {"drive", "coast", "brake"}
+        What to do.
+    """
 
     t: float
     v: float = 0.0
@@ -86,8 +97,16 @@ def read_script(path: str) -> list[Command]:
 
 
 def command_at(commands: list[Command], t: float) -> Command:
-    """The command in force at time ``t`` [s] (the last one at or before it; before the
-    first: ``coast``)."""
+    """The command in force at time ``t`` (the last one at or before it; before the
+    first: ``coast``).
+
+    Parameters
+    ----------
+    commands : list of Command
+        The script, in time order.
+    t : float
+        Time [s].
+    """
     now = Command(t, 0.0, 0.0, "coast")
     for c in commands:
         if c.t <= t + 1e-9:
