@@ -144,3 +144,31 @@ def test_follow_cli_writes_csv_plot_and_summary(tmp_path, capsys):
     assert plot.stat().st_size > 0 and out.read_text().startswith("t,x,y,theta,")
     assert main(["follow", "--circle", "0.05"]) == 2
     assert "--circle" in capsys.readouterr().err
+
+
+def test_teleop_drives_the_servos_through_the_emulator(tmp_path, capsys):
+    from rollerblader.hardware.emulator import Emulator, received_counts
+    from rollerblader.hardware.playback import PlaybackOptions, Rig, plan_playback
+
+    cmds = tmp_path / "c.csv"
+    cmds.write_text("t,v,omega\n0,0.15,0.2\n1,,,\n")
+    rep = tmp_path / "t.json"
+    with Emulator() as em:
+        em.listen_tcp("127.0.0.1", 0)
+        host, port = em.address
+        assert main(["teleop", "--script", str(cmds), "--duration", "2", "--json", str(rep),
+                     "--port", f"socket://{host}:{port}"]) == 0
+        records = list(em.records)
+    assert "servos:" in capsys.readouterr().out
+    # what arrived is the plan of the same run's gaits, frame for frame (real socket)
+    d = json.loads(rep.read_text())
+    assert [c["key"] for c in d["per_cycle"]] == ["drive", "coast"]
+    fam = FAMILY
+    chooser = GaitChooser(fam)
+    gait, _, _ = chooser.gait(0.15, 0.2)
+    from rollerblader.gaits import gait_sequence
+    from rollerblader.gaits.braking import coast
+    seq = gait_sequence([(gait, 1), (coast(fam.join.shape), 1)])
+    plan = plan_playback(seq, Rig(), PlaybackOptions(rate=40.0, cycles=1))
+    got = received_counts(records, plan.channels)
+    assert got.shape == plan.counts.shape and np.array_equal(got, plan.counts)

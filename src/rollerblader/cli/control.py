@@ -94,6 +94,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="CSV", help="the trajectory (default: none)")
     p.add_argument("--json", metavar="FILE", help="per-cycle commands and achieved "
                    "velocities as JSON (.json or -) (default: none)")
+    p.add_argument("--port", metavar="URL", help="also play the run's gaits on the servos "
+                   "(a MiniSSC II: /dev/ttyUSB0, socket://HOST:PORT for the emulator), "
+                   "ramping from and to the safe pose as servo play does (default: "
+                   "simulation only)")
+    p.add_argument("--baud", type=int, default=9600, help="the link's speed (9600 or 2400)")
     p.set_defaults(func=cmd_teleop)
 
 
@@ -230,6 +235,33 @@ def cmd_follow(args) -> int:
     return 0
 
 
+def _play_on_servos(res, port: str, baud: int, msg) -> int:
+    """Stream the teleoperated run's gaits to the servos (``servo play``'s plan and
+    streamer: checked before anything is sent, ramps from and to the safe pose)."""
+    from ..hardware.minissc import SerialLink, check_baud, check_link, default_rate
+    from ..hardware.playback import PlaybackOptions, Rig, plan_playback, stream_plan
+    from ..hardware.streamer import Stop, stop_on_signals
+
+    baud = check_baud(baud)
+    rate = default_rate(baud)
+    check_link(baud, rate)
+    plan = plan_playback(res.sequence(), Rig(), PlaybackOptions(rate=rate, cycles=1))
+    print(f"servos: {plan.report()}", file=msg, flush=True)
+    stop = Stop()
+    with stop_on_signals(stop):
+        out = stream_plan(plan, SerialLink(port, baud), stop)
+    if out.error is not None:
+        print(f"rollerblader teleop: connection to {port} lost after {out.sent} frames: "
+              f"{out.error}", file=sys.stderr)
+        return 1
+    if out.stopped is not None:
+        print(f"rollerblader teleop: {out.stopped}; servos ramped to the safe pose",
+              file=sys.stderr)
+        return 130
+    print(f"servos: {out.report()}", file=msg)
+    return 0
+
+
 def cmd_teleop(args) -> int:
     """Run ``rollerblader teleop``.
 
@@ -268,6 +300,10 @@ def cmd_teleop(args) -> int:
     fp = s["final_pose"]
     print(f"teleop: {s['cycles']} cycles, ends at ({fp['x']:+.3f} m, {fp['y']:+.3f} m, "
           f"{fp['theta']:+.3f} rad)", file=msg)
+    if args.port and res.gaits:
+        code = _play_on_servos(res, args.port, args.baud, msg)
+        if code:
+            return code
     report = outs.report({"--out": "trajectory", "--json": "summary"})
     if report:
         print(report, file=msg)

@@ -136,6 +136,8 @@ class TeleopResult:
         body frame at the cycle's start) and turn over T [rad/s].
     keys : tuple of str
         What each cycle was (drive, coast, brake).
+    gaits : tuple of Gait
+        The gait of each cycle, in order (to play the same run on the servos).
     """
 
     trajectory: Trajectory
@@ -144,6 +146,21 @@ class TeleopResult:
     commanded: np.ndarray
     achieved: np.ndarray
     keys: tuple[str, ...]
+    gaits: tuple = ()
+
+    def sequence(self):
+        """The run's gaits as one gait sequence (consecutive repeats merged), for
+        ``servo play``'s machinery."""
+        from ..gaits import gait_sequence
+
+        merged: list[list] = []
+        for g in self.gaits:
+            if merged and merged[-1][0] is g:
+                merged[-1][1] += 1
+            else:
+                merged.append([g, 1])
+        return gait_sequence([(g, n) for g, n in merged], name="teleop",
+                             description=f"teleoperated run of {len(self.gaits)} cycles")
 
     def summary(self) -> dict:
         """A JSON-ready summary."""
@@ -193,7 +210,7 @@ def teleoperate(commands: Callable[[float], Command] | Iterable[Command],
     held = coast(chooser.family.join.shape, period=T)
     brake = None
     parts, poses, times = [], [plant.state.pose.copy()], [plant.state.t]
-    cmds, got, keys = [], [], []
+    cmds, got, keys, played = [], [], [], []
     for k in range(n):
         try:
             c = commands(plant.state.t)
@@ -217,6 +234,7 @@ def teleoperate(commands: Callable[[float], Command] | Iterable[Command],
         before = plant.state.pose.copy()
         traj = plant.step(gait)
         parts.append(traj)
+        played.append(gait)
         pose = plant.state.pose.copy()
         cs, sn = math.cos(before[2]), math.sin(before[2])
         rel = pose[:2] - before[:2]
@@ -234,4 +252,4 @@ def teleoperate(commands: Callable[[float], Command] | Iterable[Command],
                             np.ones((1, 2), dtype=bool))]
     return TeleopResult(_concat(parts), np.array(times), np.array(poses),
                         np.array(cmds, dtype=float).reshape(-1, 2),
-                        np.array(got).reshape(-1, 2), tuple(keys))
+                        np.array(got).reshape(-1, 2), tuple(keys), tuple(played))
