@@ -258,11 +258,11 @@ def weight_figure(quick: bool) -> None:
     for a, c, mk in zip(ALPHAS, ("#0072B2", "#E69F00", "#D55E00"), "^ov", strict=True):
         ax2.plot(masses, shares[a], mk + "-", color=c,
                  label=rf"$\alpha$ = {a:g}" + (" (fixed share)" if a == 0.25 else ""))
-    for ax in (ax1, ax2):
+    for ax, where in ((ax1, "lower right"), (ax2, "lower left")):
         ax.axhline(ideal, color="k", lw=0.8, ls=":", label="ideal blades, no loss")
         ax.set_xlabel("platform mass M [kg]")
         ax.grid(True, lw=0.4, alpha=0.5)
-        ax.legend(fontsize="small", loc="lower left")
+        ax.legend(fontsize="small", loc=where)
     ax1.set_ylabel("settled displacement per cycle [m]")
     ax1.set_title(rf"(a) fixed share: blade_load 0.25, $\mu$ = {MU:g}", loc="left",
                   fontsize="medium")
