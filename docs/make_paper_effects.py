@@ -78,7 +78,7 @@ def pivot_speeds(gait: Gait, n: int = 20000) -> tuple[float, float]:
     when the platform does not move sideways (body xi_y = 0), over one cycle
     [m per cycle, rad per cycle].
 
-    At heading 0 with xi_y = 0 the constraints of MODEL.md section 4 read
+    At heading 0 with xi_y = 0 the constraints of docs/conventions.md ("Nonholonomic constraints") read
     (u - b w) sin g1 = d1' and (u + b w) sin(-g2) = d2': each blade fixes the forward speed
     of its own leg's pivot, as the wheels of a differential drive do. Exact for the
     `symmetric` gait (which stays on its axis); only an estimate for a weak leg.

@@ -26,7 +26,7 @@ def _weak(gain, side=0):
 def _pivot_speeds(gait, n=20000):
     """Forward speed of each leg's pivot that its blade's constraint fixes when the
     platform does not move sideways (heading 0): (u - b w) sin g1 = d1',
-    (u + b w) sin(-g2) = d2' (MODEL.md section 4) [m/s]."""
+    (u + b w) sin(-g2) = d2' (docs/conventions.md, "Nonholonomic constraints") [m/s]."""
     t = (np.arange(n) + 0.5) * gait.period / n
     s = gait.shape(t)
     return s.rdot[:, 1] / np.sin(s.r[:, 0]), s.rdot[:, 3] / np.sin(-s.r[:, 2])
