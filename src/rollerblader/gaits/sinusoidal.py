@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from .._validation import ParameterError, check_keys, finite
 from .gait import Leg
-from .limits import GAMMA_LIMIT, LEG_REACH
+from .limits import check_ranges
 from .path import Segment
 
 
@@ -168,16 +168,7 @@ class SinusoidalLeg(Leg):
             if not isinstance(s, Sinusoid):
                 raise ParameterError(f"{where}.{name}", s, "a Sinusoid")
             s.check(f"{where}.{name}")
-        lo, hi = self.d.range
-        if lo < LEG_REACH[0] or hi > LEG_REACH[1]:
-            raise ParameterError(f"{where}.d", f"range {lo:.4g}..{hi:.4g} m",
-                                 f"d to stay within {LEG_REACH[0]}..{LEG_REACH[1]} m")
-        glo, ghi = self.gamma.range
-        if glo <= -GAMMA_LIMIT or ghi >= GAMMA_LIMIT:
-            raise ParameterError(f"{where}.gamma", f"range {glo:.4g}..{ghi:.4g} rad",
-                                 "gamma to stay strictly within -pi/2..pi/2 rad")
-        if not isinstance(self.down, bool):
-            raise ParameterError(f"{where}.down", self.down, "true or false")
+        check_ranges(where, self.d.range, self.gamma.range, self.down)
 
     def mirrored(self) -> SinusoidalLeg:
         return SinusoidalLeg(self.gamma.negated(), self.d, self.down)

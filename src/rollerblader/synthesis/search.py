@@ -388,22 +388,18 @@ def _reach(obj: Objective, x0: np.ndarray, max_nfev: int = 60) -> np.ndarray:
 
 def _relative_error(obj: Objective, x: np.ndarray) -> float:
     """How far the gait at ``x`` misses: the size of the displacement error over the
-    target's, or infinity if it fails, breaks a limit or (periodic targets) does not
-    repeat to PERIODIC_TOL."""
+    target's, or infinity if it fails any other test of :func:`_shortfall` (simulation,
+    periodicity or rest at the end, join, hardware limits)."""
+    if _shortfall(obj, x, math.inf):
+        return math.inf
     e = obj.evaluate([x])[0]
-    if not e.ok or obj.margins(x).min() < -1e-9:
-        return math.inf
-    if obj.target.from_rest is None and \
-            np.linalg.norm(e.residual[obj.periodic_rows]) > _periodic_tol(obj):
-        return math.inf
-    if np.linalg.norm(e.residual[obj.join_rows]) > PERIODIC_TOL:
-        return math.inf
     return size(e.achieved - obj.target.vector) / obj.target.size
 
 
 def _shortfall(obj: Objective, x: np.ndarray, tolerance: float) -> str:
-    """Why the gait at ``x`` does not do what was asked ("" if it does): the same tests
-    as :func:`_relative_error`, named."""
+    """Why the gait at ``x`` does not do what was asked ("" if it does), each test named:
+    the simulation, the displacement within ``tolerance`` (relative), periodicity (or
+    rest at the end), the join, the hardware limits."""
     e = obj.evaluate([x])[0]
     if not e.ok:
         return f"its simulation failed: {e.message}"
