@@ -21,6 +21,7 @@ import numpy as np
 
 from .._validation import ParameterError, finite
 from .path import ContactEvent, ContactSchedule, Segment, ShapePath, ShapeSample
+from .steering import Steering
 
 
 class Leg(ABC):
@@ -112,6 +113,9 @@ class Gait:
     family : str
         The gait's family, for listings (``type1``, ``type2``, ``mixed``, ``file``);
         not compared.
+    steering : Steering, optional
+        The blades' steering paths delta1(t), delta2(t) (docs/steering.md); None (the
+        default): fixed blades.
     """
 
     name: str
@@ -120,6 +124,7 @@ class Gait:
     period: float = 1.0
     description: str = ""
     family: str = field(default="", compare=False)
+    steering: Steering | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -130,6 +135,10 @@ class Gait:
             if not isinstance(leg, Leg):
                 raise ParameterError(where, leg, "a leg (SinusoidalLeg, StrokeLeg, ...)")
             leg.check(where, self.period)
+        if self.steering is not None:
+            if not isinstance(self.steering, Steering):
+                raise ParameterError("gait.steering", self.steering, "a Steering or None")
+            self.steering.check("gait.steering")
 
     # -- compiled forms ------------------------------------------------------------------
     @cached_property
@@ -204,12 +213,16 @@ class Gait:
         """The mirror image (y -> -y): leg 1 at (gamma, d) becomes leg 2 at (-gamma, d)."""
         return Gait(self.name + "-mirrored", left=_mirror_leg(self.right),
                     right=_mirror_leg(self.left), period=self.period,
-                    description="mirror image of " + self.name, family=self.family)
+                    description="mirror image of " + self.name, family=self.family,
+                    steering=None if self.steering is None else self.steering.mirrored())
 
     def to_dict(self) -> dict:
         """A TOML-ready description that :func:`~rollerblader.gaits.load_gait` reads back."""
-        return {"name": self.name, "description": self.description, "period": self.period,
-                "left": self.left.to_dict(), "right": self.right.to_dict()}
+        out = {"name": self.name, "description": self.description, "period": self.period,
+               "left": self.left.to_dict(), "right": self.right.to_dict()}
+        if self.steering is not None:
+            out["steering"] = self.steering.to_dict()
+        return out
 
 
 def _mirror_leg(leg: Leg) -> Leg:

@@ -78,12 +78,39 @@ def mode_equations(mode: str) -> ModeEquations:
     if mode not in S.MODES:
         raise ValueError(f"mode: got {mode!r}, expected one of {list(S.MODES)}")
     s = S.symbols()
-    xi = sp.Matrix(s.xi)
-    rd = sp.Matrix(s.rd)
-    Mb = S.body_mass_matrix()
-    Ab = S.body_constraints()
+    return reduce_mode(mode, S.body_mass_matrix(), S.body_constraints(), S.fibre_basis(mode),
+                       s.r, s.rd, s.xi, S.constraint_forms())
+
+
+def reduce_mode(mode: str, Mb: sp.Matrix, Ab: sp.Matrix, Z: sp.Matrix, r, rd, xi,
+                omega: sp.Matrix) -> ModeEquations:
+    """The reduced equations of one mode from the body-frame mass matrix and constraints
+    (shared by the fixed-blade model and the steerable one, :mod:`.steer`).
+
+    Parameters
+    ----------
+    mode : str
+        "both", "left", "right" or "none".
+    Mb : sympy.Matrix, shape (3 + n, 3 + n)
+        Mass matrix in the coordinates (xi, rdot) (n shape variables).
+    Ab : sympy.Matrix, shape (2, 3 + n)
+        The blades' constraint rows in the same coordinates.
+    Z : sympy.Matrix, shape (3, k)
+        A basis of S_q (body twists).
+    r, rd : tuple of sympy.Symbol
+        The shape variables and their rates.
+    xi : tuple of sympy.Symbol
+        The body velocity (xi_x, xi_y, xi_theta).
+    omega : sympy.Matrix, shape (2, 3 + 3 + n)
+        The world-frame constraint one-forms.
+
+    Returns
+    -------
+    ModeEquations
+    """
+    xi = sp.Matrix(xi)
+    rd = sp.Matrix(rd)
     blades = S.MODE_BLADES[mode]
-    Z = S.fibre_basis(mode)
     v = sp.Matrix.vstack(xi, rd)
     lag = _light((v.T * Mb * v)[0] / 2)
     mu = (Mb[:3, :3] * xi + Mb[:3, 3:] * rd).applyfunc(_light)
@@ -93,16 +120,16 @@ def mode_equations(mode: str) -> ModeEquations:
     R = sp.Matrix.vstack(*([-Ab[i, 3:] for i in blades]
                            + [(-Z.T * Mb[:3, 3:]).applyfunc(_light)]))
     det = sp.factor(_light(Smat.det(method="berkowitz")))
-    Zdot = Z.jacobian(sp.Matrix(s.r)) * rd if Z.cols == 1 else sp.Matrix.hstack(
-        *[Z[:, j].jacobian(sp.Matrix(s.r)) * rd for j in range(Z.cols)])
+    Zdot = Z.jacobian(sp.Matrix(r)) * rd if Z.cols == 1 else sp.Matrix.hstack(
+        *[Z[:, j].jacobian(sp.Matrix(r)) * rd for j in range(Z.cols)])
     rates = []
     for j in range(Z.cols):
         z = Z[:, j]
         bracket = sp.Matrix([xi[2] * (-z[1]) - z[2] * (-xi[1]),
                              xi[2] * z[0] - z[2] * xi[0], 0])
         rates.append(_light((mu.T * (Zdot[:, j] + bracket))[0]))
-    omega = S.constraint_forms()
-    cons = sp.Matrix.vstack(*[omega[i, :] for i in blades]) if blades else sp.zeros(0, 7)
+    cons = (sp.Matrix.vstack(*[omega[i, :] for i in blades]) if blades
+            else sp.zeros(0, omega.cols))
     return ModeEquations(mode, lag, cons, Z, p, Smat, R, det, mu, sp.Matrix(rates))
 
 

@@ -46,6 +46,9 @@ class Robot:
     caster_coulomb : float
         Coulomb friction coefficient of the casters [-] (force caster_coulomb times the
         casters' load against the velocity of O), >= 0.
+    Ib : float
+        Rotational inertia of each blade about the vertical through its contact point
+        [kg m^2], >= 0 (docs/steering.md). Default 0: the model of docs/conventions.md.
 
     Notes
     -----
@@ -65,6 +68,7 @@ class Robot:
     rolling: float = 0.0
     caster_viscous: float = 0.0
     caster_coulomb: float = 0.0
+    Ib: float = 0.0
 
     def __post_init__(self) -> None:
         bounds = {f.name: (0.0, None) for f in fields(self) if f.name not in _FRICTION}
@@ -108,15 +112,16 @@ class Robot:
         """
         factor = finite("factor", factor, low=0.0, low_open=True)
         return replace(self, M=self.M * factor, Ic=self.Ic * factor,
-                       Ip=self.Ip * factor, m=self.m * factor)
+                       Ip=self.Ip * factor, m=self.m * factor, Ib=self.Ib * factor)
 
     def to_dict(self) -> dict[str, float]:
         """The parameters by name [kg, kg m^2, m], as a robot file's ``[robot]`` table.
 
-        The friction and loss parameters are included only where they differ from their
-        defaults, so the table of an ideal robot is the one older versions wrote."""
+        The friction and loss parameters and the blades' inertia Ib are included only where
+        they differ from their defaults, so the table of an ideal robot with fixed blades
+        is the one older versions wrote."""
         return {k: v for k, v in asdict(self).items()
-                if k not in _FRICTION or v != _FRICTION[k]}
+                if k not in _OPTIONAL or v != _OPTIONAL[k]}
 
     @classmethod
     def from_dict(cls, table: dict, where: str = "robot") -> Robot:
@@ -182,3 +187,5 @@ GRAVITY = 9.81  # [m/s^2]
 # The friction and loss parameters and their defaults (the ideal, lossless robot).
 _FRICTION = {"mu": math.inf, "blade_load": 0.25, "viscous_lateral": 0.0, "rolling": 0.0,
              "caster_viscous": 0.0, "caster_coulomb": 0.0}
+# Parameters written to a robot file only where they differ from these defaults.
+_OPTIONAL = {**_FRICTION, "Ib": 0.0}

@@ -463,6 +463,13 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     sinks = [output] if hasattr(output, "write") else list(output)
     check_shape_rates(gait)
 
+    if gait.steering is not None or robot.Ib > 0.0:  # steerable blades (docs/steering.md)
+        from .steering import simulate_steering
+
+        return simulate_steering(robot, gait, cycles=cycles, formulation=formulation,
+                                 rate=rate, initial_velocity=initial_velocity,
+                                 options=options, progress=progress, sinks=sinks,
+                                 max_samples=max_samples)
     if not robot.ideal:  # finite friction or losses: the slip plant (docs/slip.md)
         from .slipping import simulate_slip
 
