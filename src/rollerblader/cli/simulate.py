@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import sys
 
 from .._io import Outputs
@@ -50,9 +51,17 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="number of gait cycles, a number in (0, 100000] (default 1)")
     p.add_argument("--robot", metavar="FILE", help="robot parameters (TOML; see "
                    "docs/conventions.md) (default: the reference robot)")
-    p.add_argument("--formulation", choices=("reduced", "full"), default="reduced",
+    p.add_argument("--formulation", choices=("reduced", "full"), default=None,
                    help="reduced (momenta on S_q, the paper's way) or full "
                    "(Lagrange-d'Alembert with multipliers) (default reduced)")
+    p.add_argument("--engine", choices=("rollerblader", "mujoco"), default="rollerblader",
+                   help="rollerblader (ours) or mujoco: the same robot in MuJoCo, wheels "
+                   "with the robot's mu (1 for ideal blades), compared with our slip plant "
+                   "on the same gait; --plot then draws both paths (docs/mujoco.md; needs "
+                   "the [mujoco] extra) (default rollerblader)")
+    p.add_argument("--dt", type=float, default=None, metavar="SECONDS",
+                   help="MuJoCo's largest time step, in [1e-5, 2e-3] (--engine mujoco only) "
+                   "(default 1e-4)")
     p.add_argument("--rate", type=float, default=100.0, metavar="HZ",
                    help="output sampling rate in Hz, in (0, 100000] (default 100)")
     p.add_argument("--initial-velocity", metavar="XI_X,XI_Y,XI_THETA",
@@ -119,6 +128,12 @@ def cmd_simulate(args) -> int:
     from ..gaits import load_gait
     from ..model.robot import Robot
 
+    if args.engine == "mujoco":
+        return _simulate_mujoco(args)
+    if args.dt is not None:
+        raise ParameterError("--dt", args.dt, "no --dt without --engine mujoco (our "
+                             "integrator is adaptive: --rtol sets its accuracy)")
+    args.formulation = args.formulation or "reduced"
     # Every output is checked (and its temporary file reserved) before anything runs;
     # all are renamed into place when the block ends, none are left if it raises.
     # A streamed CSV is one more member: write it to outs.path("--out") as it is made.
@@ -169,6 +184,74 @@ def cmd_simulate(args) -> int:
     if not args.quiet:
         # standard output carries a file: the summary goes to standard error
         text = res.report() if servo_note is None else servo_note + "\n" + res.report()
+        report = outs.report({"--out": "csv", "--json": "json", "--plot": "plot",
+                              "--gait-plot": "gait plot", "--animate": "animation"})
+        print(text + ("\n" + report if report else ""),
+              file=sys.stderr if outs.uses_stdout else sys.stdout)
+    return 0
+
+
+def _simulate_mujoco(args) -> int:
+    """``rollerblader simulate --engine mujoco``: the MuJoCo run's outputs, and its gap to
+    our slip plant on the same gait (docs/mujoco.md)."""
+    from ..gaits import load_gait
+    from ..model.robot import Robot
+
+    for flag, value, why in (
+            ("--formulation", args.formulation, "MuJoCo has its own equations; our two "
+             "formulations are for --engine rollerblader"),
+            ("--rtol", args.rtol, "MuJoCo takes fixed steps: set them with --dt")):
+        if value is not None:
+            raise ParameterError(flag, value, f"no {flag} with --engine mujoco ({why})")
+    with Outputs() as outs:
+        inputs = [args.robot, args.gait, args.servo_model]
+        out = outs.add("--out", args.out, CSV_EXT, stdout=True, inputs=inputs)
+        jsn = outs.add("--json", args.json, JSON_EXT, stdout=True, inputs=inputs)
+        plot = outs.add("--plot", args.plot, PLOT_EXT, inputs=inputs)
+        gait_plot = outs.add("--gait-plot", args.gait_plot, PLOT_EXT, inputs=inputs)
+        anim = outs.add("--animate", args.animate, ANIM_EXT, inputs=inputs)
+        robot = Robot.from_toml(args.robot) if args.robot else Robot()
+        gait = load_gait(args.gait)
+        servo_note = None
+        if args.servo_model:
+            from ..hardware.servo_model import ServoDynamics, follow
+
+            if "servos" not in read_toml(args.servo_model, "servo model"):
+                raise ParameterError("--servo-model", args.servo_model,
+                                     "a TOML file with a [servos] table (docs/servo-model.md)")
+            response = follow(gait, ServoDynamics.from_toml(args.servo_model))
+            gait, servo_note = response.gait, response.report()
+        xi0 = _parse_velocity(args.initial_velocity) if args.initial_velocity else None
+        from ..simulation.mujoco_engine import MujocoOptions, compare_engines, simulate_mujoco
+
+        names = {**SIMULATE_FLAGS, "mujoco.dt": "--dt"}
+        with user_names(names):
+            opt = MujocoOptions() if args.dt is None else MujocoOptions(dt=args.dt)
+            res = simulate_mujoco(robot, gait, cycles=args.cycles, rate=args.rate,
+                                  initial_velocity=xi0, options=opt,
+                                  progress=False if args.quiet else None)
+            cmp = compare_engines(robot, gait, args.cycles, rate=args.rate,
+                                  initial_velocity=xi0, options=opt, mujoco_result=res,
+                                  progress=False if args.quiet else None)
+        if out:
+            res.to_csv(out)
+        if jsn:
+            from .._io import write_text_atomic
+
+            summary = res.summary()
+            summary["comparison"] = cmp.summary()
+            write_text_atomic(jsn, json.dumps(summary, indent=2, default=float))
+        if plot:
+            cmp.plot(plot)
+        if gait_plot:
+            from ..analysis.plots import plot_gait_diagram
+
+            plot_gait_diagram(res, gait_plot)
+        if anim:
+            res.animate(anim)
+    if not args.quiet:
+        text = res.report() + "\n" + cmp.report()
+        text = text if servo_note is None else servo_note + "\n" + text
         report = outs.report({"--out": "csv", "--json": "json", "--plot": "plot",
                               "--gait-plot": "gait plot", "--animate": "animation"})
         print(text + ("\n" + report if report else ""),
