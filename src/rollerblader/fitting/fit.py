@@ -61,6 +61,8 @@ WEIGHT = 0.05          # a parameter with more weight than this in an undetermin
 STEP = 1e-4            # finite-difference step, as a fraction of the parameter's span
 TOLERANCE = 1e-6       # optimiser's ftol and xtol: far below the values' uncertainties
 CORRELATED = 0.95      # |correlation| above this is reported
+MU_START = 0.9         # mu starts at this fraction of the friction the start plant needs
+BOUND_SIGMAS = 3.0     # a one-sided bound: where chi^2 has risen by this squared
 OFFSET_MARGIN = 0.2    # the fitted time offset stays within this many periods of compare's
 #                        estimate (a periodic gait's motion repeats every period, a symmetric
 #                        one's every half period: the fit must not wander to the next copy)
@@ -123,6 +125,17 @@ class FitResult:
     notes : tuple of str
         What the first comparison found worth saying (an ambiguous time offset, gaps in
         the experiment, ...).
+    representation_gap : float
+        Largest change of a residual [m] when the fitted plant's servo response is
+        represented as ``simulate --servo-model`` does instead of re-splined as in the
+        optimiser's runs (0 when the servos need no spline).
+    lower_bounds : mapping of str to float
+        A lower bound [its unit] for a value the data bound from one side only: ``mu``
+        when the fitted run never slips (3 standard deviations, :func:`_lower_bound`).
+    mu_needed : float or None
+        When ``mu`` is fitted and the fitted run never slips: the largest ratio of a
+        blade's lateral force to its normal load over the run, the least mu that gives
+        the same path (any larger mu gives it too); else None.
     before, after : Comparison
         The comparisons of the experiment with the plant as given and as fitted.
     """
@@ -153,6 +166,9 @@ class FitResult:
     plant: Plant = field(repr=False)
     given_plant: Plant = field(repr=False)
     notes: tuple[str, ...] = ()
+    representation_gap: float = 0.0
+    lower_bounds: Mapping[str, float] = field(default_factory=dict)
+    mu_needed: float | None = None
     before: Comparison | None = field(default=None, repr=False)
     after: Comparison | None = field(default=None, repr=False)
 
@@ -211,6 +227,9 @@ class FitResult:
             "success": self.success,
             "message": self.message,
             "notes": list(self.notes),
+            "representation_gap_m": self.representation_gap,
+            "lower_bounds": dict(self.lower_bounds),
+            "mu_needed": self.mu_needed,
             "robot": self.plant.robot.to_dict(),
             "servos": self.plant.servos.to_dict(),
         })
@@ -232,6 +251,13 @@ class FitResult:
                 lines.append(f"  {n:<{w}}  {v:.4g} +- {u:.2g}{unit}  ({was} {g:.4g})")
         for text in self.undetermined:
             lines.append(f"  undetermined: {text}")
+        if "mu" in self.lower_bounds:
+            b = self.lower_bounds["mu"]
+            lines.append(f"  mu >= {b:.3g} (3 sigma; the other values refitted to first "
+                         "order): the fitted run never slips" + (
+                             "" if self.mu_needed is None else
+                             f"; it needs mu >= {self.mu_needed:.3g}, and any mu above "
+                             "that gives the same path"))
         p = len(self.names)
         for i in range(p):
             for j in range(i + 1, p):
@@ -301,28 +327,108 @@ def _as_gait(gait: Gait | str | Path) -> Gait:
 
 FOLLOW_TOL = 1e-7       # servo response represented to this [rad, m] in the fit's runs
 FOLLOW_KNOTS = 1024     # at most this many spline knots per cycle (follow's max_knots)
+COARSE_TOL = 1e-6       # ... and, in the optimiser's runs, re-splined to this [rad, m]
+COARSE_KNOTS = (16, 32, 64, 128)   # knots per period tried for that, fewest first
+
+
+def _coarse(gait: Gait, tol: float = COARSE_TOL) -> tuple[Gait, float]:
+    """``gait`` (a servo-followed one) with each spline variable re-splined on the fewest
+    uniform knots per period (:data:`COARSE_KNOTS`) that keep it within ``tol`` [rad, m]
+    of the original at 8 points per original piece, and the largest deviation.
+
+    A servo-followed gait is a periodic cubic spline on at least 256 knots per cycle;
+    each knot is a piece that the slip plant integrates with a SciPy start-up of its
+    own, so the pieces, not the tolerance, set a run's cost. The servos' response is
+    smooth (a Type II gait's is within 1e-6 rad on 32 knots), and 1e-6 rad moves a
+    blade by 1e-7 m, far below any tracker. Variables that are not splines (exact
+    sinusoids, constants: at most 16 pieces) are kept."""
+    from dataclasses import replace
+
+    from scipy.interpolate import CubicSpline
+
+    from ..gaits.path import Segment
+
+    path = gait.path
+    new: list[tuple[Segment, ...]] = list(path.segments)
+    worst = 0.0
+    for k, (period, segs) in enumerate(zip(path.periods, path.segments, strict=True)):
+        if len(segs) <= COARSE_KNOTS[0] or not math.isfinite(period):
+            continue
+        t = np.linspace(0.0, period, 8 * len(segs) + 1)
+        ref = path(t).r[:, k]
+        for n in COARSE_KNOTS:
+            if n >= len(segs):
+                break
+            tk = np.linspace(0.0, period, n + 1)
+            vals = path(tk).r[:, k]
+            vals[-1] = vals[0]
+            cs = CubicSpline(tk, vals, bc_type="periodic")
+            err = float(np.max(np.abs(cs(t) - ref)))
+            if err <= tol:
+                new[k] = tuple(Segment(float(cs.x[j]), float(cs.x[j + 1]), float(cs.x[j]),
+                                       (float(cs.c[3, j]), float(cs.c[2, j]),
+                                        float(cs.c[1, j]), float(cs.c[0, j])))
+                               for j in range(n))
+                worst = max(worst, err)
+                break
+    if new == list(path.segments):
+        return gait, 0.0
+    legs = [replace(leg, gamma=new[2 * i], d=new[2 * i + 1])
+            for i, leg in enumerate((gait.left, gait.right))]
+    return replace(gait, left=legs[0], right=legs[1]), worst
 
 
 class _Runner:
     """Simulates trial plants and counts the runs; the followed gait of each servo model
-    is computed once (the masses' trials share it)."""
+    is computed once (the masses' trials share it). ``coarse`` runs use the re-splined
+    followed gait (:func:`_coarse`): the optimiser's and the Jacobians' runs."""
 
     def __init__(self, gait: Gait, rate: float, bar: Any) -> None:
         self.gait, self.rate, self.bar = gait, rate, bar
         self.count = 0
-        self._followed: dict[ServoDynamics, Gait] = {}
+        self._followed: dict[tuple[ServoDynamics, bool], Gait] = {}
 
-    def run(self, plant: Plant, cycles: float, what: str) -> Experiment:
+    def followed(self, servos: ServoDynamics, coarse: bool) -> Gait:
+        """The gait as ``servos`` follow it (re-splined if ``coarse``)."""
+        key = (servos, coarse)
+        out = self._followed.get(key)
+        if out is None:
+            if len(self._followed) > 32:
+                self._followed.clear()
+            out = (_coarse(self.followed(servos, False))[0] if coarse else
+                   follow(self.gait, servos, tol=FOLLOW_TOL, max_knots=FOLLOW_KNOTS).gait)
+            self._followed[key] = out
+        return out
+
+    def friction(self, plant: Plant, cycles: float, what: str) -> tuple[int, float]:
+        """(slips, mu needed) of the plant's run at 1000 Hz: the number of times a blade
+        that holds starts to slide (a landing blade's slide, which any finite mu has for
+        about 1/mu, does not count), and the largest |lateral force| / normal load of
+        the blades over the samples while they hold (the friction coefficient the run
+        needs)."""
         from ..simulation import simulate
 
         try:
-            followed = self._followed.get(plant.servos)
-            if followed is None:
-                followed = follow(self.gait, plant.servos, tol=FOLLOW_TOL,
-                                  max_knots=FOLLOW_KNOTS).gait
-                if len(self._followed) > 16:
-                    self._followed.clear()
-                self._followed[plant.servos] = followed
+            res = simulate(plant.robot, self.followed(plant.servos, True), cycles=cycles,
+                           rate=1000.0)
+        except RollerbladerError as exc:
+            raise RollerbladerError(f"fit: {what} cannot be simulated: {exc}") from None
+        self.count += 1
+        self.bar.update(1)
+        loads = np.array([res.friction["N1"], res.friction["N2"]])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            need = np.where((loads > 0) & ~res.slip, np.abs(res.lateral_force) / loads, 0.0)
+        landings = {(e.t, e.blade) for e in res.event_log if e.kind == "touchdown"}
+        slips = sum(1 for e in res.event_log
+                    if e.kind == "slip" and (e.t, e.blade) not in landings)
+        return slips, float(np.max(need, initial=0.0))
+
+    def run(self, plant: Plant, cycles: float, what: str, coarse: bool = True
+            ) -> Experiment:
+        from ..simulation import simulate
+
+        try:
+            followed = self.followed(plant.servos, coarse)
             res = simulate(plant.robot, followed, cycles=cycles, rate=self.rate)
         except RollerbladerError as exc:
             raise RollerbladerError(f"fit: {what} cannot be simulated: {exc}") from None
@@ -331,6 +437,55 @@ class _Runner:
         return Experiment.from_trajectory(res.trajectory,
                                           {"period": repr(self.gait.period),
                                            "gait": self.gait.name})
+
+
+def _lower_bound(residuals_at: Any, r0: np.ndarray, J_other: np.ndarray, var: np.ndarray,
+                 top: float, floor: float) -> float:
+    """The value below which the data rule a parameter out, for a parameter they bound
+    from one side only (mu above the friction the run needs changes nothing).
+
+    chi^2(v) = min over the other values of sum (r - J_other d)^2 / var: the residuals
+    at the trial value ``v`` with the other values refitted to first order (their
+    Jacobian ``J_other`` at the optimum); the bound is where chi^2 exceeds its value at
+    the optimum (residuals ``r0``) by BOUND_SIGMAS^2, found by bisection in log v on
+    [top / 1000, top] (``floor``, no bound, if chi^2 stays within that down to top / 1000).
+
+    Parameters
+    ----------
+    residuals_at : callable
+        ``residuals_at(v) -> r``: the residuals [m] with the parameter at ``v``.
+    r0 : numpy.ndarray
+        The residuals at the optimum [m].
+    J_other : numpy.ndarray
+        (n, p - 1) Jacobian of the residuals in the other values.
+    var : numpy.ndarray
+        (n,) variance of each residual [m^2].
+    top : float
+        The value above which the data do not depend on the parameter.
+    floor : float
+        The parameter's lower bound.
+    """
+    w = 1.0 / np.sqrt(var)
+    Jw = J_other * w[:, None]
+
+    def chi2(r: np.ndarray) -> float:
+        rw = r * w
+        d = np.linalg.lstsq(Jw, rw, rcond=None)[0] if Jw.shape[1] else np.zeros(0)
+        e = rw - Jw @ d
+        return float(e @ e)
+
+    base = chi2(r0)
+    rise = BOUND_SIGMAS**2
+    a, b = math.log(max(top * 1e-3, floor, 1e-12)), math.log(top)
+    if chi2(residuals_at(math.exp(a))) - base < rise:
+        return floor          # not bounded above top / 1000: only the parameter's own
+    for _ in range(8):      # to about 3 % in v
+        m = 0.5 * (a + b)
+        if chi2(residuals_at(math.exp(m))) - base >= rise:
+            a = m
+        else:
+            b = m
+    return math.exp(0.5 * (a + b))
 
 
 def _describe(values: np.ndarray, names: Sequence[str]) -> str:
@@ -482,6 +637,13 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
                                  length_scale=length_scale, branch=bool(branch))
         first = compare(sim0, exp, options)
         tau0, branch = first.time_offset, first.branch_offset
+        k_mu = names.index("mu") if "mu" in names else -1
+        if k_mu >= 0 and "mu" not in (start or {}) and not given[k_mu] <= hi[k_mu]:
+            # mu from the start plant's friction demand: a run that never slips does not
+            # depend on mu, so a start above the demand would leave the fit no gradient
+            slips, need = runner.friction(plant_of(x0), n0, "the start plant")
+            if not slips and need > 0:
+                x0[k_mu] = min(max(MU_START * need, lo[k_mu]), hi[k_mu])
         end = max(exp.t[-1] + tau0, 0.1 * period)
         # the runs go a little past the last sample, so that a fitted time offset keeps
         # every sample inside the simulated time
@@ -509,8 +671,9 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
         if n_res <= len(x0):
             raise RollerbladerError(f"fit: {n_res} residuals cannot fit {len(x0)} values")
 
-        def residuals(x: np.ndarray, what: str) -> tuple[np.ndarray, Comparison]:
-            sim = runner.run(plant_of(x), n_fit, what)
+        def residuals(x: np.ndarray, what: str, coarse: bool = True
+                      ) -> tuple[np.ndarray, Comparison]:
+            sim = runner.run(plant_of(x), n_fit, what, coarse)
             tau = float(x[-1]) if free_offset else tau0
             cmp = compare(sim, exp_b, CompareOptions(time_offset=tau, align=align,
                                                      period=period, branch=False,
@@ -559,25 +722,43 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
                     J[:, k] = (shifted(x, k, h) - f0) / h
             return J
 
-        r_before, cmp_before = residuals(given, "the plant as given")
+        r_before, cmp_before = residuals(given, "the plant as given", coarse=False)
         sol = least_squares(fun, np.clip(x0, lo, hi), jac=jac, bounds=(lo, hi),
                             x_scale=spans, method="trf", max_nfev=max_iterations,
                             ftol=TOLERANCE, xtol=TOLERANCE)
         x = np.asarray(sol.x, dtype=float)
-        r_after, cmp_after = residuals(x, "the fitted plant")
+        servos_x = plant_of(x).servos
+        if runner.followed(servos_x, True) is runner.followed(servos_x, False):
+            r_after, cmp_after = residuals(x, "the fitted plant")
+            representation = 0.0
+        else:   # the final check: the fitted plant with the servos represented as given
+            r_coarse = fun(x)
+            r_after, cmp_after = residuals(x, "the fitted plant", coarse=False)
+            representation = float(np.max(np.abs(r_after - r_coarse)))
         J = central_jac(x)
+        n, p = r_after.size, x.size
+        # the variance of each kind of residual (positions, headings) on its own: a
+        # tracker measures one far better than the other, and the covariance must not
+        # pretend not
+        r3 = r_after.reshape(-1, 3)
+        dof = (n - p) / n
+        var = np.empty(n)
+        var.reshape(-1, 3)[:, :2] = float(np.mean(r3[:, :2] ** 2)) / dof
+        var.reshape(-1, 3)[:, 2] = float(np.mean(r3[:, 2] ** 2)) / dof
+        lower: dict[str, float] = {}
+        mu_needed = None
+        if k_mu >= 0:
+            slips, need = runner.friction(plant_of(x), n_fit, "the fitted plant")
+            if not slips and need > 0:   # the fitted run never slips: mu has a floor only
+                mu_needed = need
+                lower["mu"] = _lower_bound(
+                    lambda m: residuals(np.where(np.arange(p) == k_mu, m, x),
+                                        f"the fitted plant with mu = {m:.4g}")[0],
+                    fun(x), np.delete(J, k_mu, axis=1), var, need, float(lo[k_mu]))
     finally:
         bar.close()
     # uncertainties and identifiability (module docstring)
-    n, p = r_after.size, x.size
     s = math.sqrt(float(r_after @ r_after) / (n - p))
-    # the variance of each kind of residual (positions, headings) on its own: a tracker
-    # measures one far better than the other, and the covariance must not pretend not
-    r3 = r_after.reshape(-1, 3)
-    dof = (n - p) / n
-    var = np.empty(n)
-    var.reshape(-1, 3)[:, :2] = float(np.mean(r3[:, :2] ** 2)) / dof
-    var.reshape(-1, 3)[:, 2] = float(np.mean(r3[:, 2] ** 2)) / dof
     U, S, Vt = np.linalg.svd(J * spans[None, :], full_matrices=False)
     zero = S <= RCOND * (S[0] if S.size else 0.0)
     M = (U.T * var) @ U                    # U^T W U: the residuals' covariance in U's frame
@@ -606,6 +787,12 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
             words.append(f"{names[k]} (its uncertainty exceeds half its span of "
                          f"{spans[k]:g} {units[k]})")
 
+    notes = list(first.notes)
+    if representation > 0.1 * s:
+        notes.append(f"the optimiser's re-splined servo response moves the residuals by up "
+                     f"to {representation:.2g} m, more than a tenth of their spread "
+                     f"({s:.2g} m): the values may be off by that much")
+
     def rms(r: np.ndarray) -> tuple[float, float]:
         r3 = r.reshape(-1, 3)
         return (float(np.sqrt(np.mean(r3[:, 0] ** 2 + r3[:, 1] ** 2))),
@@ -621,4 +808,5 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
         simulations=runner.count, wall_time=time.perf_counter() - t_wall,
         success=bool(sol.success), message=str(sol.message), gait=gait.name,
         plant=plant_of(x), given_plant=given_plant, before=cmp_before, after=cmp_after,
-        notes=tuple(first.notes))
+        notes=tuple(notes), representation_gap=representation, lower_bounds=lower,
+        mu_needed=mu_needed)
