@@ -90,12 +90,13 @@ class MujocoOptions:
         Speed at which a wheel is lowered onto the floor and raised from it [m/s]: the
         vertical slide's damping is N_i / landing_speed, so the wheel lands without
         bouncing (the damping does nothing once it rests on the floor).
-    servo_frequency : float
+    servo_frequency : float, optional
         Natural frequency of the shape servos [Hz]: gains kp = I w^2, kv = 2 I w
-        (critically damped), I each joint's largest inertia over the gait.
-    contact_timeconst : float
+        (critically damped), I each joint's largest inertia over the gait. Default
+        min(150, 0.025 / dt) (w dt <= 0.16: well inside the step's stability).
+    contact_timeconst : float, optional
         MuJoCo's contact ``solref`` time constant [s] (stiffness of the soft contact;
-        at least two steps), damping ratio 1.
+        at least two steps), damping ratio 1. Default four steps, 4 dt.
     impratio : float
         MuJoCo's ratio of frictional to normal impedance, >= 1 (larger: stiffer friction).
     noslip_iterations : int
@@ -117,8 +118,8 @@ class MujocoOptions:
     lift_fraction: float = 0.05
     clearance: float = 0.0005
     landing_speed: float = 0.05
-    servo_frequency: float = 150.0
-    contact_timeconst: float = 4e-4
+    servo_frequency: float | None = None
+    contact_timeconst: float | None = None
     impratio: float = 1.0
     noslip_iterations: int = 20
     solver_iterations: int = 100
@@ -126,6 +127,11 @@ class MujocoOptions:
     integrator: str = "implicitfast"
 
     def __post_init__(self):
+        dt = finite("mujoco.dt", self.dt, low=1e-5, high=2e-3)
+        if self.servo_frequency is None:
+            object.__setattr__(self, "servo_frequency", min(150.0, 0.025 / dt))
+        if self.contact_timeconst is None:
+            object.__setattr__(self, "contact_timeconst", 4.0 * dt)
         check_fields(self, "mujoco", {
             "dt": (1e-5, 2e-3), "wheel_radius": (0.0, 1.0), "wheel_width": (0.0, 1.0),
             "wheel_fraction": (0.0, 0.5), "lift_fraction": (0.0, 0.5),
