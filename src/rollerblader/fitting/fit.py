@@ -131,11 +131,14 @@ class FitResult:
         optimiser's runs (0 when the servos need no spline).
     lower_bounds : mapping of str to float
         A lower bound [its unit] for a value the data bound from one side only: ``mu``
-        when the fitted run never slips (3 standard deviations, :func:`_lower_bound`).
+        when no holding blade slips in the fitted run (3 standard deviations,
+        :func:`_lower_bound`).
     mu_needed : float or None
-        When ``mu`` is fitted and the fitted run never slips: the largest ratio of a
-        blade's lateral force to its normal load over the run, the least mu that gives
-        the same path (any larger mu gives it too); else None.
+        When ``mu`` is fitted and no blade that holds slips in the fitted run: the largest
+        ratio of a holding blade's lateral force to its normal load over the run, the
+        least mu at which no holding blade slides (a larger mu changes the path only
+        through the brief slide, about 1/mu long, of a landing blade; not at all on a
+        gait without touchdowns); else None.
     before, after : Comparison
         The comparisons of the experiment with the plant as given and as fitted.
     """
@@ -254,10 +257,10 @@ class FitResult:
         if "mu" in self.lower_bounds:
             b = self.lower_bounds["mu"]
             lines.append(f"  mu >= {b:.3g} (3 sigma; the other values refitted to first "
-                         "order): the fitted run never slips" + (
+                         "order): no holding blade slips in the fitted run" + (
                              "" if self.mu_needed is None else
-                             f"; it needs mu >= {self.mu_needed:.3g}, and any mu above "
-                             "that gives the same path"))
+                             f", which needs mu >= {self.mu_needed:.3g}; a larger mu "
+                             "changes only the brief slides of landing blades"))
         p = len(self.names)
         for i in range(p):
             for j in range(i + 1, p):
@@ -749,7 +752,7 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
         mu_needed = None
         if k_mu >= 0:
             slips, need = runner.friction(plant_of(x), n_fit, "the fitted plant")
-            if not slips and need > 0:   # the fitted run never slips: mu has a floor only
+            if not slips and need > 0:   # no holding blade slips: mu has a floor only
                 mu_needed = need
                 lower["mu"] = _lower_bound(
                     lambda m: residuals(np.where(np.arange(p) == k_mu, m, x),
