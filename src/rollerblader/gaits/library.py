@@ -11,6 +11,7 @@ from .._validation import ParameterError, check_keys, finite, in_file, read_toml
 from .fourier import FourierLeg
 from .gait import Gait, Leg
 from .sinusoidal import Sinusoid, SinusoidalLeg
+from .steering import BladeSteering, Steering
 from .stroke import Phase, StrokeLeg
 
 _TWO_PI = 2.0 * math.pi
@@ -85,6 +86,22 @@ def skate_and_stride() -> Gait:
                 family="mixed")
 
 
+def steer_sideways() -> Gait:
+    """Sideways by steering the blades (docs/steering.md): the legs stay along the body y
+    axis (gamma = 0) and reach in and out together, d = 0.345 + 0.075 sin(2 pi t / 1 s);
+    each blade is turned a quarter turn and back, delta1 = (pi/2) sin(pi t / 1 s),
+    delta2 = -(pi/2) cos(pi t / 1 s), so that the blade of the leg that reaches out grips
+    sideways (delta = 0: it cannot slide along the leg) while the other one, turned across
+    (delta = +-pi/2), rolls along its leg. Period 2 s (two strokes, the blades turning
+    one way in the first and back in the second)."""
+    d = Sinusoid(0.345, 0.075, 1.0, 0.0)
+    steer = Steering(BladeSteering(0.0, 0.5 * math.pi, 0.0),
+                     BladeSteering(0.0, 0.5 * math.pi, -0.5 * math.pi))
+    return Gait("steer-sideways", SinusoidalLeg(Sinusoid(0.0), d), SinusoidalLeg(Sinusoid(0.0), d),
+                2.0, "steerable blades: legs along body y, blades turned in turn: moves "
+                "sideways (to the right, -y)", family="steer", steering=steer)
+
+
 BUILTIN: dict[str, Callable[[], Gait]] = {
     "gait1": gait1,
     "gait2": gait2,
@@ -95,6 +112,7 @@ BUILTIN: dict[str, Callable[[], Gait]] = {
     "symmetric-paper": symmetric_paper_signs,
     "coast": lambda: _braking().coast(),
     "brake": lambda: _braking().brake(),
+    "steer-sideways": steer_sideways,
 }
 
 
@@ -137,12 +155,13 @@ def gait_from_dict(data: dict, where: str = "gait") -> Gait:
     Parameters
     ----------
     data : dict
-        The table: ``name``, ``description``, ``period`` [s] and the ``left`` and
-        ``right`` leg tables (each with a ``type``: "sinusoidal" or "stroke").
+        The table: ``name``, ``description``, ``period`` [s], the ``left`` and
+        ``right`` leg tables (each with a ``type``: "sinusoidal" or "stroke") and an
+        optional ``steering`` table (docs/steering.md).
     where : str
         Prefix of field names in error messages.
     """
-    check_keys(where, data, {"name", "description", "period", "left", "right"},
+    check_keys(where, data, {"name", "description", "period", "left", "right", "steering"},
                {"left", "right"})
     period = finite(where + ".period", data.get("period", 1.0), low=0.0, low_open=True)
     legs = []
@@ -159,7 +178,9 @@ def gait_from_dict(data: dict, where: str = "gait") -> Gait:
     if not isinstance(name, str) or not name:
         raise ParameterError(where + ".name", name, "a non-empty string")
     desc = data.get("description", "")
-    return Gait(name, legs[0], legs[1], period, str(desc), family="file")
+    steering = (Steering.from_dict(data["steering"], where + ".steering")
+                if "steering" in data else None)
+    return Gait(name, legs[0], legs[1], period, str(desc), family="file", steering=steering)
 
 
 def save_gait(gait: Gait, path: str | Path) -> None:
