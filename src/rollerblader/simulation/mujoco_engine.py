@@ -38,7 +38,6 @@ from ..gaits.gait import Gait
 from ..model.robot import GRAVITY, Robot
 from .result import ContactChange, EventLog, RunStatus, SimResult
 
-ENGINES = ("rollerblader", "mujoco")
 # The friction coefficient the MuJoCo engine (and the slip plant beside it) uses when the
 # robot's blades are ideal (mu = inf): MuJoCo has no infinite friction.
 IDEAL_ROBOT_MU = 1.0
@@ -344,16 +343,18 @@ class MujocoResult(SimResult):
 
     Attributes
     ----------
-    t, q, qdot, energy, residual, contacts, event_log, cycle_t, cycle_q, cycle_xi, robot, \
-gait, cycles, status, message, nsteps, n_samples, extremes, options
+    t, q, qdot, momenta, energy, residual, contacts, event_log, cycle_t, cycle_q, \
+cycle_xi, robot, gait, formulation, cycles, status, message, nfev, nsteps, nrejected, \
+sample_stride, n_samples, extremes, options
         As in :class:`~rollerblader.simulation.result.SimResult`, for the planar joints
         (x, y, theta and the shape as MuJoCo's joints have it); ``formulation`` is
         ``"mujoco"``, ``momenta`` NaN (MuJoCo has no S_q), ``energy`` the planar kinetic
         energy 1/2 qdot' M(q) qdot of our model [J] (wheel spin and vertical motion left
         out), ``residual`` the largest |lateral velocity| of a blade in contact [m/s],
         ``contacts`` whether each wheel touches the floor, the events the touchdowns and
-        liftoffs MuJoCo's contacts show (at step resolution) and ``nsteps`` the MuJoCo
-        steps.
+        liftoffs MuJoCo's contacts show (at step resolution, debounced), ``robot`` the
+        robot with the mu used, ``nsteps`` the MuJoCo steps (``nfev`` and ``nrejected``
+        0, ``sample_stride`` 1).
     normal_force, lateral_force : ndarray (n, 2)
         Each wheel's contact force on it from the floor: vertical [N], and along its axle
         w_i [N] (0 while lifted).
@@ -464,9 +465,8 @@ class _Plant:
 
     def __init__(self, robot: Robot, gait: Gait, opt: MujocoOptions, dt: float):
         self.mj = _mujoco()
-        self.xml = mujoco_model(robot, gait, options=opt)
+        self.xml = mujoco_model(robot, gait, options=replace(opt, dt=dt))
         self.model = self.mj.MjModel.from_xml_string(self.xml)
-        self.model.opt.timestep = dt
         self.data = self.mj.MjData(self.model)
         m = self.model
         jq = lambda n: int(m.joint(n).qposadr[0])  # noqa: E731
@@ -699,8 +699,8 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
     try:
         for k in range(n_steps):
             step = t_steps[k + 1] - t_steps[k]
-            if step != dt:
-                model.opt.timestep = step
+            if step != dt:  # the last, shorter step to the end time
+                setattr(model.opt, "timestep", step)  # noqa: B010 (MuJoCo's struct)
             data.ctrl[plant.pos_a] = shape.r[k + 1]
             data.ctrl[plant.vel_a] = shape.rdot[k + 1]
             data.ctrl[plant.lift_a] = lift_force[k]
