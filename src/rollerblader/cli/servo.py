@@ -26,7 +26,17 @@ Ctrl-C or SIGTERM ramps to the safe pose and closes the port; a second one stops
 
 HELP_EMULATE = """Emulate a MiniSSC II: accept the byte stream on TCP (--listen) or on a
 pseudo-terminal (--pty), check its framing, record every position with its arrival time,
-and write it as CSV when stopped (Ctrl-C, --duration, or --once after the first client)."""
+and write it as CSV when stopped (Ctrl-C, --duration, or --once after the first client).
+With --world it is also the robot and its camera (hardware in the loop): the positions
+received drive a simulated robot, filmed by a simulated overhead camera served as MJPEG
+at http://127.0.0.1:PORT/ (docs/control.md)."""
+
+HELP_FOLLOW = """Follow a path with the prototype, the loop closed through the overhead
+camera: ramp to the family's join shape, then at each cycle boundary track the marker,
+choose the next cycle's gait (pure pursuit per cycle, as 'rollerblader follow') and stream
+it to the servos; ramp back to the safe pose at the end. Ctrl-C or SIGTERM ramps to the
+safe pose and writes nothing. Exit 1 if the link drops or the marker is lost for
+--max-lost boundaries in a row (docs/control.md)."""
 
 
 def _add_rig_options(p: argparse.ArgumentParser) -> None:
@@ -128,6 +138,116 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--once", action="store_true", help="stop after the first client")
     p.add_argument("--duration", type=float, metavar="S", help="stop after this long")
     p.set_defaults(func=cmd_emulate)
+
+    p.add_argument("--world", action="store_true",
+                   help="hardware in the loop: simulate the robot from the positions "
+                        "received and serve its camera (loopback TCP only)")
+    w = p.add_argument_group("world (with --world)")
+    w.add_argument("--camera-port", type=int, default=0, metavar="N",
+                   help="TCP port of the MJPEG camera on 127.0.0.1 (default 0: any free one)")
+    w.add_argument("--camera-calibration-out", metavar="FILE",
+                   help="write the camera's calibration (.json or .toml) for 'servo follow "
+                        "--calibration'")
+    w.add_argument("--plant-robot", metavar="FILE", help="robot file of the simulated robot "
+                   "(default: the reference robot)")
+    w.add_argument("--leg-gain", default="1,1", metavar="LEFT,RIGHT",
+                   help="scale each leg's stroke about the join shape, as a weak (below 1) "
+                        "motor would, each in (0, 2]")
+    w.add_argument("--start", default="0,0,0", metavar="X,Y,THETA",
+                   help="the robot's pose on the floor at the start [m, m, rad]")
+    w.add_argument("--fps", type=float, default=15.0, help="camera frames per second")
+    w.add_argument("--size", default="320x240", metavar="WxH", help="camera image [px]")
+    w.add_argument("--view-width", type=float, default=1.6, metavar="M",
+                   help="floor width the camera sees [m]")
+    w.add_argument("--centre", default="0.3,0", metavar="X,Y",
+                   help="floor point at the image centre [m]")
+    w.add_argument("--marker-side", type=float, default=0.08, metavar="M",
+                   help="side of the marker on the plate [m]")
+    w.add_argument("--truth", metavar="CSV", help="write the simulated robot's motion when "
+                   "stopped (t,x,y,theta,gamma1,d1,gamma2,d2)")
+    w.add_argument("--idle", type=float, metavar="S", help="stop this long after the servo "
+                   "client has gone (default: with --once, 1 s)")
+
+    p = sub.add_parser("follow", help="follow a path on the prototype, closed through the "
+                       "camera", description=HELP_FOLLOW)
+    p.add_argument("path", nargs="?", metavar="PATH.csv", help="waypoints, a CSV with header "
+                   "x,y [m] on the floor (or --circle)")
+    p.add_argument("--circle", type=float, metavar="R", help="a circle of radius R [m] "
+                   "through the floor's origin, counter-clockwise (R < 0: clockwise)")
+    p.add_argument("--port", required=True, metavar="URL",
+                   help="the servo controller: /dev/ttyUSB0, socket://HOST:PORT")
+    p.add_argument("--camera", required=True, metavar="INDEX|VIDEO|URL",
+                   help="the overhead camera: an index (0), a video file, or an MJPEG "
+                        "stream http://HOST:PORT/")
+    p.add_argument("--calibration", required=True, metavar="FILE",
+                   help="the camera's calibration (from 'rollerblader calibrate', or the "
+                        "world's --camera-calibration-out)")
+    p.add_argument("--servo-calibration", metavar="FILE",
+                   help="servo calibration TOML (default: data/calibration.toml)")
+    p.add_argument("--leg", metavar="FILE", help="leg geometry and poses TOML "
+                   "(default: data/leg.toml)")
+    p.add_argument("--clearance", type=float, metavar="M",
+                   help="blade lift while a blade is up [m] (default 0.025)")
+    p.add_argument("--family", metavar="FAMILY/", help="a joined gait family (default: "
+                   "the shipped type2 family)")
+    p.add_argument("--cycles", type=int, default=20, help="most cycles (an open path stops "
+                   "at its end) (default 20)")
+    p.add_argument("--step", type=float, default=0.15, help="forward motion per cycle asked "
+                   "for [m] (default 0.15)")
+    p.add_argument("--lookahead", type=float, default=0.4, help="how far along the path to "
+                   "aim [m] (default 0.4)")
+    p.add_argument("--goal-tolerance", type=float, default=0.05, metavar="M",
+                   help="an open path is done this close to its end [m] (default 0.05)")
+    p.add_argument("--max-turn", type=float, default=0.3, metavar="RAD",
+                   help="largest turn per cycle commanded [rad] (default 0.3: the family's "
+                        "sharpest turns swing the legs through parallel, where the servos' "
+                        "steps are amplified)")
+    p.add_argument("--turn-step", type=float, default=0.1, metavar="RAD",
+                   help="turns are commanded on this grid [rad per cycle] (default 0.1); "
+                        "their gaits are all made before the robot moves, so that the "
+                        "controller decides in real time (the robot rolls on meanwhile)")
+    g = p.add_argument_group("camera and marker")
+    g.add_argument("--marker-side", type=float, default=0.08, metavar="M",
+                   help="side of the square marker [m] (default 0.08)")
+    g.add_argument("--hue", default="10,45", metavar="LO,HI",
+                   help="hue range of the marker [deg] (default 10,45: orange)")
+    g.add_argument("--saturation-min", type=float, default=0.45, metavar="S",
+                   help="lowest saturation [0-1] (default 0.45)")
+    g.add_argument("--value-min", type=float, default=0.2, metavar="V",
+                   help="lowest brightness [0-1] (default 0.2)")
+    g.add_argument("--initial-heading", type=float, default=0.0, metavar="DEG",
+                   help="rough heading at the start [deg]; picks the square's 90-degree "
+                        "branch (default 0)")
+    g.add_argument("--measure", type=float, default=0.3, metavar="S",
+                   help="after a cycle, fit the poses tracked over this long [s] "
+                        "(default 0.3)")
+    g.add_argument("--camera-timeout", type=float, default=3.0, metavar="S",
+                   help="longest wait for the camera after a cycle [s] (default 3)")
+    g.add_argument("--max-lost", type=int, default=2, metavar="N",
+                   help="stop after N cycle boundaries in a row without the marker "
+                        "(default 2; each is dead-reckoned on the model)")
+    g.add_argument("--latency", type=float, default=0.0, metavar="S",
+                   help="camera delay for frames without a timestamp [s] (default 0)")
+    g.add_argument("--brake-above", type=float, default=0.5, metavar="M",
+                   help="brake for a cycle when the velocity measured at a boundary would "
+                        "carry the robot further than this in a cycle [m] (default 0.5, "
+                        "as 'follow')")
+    g.add_argument("--no-velocity", action="store_true",
+                   help="do not measure the velocity at the boundaries (no correction "
+                        "for left-over momentum)")
+    _add_link_options(p)
+    _add_speed_options(p)
+    p.add_argument("--safe-speed", type=float, default=60.0, metavar="DEG_S",
+                   help="fastest servo speed during ramps [deg/s] (default 60)")
+    p.add_argument("--settle", type=float, default=1.0, metavar="S",
+                   help="time the safe pose is held before ramping in [s] (default 1)")
+    p.add_argument("--out", metavar="CSV", help="the tracked trajectory (the usual columns, "
+                   "the shape as commanded) (default: none)")
+    p.add_argument("--plot", metavar="PNG|SVG|PDF", help="path, robot and cross-track error "
+                   "(default: none)")
+    p.add_argument("--json", metavar="FILE", help="the summary as JSON (.json or -) "
+                   "(default: none)")
+    p.set_defaults(func=cmd_follow)
 
     p = sub.add_parser("check", help="reach and speed report of a gait on the prototype",
                        description="Check a gait on the prototype: every pose within "
@@ -388,6 +508,8 @@ def _emulate(args: argparse.Namespace, outs, csv_out, plot_out) -> int:
     from ..hardware.emulator import Emulator
     from ..hardware.streamer import Stop, stop_on_signals
 
+    if args.world:
+        return _world(args, outs, csv_out, plot_out)
     cal = Calibration.from_toml(args.calibration)  # names and angles in the CSV and plot
     duration = None if args.duration is None else finite("--duration", args.duration,
                                                          low=0.0, low_open=True)
@@ -420,6 +542,237 @@ def _emulate(args: argparse.Namespace, outs, csv_out, plot_out) -> int:
     if stop.is_set():  # stopped by Ctrl-C or SIGTERM: what was received is written
         _err(f"rollerblader servo emulate: stopped by {stop.reason}")
         return 130
+    return 0
+
+
+def _pair(text: str, flag: str, names: str = "LEFT,RIGHT") -> tuple[float, float]:
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        v = ()
+    if len(v) != 2 or not all(math.isfinite(x) for x in v):
+        raise ParameterError(flag, text, f"two numbers {names}")
+    return v
+
+
+def _triple(text: str, flag: str) -> tuple[float, float, float]:
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        v = ()
+    if len(v) != 3 or not all(math.isfinite(x) for x in v):
+        raise ParameterError(flag, text, "three numbers X,Y,THETA [m, m, rad]")
+    return v
+
+
+def _world(args: argparse.Namespace, outs, csv_out, plot_out) -> int:
+    """``servo emulate --world``: the emulator, a simulated robot and its camera."""
+    from ..hardware.streamer import Stop, stop_on_signals
+    from ..hardware.world import HilWorld, WorldOptions, check_loopback
+    from ..model.robot import Robot
+    from .tracking import CALIBRATION_EXT, _size, _write_calibration
+
+    if args.listen:
+        host, port = _host_port(args.listen)
+        check_loopback(host, "--listen")
+    if not 0 <= args.camera_port <= 65535:
+        raise ParameterError("--camera-port", args.camera_port, "a port in 0..65535")
+    truth = outs.add("--truth", args.truth, (".csv",))
+    cam_out = args.camera_calibration_out
+    if cam_out is not None:
+        outs.add("--camera-calibration-out", cam_out, CALIBRATION_EXT)  # checked only
+    robot = Robot.from_toml(args.plant_robot) if args.plant_robot else Robot()
+    options = WorldOptions(robot=robot, leg_gain=_pair(args.leg_gain, "--leg-gain"),
+                           start=_triple(args.start, "--start"), fps=args.fps,
+                           image_size=_size(args.size), view_width=args.view_width,
+                           centre=_pair(args.centre, "--centre", "X,Y"),
+                           marker_side=args.marker_side)
+    duration = 600.0 if args.duration is None else finite("--duration", args.duration,
+                                                          low=0.0, low_open=True,
+                                                          high=86400.0)
+    idle = args.idle if args.idle is not None else (1.0 if args.once else None)
+    if idle is not None:
+        idle = finite("--idle", idle, low=0.0, high=3600.0)
+    from ..hardware.playback import Rig
+
+    world = HilWorld(options, Rig.load(None, args.calibration), baud=args.baud)
+    stop = Stop()
+    with stop_on_signals(stop):
+        try:
+            if args.listen:
+                (h, p), (ch, cp) = world.start(port, args.camera_port, host)
+                print(f"MiniSSC II emulator listening on {h}:{p} (connect with --port "
+                      f"socket://{h}:{p})", flush=True)
+            else:
+                (ch, cp) = world.start(pty=True, camera_port=args.camera_port)[1]
+                print(f"MiniSSC II emulator on pseudo-terminal {world.emulator.pty_path} "
+                      f"(connect with --port {world.emulator.pty_path})", flush=True)
+            if cam_out is not None:
+                _write_calibration(world.calibration, cam_out)
+            w_, h_ = options.image_size
+            print(f"camera: http://{ch}:{cp}/ (MJPEG, {options.fps:g} fps, {w_}x{h_}, "
+                  f"floor {options.view_width:g} m wide centred at ({options.centre[0]:g}, "
+                  f"{options.centre[1]:g}))"
+                  + (f"; its calibration is in {cam_out}" if cam_out else ""), flush=True)
+            print(f"world: robot at ({options.start[0]:g}, {options.start[1]:g}, "
+                  f"{options.start[2]:g}), leg gains {options.leg_gain[0]:g}, "
+                  f"{options.leg_gain[1]:g}; stops after {duration:g} s"
+                  + (f" or {idle:g} s after the servo client has gone" if idle is not None
+                     else "") + "; Ctrl-C to stop", flush=True)
+            why = world.wait(duration, idle, stop.event)
+        finally:
+            world.close()
+    print(world.emulator.report())
+    print(world.report())
+    cal = world.rig.calibration
+    if csv_out:
+        world.emulator.to_csv(csv_out, cal)
+        outs.later(f"wrote {args.csv}")
+    if plot_out:
+        _plot_received(world.emulator, cal, plot_out)
+        outs.later(f"wrote {args.plot}")
+    if truth:
+        world.truth_to_csv(truth)
+        outs.later(f"wrote {args.truth} (the simulated robot's motion)")
+    outs.finish()
+    if world.error is not None:
+        _err(f"rollerblader servo emulate: the world failed: {world.error}")
+        return 1
+    if why == "stopped":
+        _err(f"rollerblader servo emulate: stopped by {stop.reason}")
+        return 130
+    return 0
+
+
+# -- follow ---------------------------------------------------------------------------------
+def cmd_follow(args: argparse.Namespace) -> int:
+    """Run ``rollerblader servo follow``: follow a path on the prototype, the loop closed
+    through the camera's tracker.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
+    from ..control.prototype import CameraLost, Stopped
+    from ..hardware.minissc import LinkError
+
+    if (args.path is None) == (args.circle is None):
+        raise ParameterError("path", args.path, "either PATH.csv or --circle R")
+    code = 0
+    try:
+        with Outputs() as outs:
+            code = _follow(args, outs)
+    except Stopped as exc:
+        _err(f"rollerblader servo follow: {exc}; port closed; nothing written")
+        return 130
+    except (CameraLost, LinkError) as exc:
+        _err(f"rollerblader servo follow: {exc}; servos ramped to the safe pose; nothing "
+             "written")
+        return 1
+    report = outs.report({"--out": "trajectory", "--plot": "figure", "--json": "summary"})
+    if report:
+        print(report, file=sys.stderr if outs.uses_stdout else sys.stdout)
+    return code
+
+
+def _follow(args: argparse.Namespace, outs) -> int:
+    import json
+
+    from .._validation import user_names
+    from ..control import Circle, GaitChooser, Polyline, PurePursuit, follow_path
+    from ..control.prototype import CameraFeed, PrototypePlant, ServoStream
+    from ..hardware.lift import LiftProfile
+    from ..hardware.minissc import SerialLink
+    from ..hardware.playback import Rig
+    from ..hardware.streamer import Stop, stop_on_signals
+    from ..tracking.marker import DetectorOptions
+    from ..tracking.tracker import TrackerOptions
+    from .control import load_family
+    from .tracking import _marker_from_args, _read_calibration
+
+    inputs = [p for p in (args.path, args.calibration, args.servo_calibration, args.leg) if p]
+    msg = sys.stderr if args.out == "-" or args.json == "-" else sys.stdout
+    out = outs.add("--out", args.out, (".csv",), stdout=True, inputs=inputs)
+    plot = outs.add("--plot", args.plot, (".png", ".svg", ".pdf"), inputs=inputs)
+    jsn = outs.add("--json", args.json, (".json",), stdout=True, inputs=inputs)
+    path = Circle(args.circle) if args.circle is not None else Polyline.from_csv(args.path)
+    camera_cal = _read_calibration(args.calibration)
+    baud, rate, _ = _rate(args)
+    lift = LiftProfile() if args.clearance is None else LiftProfile(clearance=args.clearance)
+    rig = Rig.load(args.leg, args.servo_calibration, lift)
+    fam = load_family(args.family)
+    with user_names({"step": "--step", "lookahead": "--lookahead", "cycles": "--cycles",
+                     "goal_tolerance": "--goal-tolerance"}):
+        law = PurePursuit(step=args.step, lookahead=args.lookahead,
+                          goal_tolerance=args.goal_tolerance)
+        if isinstance(args.cycles, bool) or not 1 <= args.cycles <= 10_000:
+            raise ParameterError("--cycles", args.cycles, "a whole number 1..10000")
+    chooser = GaitChooser(fam, max_turn=args.max_turn, grid=(0.01, args.turn_step))
+    n = chooser.warm(chooser.clip(law.step, 0.0)[0], lambda i, k: print(
+        f"\rmaking the family's gaits for forward {law.step:g} m: {i}/{k}", end="",
+        file=sys.stderr, flush=True))
+    print(f"\rmade {n} gaits (turns every {args.turn_step:g} rad up to {args.max_turn:g}) "
+          "before the robot moves", file=sys.stderr, flush=True)
+    detector = DetectorOptions()
+    options = TrackerOptions(marker=_marker_from_args(args), detector=detector,
+                             initial_heading=math.radians(args.initial_heading))
+    safe_speed = math.radians(finite("--safe-speed", args.safe_speed, low=5.0, high=300.0))
+    rig.model.rated_speed(args.voltage)  # a bad voltage, before anything moves
+    finite("--speed-fraction", args.speed_fraction, low=0.0, low_open=True, high=1.0)
+    brake_above = finite("--brake-above", args.brake_above, low=0.0, low_open=True)
+    stop = Stop()
+    with stop_on_signals(stop):
+        camera = CameraFeed(args.camera, camera_cal, options, args.latency)
+        try:
+            link = SerialLink(args.port, baud)
+        except BaseException:
+            camera.close()
+            raise
+        servos = ServoStream(link, rig, rate, stop, args.voltage, args.speed_fraction,
+                             safe_speed, args.settle)
+        plant = PrototypePlant(servos, camera, fam.join.shape, model=fam.robot,
+                               measure=args.measure, timeout=args.camera_timeout,
+                               max_lost=args.max_lost, velocity=not args.no_velocity,
+                               on_lost=lambda m: print(f"warning: {m}", file=sys.stderr,
+                                                       flush=True))
+        try:
+            print(f"streaming to {args.port} at {rate:g} Hz, camera {args.camera}; ramping "
+                  f"to the join shape; Ctrl-C ramps to the safe pose and stops",
+                  file=msg, flush=True)
+            st = plant.open()
+            print(f"start: marker at ({st.pose[0]:+.3f} m, {st.pose[1]:+.3f} m, "
+                  f"{st.pose[2]:+.3f} rad)", file=msg, flush=True)
+
+            def on_cycle(k, pose, dx, dth):
+                what = "brake" if math.isnan(dx) else f"dx {dx:+.2f} m, dtheta {dth:+.2f} rad"
+                print(f"cycle {k + 1}: {what}; measured ({pose[0]:+.3f} m, {pose[1]:+.3f} m, "
+                      f"{pose[2]:+.3f} rad), cross-track "
+                      f"{100 * path.project(pose[0], pose[1]).cross_track:+.1f} cm",
+                      file=msg, flush=True)
+
+            res = follow_path(path, chooser, plant, cycles=args.cycles, law=law,
+                              on_cycle=on_cycle, brake_above=brake_above)
+        finally:
+            plant.close()
+    s = res.summary()
+    s["prototype"] = plant.summary()
+    if out:
+        res.to_csv(out)
+    if plot:
+        res.plot(plot, fam.robot, "servo follow (measured by the camera)")
+    if jsn:
+        with open(jsn, "w") as f:
+            json.dump(s, f, indent=1)
+    print(f"followed {'the circle' if args.circle is not None else args.path} for "
+          f"{s['cycles']} cycles ({s['brakes']} braking, {plant.lost_cycles} dead-reckoned):"
+          f" cross-track RMS {100 * s['cross_track_rms']:.2f} cm, max "
+          f"{100 * s['cross_track_max']:.2f} cm, last {100 * s['cross_track_last']:.2f} cm"
+          + ("" if args.circle is not None else
+             f"; {'reached the end' if s['reached'] else 'did not reach the end'}"),
+          file=msg)
+    print(f"servos: {plant.servos.frames_sent()} frames sent; ramped to the safe pose",
+          file=msg)
     return 0
 
 

@@ -58,9 +58,17 @@ class GaitChooser:
         The family (its grid must vary dx and dtheta, dy fixed at 0).
     refine : bool
         Refine interpolated gaits onto the command (see :meth:`GaitFamily.gait`).
+    max_turn : float, optional
+        Narrow the turns commanded to |dtheta| <= max_turn [rad per cycle] (the
+        prototype: the family's sharpest turns swing the legs through parallel, where
+        the servos' quantisation is amplified).
+    grid : (float, float), optional
+        The command grid (dx [m], dtheta [rad]) per cycle (default ``COMMAND_STEP``); a
+        coarser one needs fewer gaits (:meth:`warm` makes them before a real-time run).
     """
 
-    def __init__(self, family: GaitFamily, refine: bool = True):
+    def __init__(self, family: GaitFamily, refine: bool = True,
+                 max_turn: float | None = None, grid: tuple[float, float] | None = None):
         if len(family.axes["dy"]) != 1 or family.axes["dy"][0] != 0.0:
             raise ParameterError("family", "a grid over dy", "a family over dx and dtheta "
                                  "with dy = 0 (the follower steers by turning)")
@@ -70,7 +78,14 @@ class GaitChooser:
                                  "that one member can follow another")
         self.family = family
         self.period = family.family.period
+        self.grid = COMMAND_STEP if grid is None else (
+            finite("grid (dx)", grid[0], low=1e-3, high=0.5),
+            finite("--turn-step", grid[1], low=1e-3, high=1.0))
         self.range = family_range(family)
+        if max_turn is not None:
+            m = finite("--max-turn", max_turn, low=0.0, low_open=True, high=math.pi)
+            (x0, x1), (t0, t1) = self.range
+            self.range = ((x0, x1), (max(t0, -m), min(t1, m)))
         self.refine = refine
         self._gait = lru_cache(maxsize=4096)(self._make)
 
@@ -83,9 +98,31 @@ class GaitChooser:
             The command per cycle [m, rad].
         """
         (x0, x1), (t0, t1) = self.range
-        dx = round(min(max(dx, x0), x1) / COMMAND_STEP[0]) * COMMAND_STEP[0]
-        dtheta = round(min(max(dtheta, t0), t1) / COMMAND_STEP[1]) * COMMAND_STEP[1]
+        gx, gt = self.grid
+        dx = round(round(min(max(dx, x0), x1) / gx) * gx, 9)
+        dtheta = round(round(min(max(dtheta, t0), t1) / gt) * gt, 9)
         return min(max(dx, x0), x1), min(max(dtheta, t0), t1)
+
+    def warm(self, dx: float, progress: Callable[[int, int], None] | None = None) -> int:
+        """Make, ahead of a real-time run, the gaits of every turn on the grid at forward
+        motion ``dx`` (and the brake); returns how many.
+
+        Parameters
+        ----------
+        dx : float
+            Forward motion per cycle [m].
+        progress : callable, optional
+            Called with (done, total) after each gait.
+        """
+        (_, _), (t0, t1) = self.range
+        gt = self.grid[1]
+        turns = sorted({self.clip(dx, k * gt)[1]
+                        for k in range(math.floor(t0 / gt), math.ceil(t1 / gt) + 1)})
+        for i, th in enumerate(turns):
+            self._gait(*self.clip(dx, th))
+            if progress is not None:
+                progress(i + 1, len(turns))
+        return len(turns)
 
     def _make(self, dx: float, dtheta: float) -> tuple[Gait, np.ndarray, np.ndarray]:
         """The command's gait, its parameters, and the correction matrix K with which
@@ -139,7 +176,8 @@ class GaitChooser:
 
         return brake_for(self.family.robot, self.family.join.shape)
 
-    def gait(self, dx: float, dtheta: float, velocity: np.ndarray | None = None
+    def gait(self, dx: float, dtheta: float, velocity: np.ndarray | None = None,
+             playable: Callable[[Gait], bool] | None = None
              ) -> tuple[Gait | None, float, float]:
         """The gait for the command (after :meth:`clip`) and the command used.
 
@@ -156,17 +194,26 @@ class GaitChooser:
             The command per cycle [m, rad].
         velocity : numpy.ndarray, optional
             The measured body velocity at the boundary [m/s, m/s, rad/s].
+        playable : callable, optional
+            ``playable(gait)`` says whether the plant can play a gait (the prototype's
+            reach, joint limits and servo speeds); a corrected gait it cannot play gives
+            way to the command's uncorrected one, and that to None (the caller brakes).
         """
         dx, dtheta = self.clip(dx, dtheta)
         base, x, K = self._gait(dx, dtheta)
+        if playable is not None and not playable(base):
+            base = None
         if velocity is None or drift(velocity, self.period) < CORRECT_ABOVE:
             return base, dx, dtheta
         s = float(self.direction @ self.admissible(velocity))
         try:
-            return (self.family.family.gait(x + K * s, base.name + "-corrected"), dx,
-                    dtheta)
+            corrected = self.family.family.gait(x + K * s, (base.name if base else
+                                                            "cmd") + "-corrected")
         except ParameterError:
             return None, dx, dtheta
+        if playable is not None and not playable(corrected):
+            return base, dx, dtheta
+        return corrected, dx, dtheta
 
     def admissible(self, velocity: np.ndarray) -> np.ndarray:
         """``velocity`` less its part that the model's blades, at the join shape with the
@@ -354,7 +401,8 @@ def follow_path(path: ReferencePath, chooser: GaitChooser, plant, *, cycles: int
     chooser : GaitChooser
         The controller's gaits.
     plant : SimulatedPlant or any object with ``state`` and ``step(gait)``
-        What is driven.
+        What is driven (one with a ``playable(gait)`` method, the prototype, is only
+        given gaits it can play: see :meth:`GaitChooser.gait`).
     cycles : int, optional
         Most cycles to run (an open path stops at its end).
     law : PurePursuit, optional
@@ -397,7 +445,8 @@ def follow_path(path: ReferencePath, chooser: GaitChooser, plant, *, cycles: int
                     reached = True
                     break
                 want = np.array([0.0, 0.0]) if done else np.array([dx, dth]) - bias
-                gait, dx, dth = chooser.gait(float(want[0]), float(want[1]), v)
+                gait, dx, dth = chooser.gait(float(want[0]), float(want[1]), v,
+                                             getattr(plant, "playable", None))
             if gait is None:  # too fast, or no gait corrects it: brake
                 if brake is None:
                     brake = chooser.brake()

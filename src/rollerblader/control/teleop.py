@@ -222,7 +222,8 @@ def teleoperate(commands: Callable[[float], Command] | Iterable[Command],
         gait = None
         asked = (math.nan, math.nan)
         if c.key == "drive":
-            gait, dx, dth = chooser.gait(c.v * T, c.omega * T, v)
+            gait, dx, dth = chooser.gait(c.v * T, c.omega * T, v,
+                                         getattr(plant, "playable", None))
             asked = (dx / T, dth / T)
         key = c.key if gait is not None or c.key != "drive" else "brake"
         if key == "coast":
