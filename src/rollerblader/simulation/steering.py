@@ -71,13 +71,17 @@ sample_stride, n_samples, extremes, options
     steering_rate: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     def summary(self) -> dict[str, Any]:
-        """The JSON summary of :class:`SimResult` plus the steering's range [rad]."""
+        """The JSON summary of :class:`SimResult` plus the steering's range [rad] and
+        largest rate [rad/s] per blade, and Ib [kg m^2]."""
         out = super().summary()
         out["plant"] = "steering"
         st = self.steering
-        out["steering"] = {"delta_min": [float(v) for v in st.min(axis=0)] if len(st) else
-                           [], "delta_max": [float(v) for v in st.max(axis=0)] if len(st)
-                           else [], "Ib": float(self.robot.Ib)}
+        out["steering"] = {
+            "delta_min": [float(v) for v in st.min(axis=0)] if len(st) else [],
+            "delta_max": [float(v) for v in st.max(axis=0)] if len(st) else [],
+            "max_rate": [float(v) for v in np.abs(self.steering_rate).max(axis=0)]
+            if len(st) else [],
+            "Ib": float(self.robot.Ib)}
         return out
 
 
