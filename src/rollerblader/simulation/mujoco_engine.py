@@ -49,6 +49,8 @@ TINY_INERTIA = 1e-9
 # A wheel's contact must hold (or stay broken) this long [s] before the run counts a
 # touchdown (liftoff): a sliding wheel chatters on MuJoCo's soft contact (docs/mujoco.md).
 DEBOUNCE = 2e-3
+# Steps whose commands (shape, wheel forces) are made at once.
+CHUNK = 20_000
 INTEGRATORS = ("implicitfast", "RK4")
 INSTALL_HINT = 'pip install "rollerblader[mujoco]"'
 
@@ -612,10 +614,6 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
     n_full = int(math.floor(t_end / dt + 1e-9))
     tail = t_end - n_full * dt
     n_steps = n_full + (1 if tail > 1e-12 * max(1.0, t_end) else 0)
-    t_steps = np.minimum(np.arange(n_steps + 1) * dt, t_end)
-    # the servos aim at the shape at the end of each step (MuJoCo's semi-implicit step
-    # moves the joints with the velocity at the end of the step)
-    shape = gait.shape(t_steps)
     lay = _layout(robot, gait, opt)
     m_v = lay.m_lift + lay.m_wheel
     # a wheel is lowered early by its descent time from the clearance (at the landing
@@ -623,18 +621,29 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
     # touchdown
     c_lift = max(lay.N_blade, 1e-3) / opt.landing_speed
     t_fall = opt.clearance / opt.landing_speed + m_v / c_lift
-    sched = _down(gait, t_steps)
-    cmd_down = sched | _down(gait, t_steps + t_fall)
-    lift_force = np.where(cmd_down, -lay.preload, lay.preload + 2.0 * m_v * GRAVITY)
+
+    def commands(k0: int, k1: int):
+        """Step times k0..k1 [s], the shape and its rate there (the servos aim at the
+        shape at the end of each step: MuJoCo's semi-implicit step moves the joints with
+        the velocity at the end of the step) and the wheels' vertical forces [N]; made a
+        chunk at a time, so that a long run needs no memory per step."""
+        tt = np.minimum(np.arange(k0, k1 + 1) * dt, t_end)
+        sh = gait.shape(tt)
+        down = _down(gait, tt) | _down(gait, tt + t_fall)
+        return tt, sh.r, sh.rdot, np.where(down, -lay.preload,
+                                           lay.preload + 2.0 * m_v * GRAVITY)
+
+    t_c, r_c, rd_c, lf_c = commands(0, min(CHUNK, n_steps))
+    sched0 = _down(gait, np.zeros(1))[0]
 
     # -- initial state: the shape at r(0), each wheel settled on the floor (or lifted) --
-    r0 = shape.r[0]
+    r0 = r_c[0]
     q0 = np.array([0.0, 0.0, 0.0, *r0])
     data.qpos[plant.qi] = q0
-    data.qpos[plant.lift_q] = np.where(sched[0], 0.0, opt.clearance)
+    data.qpos[plant.lift_q] = np.where(sched0, 0.0, opt.clearance)
     data.ctrl[plant.pos_a] = r0
     data.ctrl[plant.vel_a] = 0.0
-    data.ctrl[plant.lift_a] = lift_force[0]
+    data.ctrl[plant.lift_a] = lf_c[0]
     for _ in range(int(math.ceil(0.1 / dt))):  # settle the wheels' vertical slides
         mj.mj_step(model, data)
         data.qpos[plant.qi] = q0
@@ -643,7 +652,7 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
     if start == "model":
         qd0 = _start_velocity(robot, gait, initial_velocity)
     else:
-        qd0 = np.concatenate([np.zeros(3), shape.rdot[0]])
+        qd0 = np.concatenate([np.zeros(3), rd_c[0]])
     data.qvel[plant.vi] = qd0
     data.qvel[plant.lift_v] = 0.0
     mj.mj_forward(model, data)
@@ -698,14 +707,17 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
     bar = progress_bar(t_end, f"mujoco {gait.name}", "s", show=progress, seconds=True)
     try:
         for k in range(n_steps):
-            step = t_steps[k + 1] - t_steps[k]
+            c = k % CHUNK
+            if c == 0 and k:
+                t_c, r_c, rd_c, lf_c = commands(k, min(k + CHUNK, n_steps))
+            step = t_c[c + 1] - t_c[c]
             if step != dt:  # the last, shorter step to the end time
                 setattr(model.opt, "timestep", step)  # noqa: B010 (MuJoCo's struct)
-            data.ctrl[plant.pos_a] = shape.r[k + 1]
-            data.ctrl[plant.vel_a] = shape.rdot[k + 1]
-            data.ctrl[plant.lift_a] = lift_force[k]
+            data.ctrl[plant.pos_a] = r_c[c + 1]
+            data.ctrl[plant.vel_a] = rd_c[c + 1]
+            data.ctrl[plant.lift_a] = lf_c[c]
             mj.mj_step(model, data)
-            t = float(t_steps[k + 1])
+            t = float(t_c[c + 1])
             now = plant.touching()
             for i in (0, 1):
                 if now[i] != raw[i]:
@@ -726,7 +738,7 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
             boundary = next_cycle * T
             if t >= boundary - 1e-9 * T and boundary <= t_end + 1e-9 * T:
                 q, qd = plant.planar()
-                a = (boundary - float(t_steps[k])) / step
+                a = (boundary - float(t_c[c])) / step
                 cycle_t.append(boundary)
                 cycle_q.append((1 - a) * prev_q[:3] + a * q[:3])
                 cycle_gd.append((1 - a) * prev_qd[:3] + a * qd[:3])
