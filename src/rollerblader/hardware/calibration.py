@@ -15,6 +15,11 @@ and ``count = neutral + direction * angle_deg / deg_per_count``, rounded to the 
 integer. Angles are *servo shaft* angles: servo 3 turns twice as far as the shank it
 drives (the 2:1 gear). A count outside ``min .. max`` is refused, never clipped.
 The documented default is ``data/calibration.toml``.
+
+A robot with steerable blades declares a fourth servo per steered leg, ``[servo.left4]``
+and/or ``[servo.right4]`` (same keys): it turns the blade about the vertical by the
+steering angle delta, servo angle = delta (docs/steering.md, Hardware). They come after
+the six in every array of servo angles or counts that includes them.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import ParameterError, RollerbladerError, check_keys, finite, read_toml
-from .legs import SERVO_NAMES
+from .legs import SERVO_NAMES, STEER_SERVO_NAMES
 
 MAX_POSITION = 254  # 255 is the sync byte
 _DEFAULT_FILE = Path(__file__).resolve().parent.parent / "data" / "calibration.toml"
@@ -130,18 +135,26 @@ class Calibration:
         With distinct channels.
     source : str
         Where it was read from, for messages.
+    steering : tuple of ServoCalibration
+        The steering servos declared (``left4`` and/or ``right4``, in that order); empty
+        for fixed blades.
     """
 
     servos: tuple[ServoCalibration, ...]
     source: str = "built-in default"
+    steering: tuple[ServoCalibration, ...] = ()
 
     def __post_init__(self) -> None:
         names = tuple(s.name for s in self.servos)
         if names != SERVO_NAMES:
             raise ParameterError("calibration.servo", list(names),
                                  f"the six servos {list(SERVO_NAMES)}")
+        steer = tuple(s.name for s in self.steering)
+        if steer not in ((), *((n,) for n in STEER_SERVO_NAMES), STEER_SERVO_NAMES):
+            raise ParameterError("calibration.servo", list(steer),
+                                 f"steering servos among {list(STEER_SERVO_NAMES)}, in order")
         seen: dict[int, str] = {}
-        for s in self.servos:
+        for s in self.all_servos:
             if s.channel in seen:
                 raise ParameterError(f"calibration.servo.{s.name}.channel", s.channel,
                                      f"a channel not already used by {seen[s.channel]}")
@@ -149,7 +162,27 @@ class Calibration:
 
     @property
     def channels(self) -> tuple[int, ...]:
+        """The six leg servos' MiniSSC II numbers (the steering servos' are in
+        :attr:`all_servos`)."""
         return tuple(s.channel for s in self.servos)
+
+    @property
+    def all_servos(self) -> tuple[ServoCalibration, ...]:
+        """The six leg servos, then the steering servos declared."""
+        return self.servos + self.steering
+
+    def steering_servo(self, blade: int) -> ServoCalibration | None:
+        """The steering servo of ``blade`` (0 left, 1 right), or None if none is declared.
+
+        Parameters
+        ----------
+        blade : int
+            0 for the left leg, 1 for the right one.
+        """
+        for s in self.steering:
+            if s.name == STEER_SERVO_NAMES[blade]:
+                return s
+        return None
 
     def by_channel(self, channel: int) -> ServoCalibration | None:
         """The calibration of the servo on MiniSSC II servo number ``channel``, or None.
@@ -159,7 +192,7 @@ class Calibration:
         channel : int
             MiniSSC II servo number (0..254).
         """
-        for s in self.servos:
+        for s in self.all_servos:
             if s.channel == channel:
                 return s
         return None
@@ -170,8 +203,9 @@ class Calibration:
 
         Parameters
         ----------
-        angles : numpy.ndarray, shape (n, 6)
-            Servo angles in the order ``left1 .. right3`` [rad].
+        angles : numpy.ndarray, shape (n, 6) or (n, 6 + k)
+            Servo angles in the order ``left1 .. right3`` [rad], optionally followed by
+            those of the first k steering servos (:attr:`all_servos`).
         t : numpy.ndarray, shape (n,), optional
             Time of each sample [s], for messages.
         when : str, optional
@@ -184,14 +218,15 @@ class Calibration:
             the time ``t[i]`` [s] (or ``when``), the angle and the allowed range.
         """
         a = np.atleast_2d(np.asarray(angles, dtype=float))
-        exact = np.stack([s.exact_counts(a[:, k]) for k, s in enumerate(self.servos)], -1)
+        servos = self._columns(a)
+        exact = np.stack([s.exact_counts(a[:, k]) for k, s in enumerate(servos)], -1)
         counts = np.rint(exact)
         bad = np.zeros(counts.shape, dtype=bool)
-        for k, s in enumerate(self.servos):
+        for k, s in enumerate(servos):
             bad[:, k] = ~np.isfinite(counts[:, k]) | (counts[:, k] < s.min) | (counts[:, k] > s.max)
         if bad.any():
             i, k = (int(v) for v in np.argwhere(bad)[0])
-            s = self.servos[k]
+            s = servos[k]
             lo, hi = s.angle_limits()
             label = f"at t={float(np.atleast_1d(t)[i]):.4f} s" if t is not None else f"at sample {i}"
             if when:
@@ -209,11 +244,21 @@ class Calibration:
 
         Parameters
         ----------
-        counts : numpy.ndarray, shape (n, 6)
-            Position counts (0..254) in the order ``left1 .. right3``.
+        counts : numpy.ndarray, shape (n, 6) or (n, 6 + k)
+            Position counts (0..254) in the order ``left1 .. right3``, optionally followed
+            by those of the first k steering servos.
         """
         c = np.atleast_2d(np.asarray(counts, dtype=float))
-        return np.stack([s.angle(c[:, k]) for k, s in enumerate(self.servos)], -1)
+        return np.stack([s.angle(c[:, k]) for k, s in enumerate(self._columns(c))], -1)
+
+    def _columns(self, a: np.ndarray) -> tuple[ServoCalibration, ...]:
+        """The servos of the columns of ``a``: the six, then steering servos."""
+        n = a.shape[1]
+        if not len(self.servos) <= n <= len(self.all_servos):
+            raise ParameterError("servo angles", f"{n} columns",
+                                 f"{len(self.servos)}..{len(self.all_servos)} columns (the "
+                                 "six leg servos, then the steering servos declared)")
+        return self.all_servos[:n]
 
     def angle_resolution(self) -> np.ndarray:
         """One count of each servo [rad], shape (6,)."""
@@ -221,7 +266,7 @@ class Calibration:
 
     def to_dict(self) -> dict[str, Any]:
         """The calibration as a calibration file's table: ``{"servo": {name: {...}}}``."""
-        return {"servo": {s.name: s.to_dict() for s in self.servos}}
+        return {"servo": {s.name: s.to_dict() for s in self.all_servos}}
 
     def to_toml(self, path: str | Path) -> Path:
         """Write the calibration as a file :meth:`from_toml` reads back (whole or not at
@@ -252,9 +297,10 @@ class Calibration:
         table = data["servo"]
         if not isinstance(table, dict):
             raise ParameterError("calibration.servo", table, "a table of the six servos")
-        check_keys("calibration.servo", table, set(SERVO_NAMES), set(SERVO_NAMES))
+        check_keys("calibration.servo", table, set(SERVO_NAMES) | set(STEER_SERVO_NAMES),
+                   set(SERVO_NAMES))
         servos = []
-        for name in SERVO_NAMES:
+        for name in SERVO_NAMES + tuple(n for n in STEER_SERVO_NAMES if n in table):
             entry = table[name]
             where = f"calibration.servo.{name}"
             if not isinstance(entry, dict):
@@ -262,7 +308,7 @@ class Calibration:
             check_keys(where, entry, {"channel", "neutral", "direction", "deg_per_count",
                                       "min", "max"}, {"channel"})
             servos.append(ServoCalibration(name=name, **entry))
-        return cls(tuple(servos), source)
+        return cls(tuple(servos[:6]), source, tuple(servos[6:]))
 
     @classmethod
     def from_toml(cls, path: str | Path | None = None) -> Calibration:

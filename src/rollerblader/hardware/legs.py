@@ -54,6 +54,9 @@ from .._validation import (
 
 LEGS = ("left", "right")  # leg 1 (pivot at body y = +b) and leg 2 (y = -b)
 SERVO_NAMES = tuple(f"{leg}{k}" for leg in LEGS for k in (1, 2, 3))
+# Optional fourth servo of each leg: it turns the blade bracket about the vertical by the
+# steering angle delta (direct drive: servo angle = delta; docs/steering.md, Hardware).
+STEER_SERVO_NAMES = tuple(f"{leg}4" for leg in LEGS)
 GEAR = 2.0  # servo 3 turns GEAR times as far as beta3 (the 2:1 gear, docs/hardware.md section 1)
 _DEFAULT_FILE = Path(__file__).resolve().parent.parent / "data" / "leg.toml"
 

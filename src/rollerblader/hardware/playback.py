@@ -13,6 +13,12 @@
   pose, ramp to the gait's start, the gait's cycles, ramp back to the safe pose, hold.
   Every frame is checked (reach, joint and count limits, speed) first; a refusal leaves
   nothing sent.
+
+Steerable blades (docs/steering.md, Hardware): when the calibration declares steering
+servos (``left4``/``right4``), every frame also commands them (servo angle = the gait's
+delta, 0 outside the gait, turned in during the ramp in and back during the ramp out), in
+columns after the six. A gait that steers a blade whose servo is not declared is refused
+(:class:`SteeringServoError`), naming the missing servo.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from .._io import atomic_write
 from .._validation import ParameterError, RollerbladerError, finite
 from ..gaits import Gait
 from .calibration import Calibration
-from .legs import LEGS, SERVO_NAMES, LegGeometry, read_leg_file
+from .legs import LEGS, SERVO_NAMES, STEER_SERVO_NAMES, LegGeometry, read_leg_file
 from .lift import LiftProfile, blade_heights
 from .minissc import check_link
 from .poses import SAFE_POSE, Pose, get_pose, poses_from_dict
@@ -303,6 +309,64 @@ class GaitCheck:
         return "\n".join(lines)
 
 
+class SteeringServoError(RollerbladerError):
+    """A gait steers a blade the calibration has no steering servo for, or turns one
+    faster than its servo can."""
+
+
+def steering_columns(gait: Gait, calibration: Calibration, t: np.ndarray) -> np.ndarray:
+    """The steering servos' angles (n, k) [rad] at gait times ``t``: delta of the blade
+    of each steering servo the calibration declares (0 for a gait without steering).
+
+    Parameters
+    ----------
+    gait : Gait
+        The gait.
+    calibration : Calibration
+        Its ``steering`` servos give the columns, in order.
+    t : numpy.ndarray, shape (n,)
+        Gait times [s].
+
+    Raises
+    ------
+    SteeringServoError
+        If the gait steers a blade whose servo (``left4``/``right4``) is not declared.
+    """
+    t = np.asarray(t, dtype=float)
+    st = gait.steering
+    if st is not None:
+        for blade, (side, path) in enumerate(zip(LEGS, (st.left, st.right), strict=True)):
+            if not path.zero and calibration.steering_servo(blade) is None:
+                raise SteeringServoError(
+                    f"gait {gait.name!r} steers the {side} blade, but calibration "
+                    f"{calibration.source} has no steering servo {STEER_SERVO_NAMES[blade]}: "
+                    f"declare it in a [servo.{STEER_SERVO_NAMES[blade]}] table "
+                    "(docs/steering.md), or play a gait with fixed blades")
+    cols = np.zeros((len(t), len(calibration.steering)))
+    if st is not None:
+        delta = st(t, gait.period)[0].reshape(len(t), 2)
+        for k, s in enumerate(calibration.steering):
+            cols[:, k] = delta[:, STEER_SERVO_NAMES.index(s.name)]
+    return cols
+
+
+def _check_steering_speed(gait: Gait, rig: Rig, voltage: float,
+                          speed_fraction: float) -> None:
+    st, cal = gait.steering, rig.calibration
+    if st is None or not cal.steering:
+        return
+    limit = speed_fraction * rig.model.rated_speed(voltage)
+    for s in cal.steering:
+        path = (st.left, st.right)[STEER_SERVO_NAMES.index(s.name)]
+        need = path.peak_rate(gait.period)
+        if need > limit:
+            raise SteeringServoError(
+                f"servo {s.name} (channel {s.channel}) would turn its blade at "
+                f"{math.degrees(need):.0f} deg/s in gait {gait.name!r}, faster than "
+                f"{math.degrees(limit):.0f} deg/s ({speed_fraction:g} of the rated speed at "
+                f"{voltage:g} V): slow the gait down (a longer period)")
+
+
 def check_gait(gait: Gait, rig: Rig, cycles: int = 1, voltage: float = 4.8,
                speed_fraction: float = 1.0, extra_times: np.ndarray | None = None
                ) -> GaitCheck:
@@ -335,8 +399,13 @@ def check_gait(gait: Gait, rig: Rig, cycles: int = 1, voltage: float = 4.8,
     cycles = _cycles(cycles)
     rig.model.rated_speed(voltage)  # refuse a bad voltage before any work
     t = dense_times(cycles * gait.period, extra_times)
+    steer = steering_columns(gait, rig.calibration, t)  # refuses a missing steering servo
+    _check_steering_speed(gait, rig, voltage, speed_fraction)
     series = gait_series(gait, rig.leg, rig.lift, t)
     counts = rig.calibration.to_counts(series.servo, t, f"in gait {gait.name!r}")
+    if steer.shape[1]:
+        rig.calibration.to_counts(np.hstack([series.servo, steer]), t,
+                                  f"in gait {gait.name!r}")
     report = series.speeds(rig.model, voltage, speed_fraction, f"gait {gait.name!r}")
     return GaitCheck(gait, cycles, series, counts, report, rig)
 
@@ -545,9 +614,10 @@ class Plan:
         Gait time of each gait frame [s] (NaN elsewhere).
     task : ndarray (n, 2, 3)
         Commanded (gamma, d, height) per leg.
-    servo : ndarray (n, 6)
-        Commanded servo angles [rad] (before rounding to counts).
-    counts : ndarray of int (n, 6)
+    servo : ndarray (n, 6) or (n, 6 + k)
+        Commanded servo angles [rad] (before rounding to counts), then those of the k
+        steering servos the calibration declares.
+    counts : ndarray of int (n, 6) or (n, 6 + k)
         Position counts sent, in servo order; ``channels`` gives their servo numbers.
     check : GaitCheck
         The gait's check (speed report included).
@@ -584,7 +654,14 @@ class Plan:
 
     @property
     def channels(self) -> tuple[int, ...]:
-        return self.rig.calibration.channels
+        """The MiniSSC II numbers of the servos of each column of ``counts``."""
+        return tuple(s.channel for s in self.servos)
+
+    @property
+    def servos(self) -> tuple:
+        """The calibrations of the servos of each column of ``counts`` (the six, then
+        any steering servos)."""
+        return self.rig.calibration.all_servos[:self.counts.shape[1]]
 
     def frame_label(self, k: int) -> str:
         """Where frame ``k`` is, for messages: stream time, phase, gait time.
@@ -602,7 +679,7 @@ class Plan:
         return s + f", frame {k + 1} of {len(self)})"
 
     def ramp_to_safe(self, k: int) -> np.ndarray:
-        """Counts (m, 6) of a ramp from frame ``k``'s pose to the safe pose at the safe
+        """Counts (m, 6 + k) of a ramp from frame ``k``'s pose to the safe pose at the safe
         speed (the abort path); a straight line in servo space if the stepping path is
         out of reach.
 
@@ -617,6 +694,10 @@ class Plan:
             r = ramp(rig.leg, self.task[k], safe, opt.safe_speed, rig.lift.clearance,
                      "abort ramp")
             _, servo = r.frames(rig.leg, self.rate)
+            extra = self.servo.shape[1] - servo.shape[1]
+            if extra:  # steering servos turn back to 0 along the same easing
+                ease = _ease(np.arange(1, len(servo) + 1) / max(1, len(servo)))[0]
+                servo = np.hstack([servo, np.outer(1.0 - ease, self.servo[k, 6:])])
             return rig.calibration.to_counts(servo, when="abort ramp")
         except RollerbladerError:  # fall back to the always-valid straight line
             return servo_line(self.counts[k], self.counts[-1], rig.calibration,
@@ -631,7 +712,7 @@ class Plan:
         path : str or pathlib.Path
             The CSV file to write.
         """
-        names = [s.name for s in self.rig.calibration.servos]
+        names = [s.name for s in self.servos]
 
         def write(fh) -> None:
             w = csv.writer(fh)
@@ -724,6 +805,9 @@ def plan_playback(gait: Gait, rig: Rig, options: PlaybackOptions = PlaybackOptio
         If the gait needs a servo faster than rated (which, when, by how much).
     ReachError, LimitError
         If a pose of the gait or of a ramp is out of reach or past a limit.
+    SteeringServoError
+        If the gait steers a blade the calibration has no steering servo for, or turns
+        one faster than rated.
     ParameterError
         For bad options (voltage outside 4.8 .. 6.0 V, unknown safe pose, ...).
     """
@@ -745,6 +829,13 @@ def plan_playback(gait: Gait, rig: Rig, options: PlaybackOptions = PlaybackOptio
                 f"ramp from pose {safe.name!r} to the start of gait {gait.name!r}")
     r_out = ramp(rig.leg, end, safe.task, opt.safe_speed, rig.lift.clearance,
                  f"ramp from the end of gait {gait.name!r} to pose {safe.name!r}")
+    g_steer = steering_columns(gait, rig.calibration, g_times)
+    if g_steer.shape[1]:  # long enough ramps for the blades to turn in and out too
+        peak = float(_ease(np.array([0.5]))[1][0])
+        r_in, r_out = (Ramp(r.path, max(r.duration, MIN_RAMP if turn.any() else 0.0,
+                                        float(np.abs(turn).max()) * peak / opt.safe_speed),
+                            r.series)
+                       for r, turn in ((r_in, g_steer[0]), (r_out, g_steer[-1])))
     s_task = safe.task[None]
     s_joints = np.stack([rig.leg.solve(side, safe.task[i], when=f"pose {safe.name!r}")
                          for i, side in enumerate(LEGS)], axis=1)
@@ -761,10 +852,18 @@ def plan_playback(gait: Gait, rig: Rig, options: PlaybackOptions = PlaybackOptio
     phase = np.concatenate([np.full(len(p[1]), p[0], dtype=object) for p in parts])
     task = np.concatenate([p[1] for p in parts])
     servo = np.concatenate([p[2] for p in parts])
+    if g_steer.shape[1]:
+        ease_in = _ease(np.arange(1, len(in_servo) + 1) / max(1, len(in_servo)))[0]
+        ease_out = _ease(np.arange(1, len(out_servo) + 1) / max(1, len(out_servo)))[0]
+        steer = np.concatenate([np.zeros((n_settle, g_steer.shape[1])),
+                                np.outer(ease_in, g_steer[0]), g_steer[1:],
+                                np.outer(1.0 - ease_out, g_steer[-1]),
+                                np.zeros((n_hold, g_steer.shape[1]))])
+        servo = np.hstack([servo, steer])
     gait_time = np.full(len(phase), np.nan)
     gait_time[phase == "gait"] = g_times[1:]
     t = np.arange(len(phase)) / rate
-    counts = np.empty((len(phase), 6), dtype=np.int64)
+    counts = np.empty(servo.shape, dtype=np.int64)
     for name in ("settle", "ramp-in", "gait", "ramp-out", "hold"):
         sel = phase == name
         if sel.any():

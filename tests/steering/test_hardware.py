@@ -1,0 +1,105 @@
+"""Steering servos on the prototype: the calibration declares them, playback commands
+them, through the real emulator socket (docs/steering.md, Hardware)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rollerblader import ParameterError
+from rollerblader.cli.main import main
+from rollerblader.gaits import get_gait
+from rollerblader.hardware import PlaybackOptions, Rig, plan_playback
+from rollerblader.hardware.calibration import Calibration, default_calibration_file
+from rollerblader.hardware.emulator import Emulator, received_counts
+
+DEG_PER_COUNT = 0.70866
+STEER_TABLES = """
+[servo.left4]
+channel = 6
+neutral = 127
+direction = 1
+deg_per_count = 0.70866
+
+[servo.right4]
+channel = 7
+neutral = 127
+direction = -1
+deg_per_count = 0.70866
+"""
+
+
+@pytest.fixture
+def steer_calibration(tmp_path):
+    p = tmp_path / "steer-calibration.toml"
+    p.write_text(default_calibration_file().read_text() + STEER_TABLES)
+    return p
+
+
+def test_a_calibration_declares_steering_servos_and_writes_them_back(steer_calibration,
+                                                                    tmp_path):
+    cal = Calibration.from_toml(steer_calibration)
+    assert [s.name for s in cal.steering] == ["left4", "right4"]
+    assert cal.channels == (0, 1, 2, 3, 4, 5)  # the leg servos' as before
+    back = Calibration.from_toml(cal.to_toml(tmp_path / "back.toml"))
+    assert back.steering == cal.steering
+    bad = tmp_path / "bad.toml"
+    bad.write_text(steer_calibration.read_text().replace("channel = 7", "channel = 2"))
+    with pytest.raises(ParameterError, match=r"calibration\.servo\.right4\.channel"):
+        Calibration.from_toml(bad)
+
+
+def test_playing_a_steering_gait_without_its_servo_is_refused_naming_it(capsys,
+                                                                       tmp_path):
+    only_right = tmp_path / "right-only.toml"
+    text = default_calibration_file().read_text() + STEER_TABLES
+    only_right.write_text(text[:text.index("[servo.left4]")] +
+                          text[text.index("[servo.right4]"):])
+    code = main(["servo", "play", "steer-sideways", "--calibration", str(only_right),
+                 "--dry-run"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "left4" in err and "steers the left blade" in err and err.count("\n") == 1
+
+
+def _received_steering(counts, column, direction):
+    return np.radians((counts[:, column] - 127) * direction * DEG_PER_COUNT)
+
+
+def test_steering_servos_follow_the_gaits_delta_through_the_emulator_socket(
+        capsys, steer_calibration):
+    gait = get_gait("steer-sideways")
+    with Emulator() as em:
+        em.listen_tcp("127.0.0.1", 0)
+        host, p = em.address
+        code = main(["servo", "play", "steer-sideways", "--calibration",
+                     str(steer_calibration), "--port", f"socket://{host}:{p}", "--rate", "30",
+                     "--settle", "0.1", "--safe-speed", "200"])
+        out, err = capsys.readouterr()
+        assert code == 0, err
+        rig = Rig.load(calibration_file=steer_calibration)
+        plan = plan_playback(gait, rig, PlaybackOptions(rate=30.0, settle=0.1,
+                                                        safe_speed=math.radians(200.0)))
+        em.wait_for(8 * len(plan), 10.0)
+        got = received_counts(em.snapshot(), tuple(range(8)))
+    assert plan.channels == tuple(range(8)) and plan.counts.shape[1] == 8
+    assert len(got) >= 0.8 * len(plan)
+    sent = {tuple(row) for row in plan.counts}
+    assert all(tuple(row) in sent for row in got)  # every frame received is a planned one
+    # the gait frames command delta (one count is 0.71 deg), derived from the steering
+    # sinusoids here, not from the playback code
+    g = plan.phase == "gait"
+    t = plan.gait_time[g]
+    want1 = 0.5 * math.pi * np.sin(math.pi * t)
+    want2 = -0.5 * math.pi * np.cos(math.pi * t)
+    half = math.radians(0.5 * DEG_PER_COUNT) + 1e-9
+    assert np.max(np.abs(_received_steering(plan.counts[g], 6, 1) - want1)) <= half
+    assert np.max(np.abs(_received_steering(plan.counts[g], 7, -1) - want2)) <= half
+    # the stream starts and ends with the blades straight (delta = 0)
+    assert tuple(got[0][6:]) == (127, 127) and tuple(got[-1][6:]) == (127, 127)
+    # and they turn no faster than the safe speed in the ramps
+    ramp = (plan.phase == "ramp-in") | (plan.phase == "ramp-out")
+    rate = np.abs(np.diff(plan.servo[:, 6:], axis=0))[ramp[1:]] * plan.rate
+    assert rate.max() <= math.radians(200.0) * 1.01
