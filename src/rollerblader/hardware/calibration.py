@@ -297,6 +297,12 @@ class Calibration:
         table = data["servo"]
         if not isinstance(table, dict):
             raise ParameterError("calibration.servo", table, "a table of the six servos")
+        for steer in STEER_SERVO_NAMES:
+            missing = [f"{steer[:-1]}{k}" for k in (1, 2, 3) if f"{steer[:-1]}{k}" not in table]
+            if steer in table and missing:
+                raise ParameterError(f"calibration.servo.{steer}", "a steering servo",
+                                     f"it only beside its leg's servos: {', '.join(missing)} "
+                                     "missing (a misspelt name?)")
         check_keys("calibration.servo", table, set(SERVO_NAMES) | set(STEER_SERVO_NAMES),
                    set(SERVO_NAMES))
         servos = []
