@@ -115,10 +115,10 @@ class MujocoOptions:
     dt: float = 1e-4
     wheel_radius: float = 0.036
     wheel_width: float = 0.024
-    wheel_fraction: float = 0.01
-    lift_fraction: float = 0.05
+    wheel_fraction: float = 0.002
+    lift_fraction: float = 0.002
     clearance: float = 0.0005
-    landing_speed: float = 0.05
+    landing_speed: float = 1.0
     servo_frequency: float | None = None
     contact_timeconst: float | None = None
     impratio: float = 1.0
@@ -536,6 +536,21 @@ class _Plant:
         return fn, flat, ft
 
 
+def _descent_time(h: float, m: float, force: float, speed: float) -> float:
+    """How long [s] a mass m [kg] pushed down by ``force`` [N] through a damper
+    force / speed [N s/m] takes to fall h [m] from rest: the root of
+    h = (F / c) (t - (m / c) (1 - exp(-c t / m))), by bisection."""
+    c = force / speed
+    def fallen(t: float) -> float:
+        return force / c * (t - m / c * -math.expm1(-c * t / m))
+
+    lo, hi = 0.0, h / speed + 10.0 * m / c + math.sqrt(2.0 * h * m / force)
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if fallen(mid) < h else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
 def _start_velocity(robot: Robot, gait: Gait, initial_velocity) -> np.ndarray:
     """qdot at t = 0+ of our exact model's start (docs/conventions.md, Contact
     transitions), for a MuJoCo run to begin where ours do."""
@@ -616,11 +631,9 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
     n_steps = n_full + (1 if tail > 1e-12 * max(1.0, t_end) else 0)
     lay = _layout(robot, gait, opt)
     m_v = lay.m_lift + lay.m_wheel
-    # a wheel is lowered early by its descent time from the clearance (at the landing
-    # speed, reached within m_v / c of the start), so that it lands at the scheduled
-    # touchdown
-    c_lift = max(lay.N_blade, 1e-3) / opt.landing_speed
-    t_fall = opt.clearance / opt.landing_speed + m_v / c_lift
+    # a wheel is lowered early by its descent time from the clearance, so that it lands
+    # at the scheduled touchdown
+    t_fall = _descent_time(opt.clearance, m_v, max(lay.N_blade, 1e-3), opt.landing_speed)
 
     def commands(k0: int, k1: int):
         """Step times k0..k1 [s], the shape and its rate there (the servos aim at the
@@ -700,7 +713,8 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
     next_cycle = 1
     state = contacts[0].copy()  # the contact state the log has (debounced)
     raw = state.copy()  # what MuJoCo's contacts say now
-    since = np.zeros(2)
+    run = np.zeros(2)  # since when they say it
+    episode: list[float | None] = [None, None]  # when they left ``state`` this time
     snap: list[Any] = [None, None]
     prev_q, prev_qd = q_start, qd_start
     j = 0
@@ -719,22 +733,31 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
             mj.mj_step(model, data)
             t = float(t_c[c + 1])
             now = plant.touching()
+            due = []
             for i in (0, 1):
+                # a change is logged once the new state has lasted DEBOUNCE, at the time
+                # the contacts first left the old one (a sliding wheel chatters: neither
+                # its chatter nor its delay becomes an event)
                 if now[i] != raw[i]:
-                    raw[i] = now[i]
-                    since[i] = t
-                    q, qd = plant.planar()
-                    snap[i] = (prev_qd, qd, plant.energy_rows(q, qd)[0])
-            due = [i for i in (0, 1)
-                   if raw[i] != state[i] and t - since[i] >= DEBOUNCE - 1e-12]
-            for i in sorted(due, key=lambda b: since[b]):
+                    raw[i], run[i] = now[i], t
+                    if raw[i] != state[i] and episode[i] is None:
+                        episode[i] = t
+                        q, qd = plant.planar()
+                        snap[i] = (prev_qd, qd, plant.energy_rows(q, qd)[0])
+                if t - run[i] >= DEBOUNCE - 1e-12:
+                    if raw[i] == state[i]:
+                        episode[i] = None
+                    else:
+                        due.append(i)
+            for i in sorted(due, key=lambda b: episode[b]):
                 after = state.copy()
                 after[i] = raw[i]
                 qd_b, qd_a, e = snap[i]
-                log.append(ContactChange(float(since[i]), "touchdown" if raw[i] else
+                log.append(ContactChange(float(episode[i]), "touchdown" if after[i] else
                                          "liftoff", int(i), _mode(state), _mode(after), e,
                                          e, tuple(qd_b), tuple(qd_a), (), (), False))
                 state = after
+                episode[i] = None
             boundary = next_cycle * T
             if t >= boundary - 1e-9 * T and boundary <= t_end + 1e-9 * T:
                 q, qd = plant.planar()
