@@ -143,6 +143,19 @@ def _f(path: SteerPath, t: float, P) -> float:
     return float(z @ z)
 
 
+def _time_scale(legs) -> float | None:
+    """The time [s] over which the scan takes 512 samples: the shortest of the legs'
+    variables' periods (per piece) and of their sinusoids' own periods (with steering
+    the reaches matter too: an axle line can meet the other off gamma = 0)."""
+    scales = []
+    for k in range(4):
+        period, segs = legs.periods[k], legs.segments[k]
+        if math.isfinite(period):
+            scales.append(period / max(1, len({s.start for s in segs})))
+        scales += [2 * math.pi / abs(s.omega) for s in segs if s.amplitude and s.omega]
+    return min(scales) if scales else None
+
+
 def scan(path: SteerPath, t0: float, t1: float, P, window: float):
     """The instants in [t0, t1] where both steered axle lines coincide (the two-blade
     basis of S_q vanishes), and the factor (+1 or -1) by which the basis direction flips
@@ -159,8 +172,6 @@ def scan(path: SteerPath, t0: float, t1: float, P, window: float):
     window : float
         Distance either side of an instant at which the basis is compared [s].
     """
-    from .singular import _time_scale
-
     scales = [_time_scale(path.legs) or (t1 - t0)]
     for blade in (path.steering.left, path.steering.right):
         if blade.amplitude:
