@@ -154,3 +154,17 @@ def test_a_singular_configuration_the_rates_cannot_pass_is_an_error_with_time_an
     gait = _through_singular(0.05)  # d2' != -d1' at t = 0
     with pytest.raises(SingularConfigurationError, match=r"t = 0 s.*infinite velocity"):
         simulate(Robot(), gait, cycles=1)
+
+
+@pytest.mark.parametrize("formulation", ["reduced", "full"])
+def test_a_touchdown_with_the_shape_at_rest_does_not_add_energy(formulation):
+    # gait1's strokes end at rest; the blades held turned (delta' = 0) and spinning (Ib)
+    gait = replace(get_gait("gait1"), steering=Steering(BladeSteering(0.5),
+                                                        BladeSteering(-0.3)))
+    res = simulate(Robot(Ib=0.002), gait, cycles=2, formulation=formulation, rate=20,
+                   rtol=1e-10, atol=1e-12)
+    downs = [e for e in res.event_log if e.kind == "touchdown"]
+    assert len(downs) >= 3
+    for e in downs:
+        assert e.energy_after <= e.energy_before + 1e-12
+    assert any(e.energy_after < e.energy_before - 1e-6 for e in downs)  # and some is lost
