@@ -17,6 +17,15 @@ heading come as close as possible to the experiment's, aligned as ``compare`` al
 3. :func:`scipy.optimize.least_squares` (trust-region reflective, within each
    parameter's bounds) minimises their sum of squares; the Jacobian is a forward
    difference with steps of 1e-4 of each parameter's span (central at the optimum).
+   These runs take the servos' response re-splined on a few knots per cycle
+   (:func:`_coarse`: a knot is a piece, and a piece of the slip plant costs a SciPy
+   start-up); the final run at the optimum is at the full representation again.
+
+Friction. A run in which no holding blade slides does not depend on ``mu``. So ``mu``
+starts just below the friction the start plant needs (when the robot as given has none
+in bounds), and when the fitted run needs less than the fitted ``mu`` the data bound it
+from below only: :func:`_lower_bound` (docs/fitting.md, Friction and rolling
+resistance).
 
 Uncertainties and identifiability
 ---------------------------------
