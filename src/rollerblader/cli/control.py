@@ -94,10 +94,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="CSV", help="the trajectory (default: none)")
     p.add_argument("--json", metavar="FILE", help="per-cycle commands and achieved "
                    "velocities as JSON (.json or -) (default: none)")
-    p.add_argument("--port", metavar="URL", help="also play the run's gaits on the servos "
-                   "(a MiniSSC II: /dev/ttyUSB0, socket://HOST:PORT for the emulator), "
-                   "ramping from and to the safe pose as servo play does (default: "
-                   "simulation only)")
+    p.add_argument("--port", metavar="URL", help="also drive the servos (a MiniSSC II: "
+                   "/dev/ttyUSB0, socket://HOST:PORT for the emulator), ramping from and to "
+                   "the safe pose as servo play does: at the keyboard each cycle's gait is "
+                   "streamed live as it is chosen; with --script the run's gaits are played "
+                   "after the simulation (default: simulation only)")
     p.add_argument("--baud", type=int, default=9600, help="the link's speed (9600 or 2400)")
     p.set_defaults(func=cmd_teleop)
 
@@ -262,6 +263,28 @@ def _play_on_servos(res, port: str, baud: int, msg) -> int:
     return 0
 
 
+def _keyboard_live(chooser, plant, fam, args):
+    """The keyboard drives the simulation and, cycle by cycle as each gait is chosen, the
+    servos; returns the run (raises Stopped or LinkError after ramping out)."""
+    from ..control.prototype import MirroredPlant, ServoStream
+    from ..hardware.minissc import SerialLink, check_baud, check_link, default_rate
+    from ..hardware.playback import Rig
+    from ..hardware.streamer import Stop, stop_on_signals
+    from .keyboard import drive_with_keyboard
+
+    baud = check_baud(args.baud)
+    rate = default_rate(baud)
+    check_link(baud, rate)
+    stop = Stop()
+    with stop_on_signals(stop):
+        servos = ServoStream(SerialLink(args.port, baud), Rig(), rate, stop)
+        mirrored = MirroredPlant(plant, servos, fam.join.shape)
+        try:
+            return drive_with_keyboard(chooser, mirrored, args.duration)
+        finally:
+            mirrored.close()
+
+
 def cmd_teleop(args) -> int:
     """Run ``rollerblader teleop``.
 
@@ -270,6 +293,20 @@ def cmd_teleop(args) -> int:
     args : argparse.Namespace
         The parsed options.
     """
+    from ..control.prototype import Stopped
+    from ..hardware.minissc import LinkError
+
+    try:
+        return _teleop(args)
+    except Stopped as exc:
+        print(f"rollerblader teleop: {exc}; port closed; nothing written", file=sys.stderr)
+        return 130
+    except LinkError as exc:
+        print(f"rollerblader teleop: {exc}; nothing written", file=sys.stderr)
+        return 1
+
+
+def _teleop(args) -> int:
     from ..control import GaitChooser
     from ..control.teleop import read_script, teleoperate
 
@@ -286,6 +323,8 @@ def cmd_teleop(args) -> int:
                 script[-1].t + 3 * chooser.period
             with user_names({"duration": "--duration"}):
                 res = teleoperate(script, chooser, plant, duration=duration)
+        elif args.port:
+            res = _keyboard_live(chooser, plant, fam, args)
         else:
             from .keyboard import drive_with_keyboard
 
@@ -300,7 +339,7 @@ def cmd_teleop(args) -> int:
     fp = s["final_pose"]
     print(f"teleop: {s['cycles']} cycles, ends at ({fp['x']:+.3f} m, {fp['y']:+.3f} m, "
           f"{fp['theta']:+.3f} rad)", file=msg)
-    if args.port and res.gaits:
+    if args.port and args.script and res.gaits:
         code = _play_on_servos(res, args.port, args.baud, msg)
         if code:
             return code

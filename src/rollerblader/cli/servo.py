@@ -218,9 +218,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     g.add_argument("--initial-heading", type=float, default=0.0, metavar="DEG",
                    help="rough heading at the start [deg]; picks the square's 90-degree "
                         "branch (default 0)")
-    g.add_argument("--measure", type=float, default=0.3, metavar="S",
+    g.add_argument("--measure", type=float, default=0.4, metavar="S",
                    help="after a cycle, fit the poses tracked over this long [s] "
-                        "(default 0.3)")
+                        "(default 0.4)")
     g.add_argument("--camera-timeout", type=float, default=3.0, metavar="S",
                    help="longest wait for the camera after a cycle [s] (default 3)")
     g.add_argument("--max-lost", type=int, default=2, metavar="N",
@@ -680,8 +680,8 @@ def _follow(args: argparse.Namespace, outs) -> int:
     import json
 
     from .._validation import user_names
-    from ..control import Circle, GaitChooser, Polyline, PurePursuit, follow_path
-    from ..control.prototype import CameraFeed, PrototypePlant, ServoStream
+    from ..control import Circle, GaitChooser, Polyline, PurePursuit
+    from ..control.prototype import CameraFeed, PrototypePlant, ServoStream, camera_source
     from ..hardware.lift import LiftProfile
     from ..hardware.minissc import SerialLink
     from ..hardware.playback import Rig
@@ -697,6 +697,7 @@ def _follow(args: argparse.Namespace, outs) -> int:
     plot = outs.add("--plot", args.plot, (".png", ".svg", ".pdf"), inputs=inputs)
     jsn = outs.add("--json", args.json, (".json",), stdout=True, inputs=inputs)
     path = Circle(args.circle) if args.circle is not None else Polyline.from_csv(args.path)
+    camera_source(args.camera)
     camera_cal = _read_calibration(args.calibration)
     baud, rate, _ = _rate(args)
     lift = LiftProfile() if args.clearance is None else LiftProfile(clearance=args.clearance)
@@ -709,11 +710,6 @@ def _follow(args: argparse.Namespace, outs) -> int:
         if isinstance(args.cycles, bool) or not 1 <= args.cycles <= 10_000:
             raise ParameterError("--cycles", args.cycles, "a whole number 1..10000")
     chooser = GaitChooser(fam, max_turn=args.max_turn, grid=(0.01, args.turn_step))
-    n = chooser.warm(chooser.clip(law.step, 0.0)[0], lambda i, k: print(
-        f"\rmaking the family's gaits for forward {law.step:g} m: {i}/{k}", end="",
-        file=sys.stderr, flush=True))
-    print(f"\rmade {n} gaits (turns every {args.turn_step:g} rad up to {args.max_turn:g}) "
-          "before the robot moves", file=sys.stderr, flush=True)
     detector = DetectorOptions()
     options = TrackerOptions(marker=_marker_from_args(args), detector=detector,
                              initial_heading=math.radians(args.initial_heading))
@@ -729,30 +725,20 @@ def _follow(args: argparse.Namespace, outs) -> int:
         except BaseException:
             camera.close()
             raise
-        servos = ServoStream(link, rig, rate, stop, args.voltage, args.speed_fraction,
-                             safe_speed, args.settle)
-        plant = PrototypePlant(servos, camera, fam.join.shape, model=fam.robot,
-                               measure=args.measure, timeout=args.camera_timeout,
-                               max_lost=args.max_lost, velocity=not args.no_velocity,
-                               on_lost=lambda m: print(f"warning: {m}", file=sys.stderr,
-                                                       flush=True))
         try:
-            print(f"streaming to {args.port} at {rate:g} Hz, camera {args.camera}; ramping "
-                  f"to the join shape; Ctrl-C ramps to the safe pose and stops",
-                  file=msg, flush=True)
-            st = plant.open()
-            print(f"start: marker at ({st.pose[0]:+.3f} m, {st.pose[1]:+.3f} m, "
-                  f"{st.pose[2]:+.3f} rad)", file=msg, flush=True)
-
-            def on_cycle(k, pose, dx, dth):
-                what = "brake" if math.isnan(dx) else f"dx {dx:+.2f} m, dtheta {dth:+.2f} rad"
-                print(f"cycle {k + 1}: {what}; measured ({pose[0]:+.3f} m, {pose[1]:+.3f} m, "
-                      f"{pose[2]:+.3f} rad), cross-track "
-                      f"{100 * path.project(pose[0], pose[1]).cross_track:+.1f} cm",
-                      file=msg, flush=True)
-
-            res = follow_path(path, chooser, plant, cycles=args.cycles, law=law,
-                              on_cycle=on_cycle, brake_above=brake_above)
+            servos = ServoStream(link, rig, rate, stop, args.voltage, args.speed_fraction,
+                                 safe_speed, args.settle)
+            plant = PrototypePlant(servos, camera, fam.join.shape, model=fam.robot,
+                                   measure=args.measure, timeout=args.camera_timeout,
+                                   max_lost=args.max_lost, velocity=not args.no_velocity,
+                                   on_lost=lambda m: print(f"warning: {m}",
+                                                           file=sys.stderr, flush=True))
+        except BaseException:
+            link.close(flush=False)
+            camera.close()
+            raise
+        try:
+            res = _run_follow(args, chooser, plant, path, law, brake_above, msg)
         finally:
             plant.close()
     s = res.summary()
@@ -774,6 +760,34 @@ def _follow(args: argparse.Namespace, outs) -> int:
     print(f"servos: {plant.servos.frames_sent()} frames sent; ramped to the safe pose",
           file=msg)
     return 0
+
+
+def _run_follow(args, chooser, plant, path, law, brake_above, msg):
+    """Warm the family's gaits, ramp in, follow."""
+    from ..control import follow_path
+
+    n = chooser.warm(chooser.clip(law.step, 0.0)[0], lambda i, k: print(
+        f"\rmaking the family's gaits for forward {law.step:g} m: {i}/{k}", end="",
+        file=sys.stderr, flush=True))
+    print(f"\rmade {n} gaits (turns every {args.turn_step:g} rad up to {args.max_turn:g}) "
+          "before the robot moves", file=sys.stderr, flush=True)
+    print(f"streaming to {args.port} at {plant.servos.rate:g} Hz, camera {args.camera}; "
+          "ramping "
+          f"to the join shape; Ctrl-C ramps to the safe pose and stops",
+          file=msg, flush=True)
+    st = plant.open()
+    print(f"start: marker at ({st.pose[0]:+.3f} m, {st.pose[1]:+.3f} m, "
+          f"{st.pose[2]:+.3f} rad)", file=msg, flush=True)
+
+    def on_cycle(k, pose, dx, dth):
+        what = "brake" if math.isnan(dx) else f"dx {dx:+.2f} m, dtheta {dth:+.2f} rad"
+        print(f"cycle {k + 1}: {what}; measured ({pose[0]:+.3f} m, {pose[1]:+.3f} m, "
+              f"{pose[2]:+.3f} rad), cross-track "
+              f"{100 * path.project(pose[0], pose[1]).cross_track:+.1f} cm",
+              file=msg, flush=True)
+
+    return follow_path(path, chooser, plant, cycles=args.cycles, law=law,
+                       on_cycle=on_cycle, brake_above=brake_above)
 
 
 def _plot_received(emu, cal, path: str) -> None:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 
@@ -124,12 +124,17 @@ class GaitChooser:
                 progress(i + 1, len(turns))
         return len(turns)
 
-    def _make(self, dx: float, dtheta: float) -> tuple[Gait, np.ndarray, np.ndarray]:
+    def _make(self, dx: float, dtheta: float
+              ) -> tuple[Gait, np.ndarray, np.ndarray, bool, bool]:
         """The command's gait, its parameters, and the correction matrix K with which
         x + K s is, to first order, the gait that moves by the command from a start
         velocity s n (n the direction the blades allow at the join, legs still) and ends
         at rest: K = -pinv(J_x) J_s, J_x the residual's Jacobian in the parameters and
-        J_s its derivative in s, by forward differences (one batch of simulations)."""
+        J_s its derivative in s, by forward differences (one batch of simulations).
+        Then whether the refinement met its target, and whether the gait is the mirror
+        image of the one for (dx, -dtheta) (with that one's x and K): when the
+        refinement misses a turn and the join is its own mirror image, the mirror image
+        of the opposite turn's gait is exact (the robot is symmetric)."""
         from ..synthesis import Limits, Target
         from ..synthesis.objective import Objective
         from ..synthesis.search import _fd_points
@@ -137,13 +142,20 @@ class GaitChooser:
         fam = self.family
         x = fam.parameters(dx, 0.0, dtheta)
         target = Target(dx, 0.0, dtheta) if abs(dx) + abs(dtheta) >= 1e-4 else None
+        exact = not self.refine or target is None
         if self.refine and target is not None:
             from ..synthesis import UnreachableTarget, synthesize
             try:
                 x = synthesize(target, fam.family, robot=fam.robot, cost=fam.cost, start=x,
                                choose=False, join=fam.join).x
+                exact = True
             except UnreachableTarget:
-                pass
+                if dtheta != 0.0 and self._symmetric_join():
+                    other = self._gait(dx, -dtheta)
+                    if other[3] and not other[4]:
+                        return (replace(other[0].mirrored(),
+                                        name=f"cmd-{dx:+.3f}-{dtheta:+.2f}"),
+                                other[1], other[2], True, True)
         gait = fam.family.gait(x, f"cmd-{dx:+.3f}-{dtheta:+.2f}")
         obj = Objective(fam.robot, fam.family, target or Target(1e-3, 0.0, 0.0), Limits(),
                         "path-length", join=fam.join)
@@ -157,7 +169,11 @@ class GaitChooser:
                          Limits(), "path-length", join=fam.join,
                          initial_velocity=eps * self.direction)
         Js = (kick.evaluate([x])[0].residual - evs[0].residual) / eps
-        return gait, x, -np.linalg.pinv(Jx, rcond=1e-9) @ Js
+        return gait, x, -np.linalg.pinv(Jx, rcond=1e-9) @ Js, exact, False
+
+    def _symmetric_join(self) -> bool:
+        g1, d1, g2, d2 = (float(v) for v in self.family.join.shape)
+        return abs(g1 + g2) < 1e-9 and abs(d1 - d2) < 1e-9
 
     @property
     def direction(self) -> np.ndarray:
@@ -200,17 +216,22 @@ class GaitChooser:
             way to the command's uncorrected one, and that to None (the caller brakes).
         """
         dx, dtheta = self.clip(dx, dtheta)
-        base, x, K = self._gait(dx, dtheta)
+        base, x, K, _, mirrored = self._gait(dx, dtheta)
         if playable is not None and not playable(base):
             base = None
         if velocity is None or drift(velocity, self.period) < CORRECT_ABOVE:
             return base, dx, dtheta
-        s = float(self.direction @ self.admissible(velocity))
+        v = np.asarray(velocity, dtype=float)
+        if mirrored:  # the correction of the mirror image, mirrored back
+            v = v * np.array([1.0, -1.0, -1.0])
+        s = float(self.direction @ self.admissible(v))
+        name = f"cmd-{dx:+.3f}-{dtheta:+.2f}-corrected"
         try:
-            corrected = self.family.family.gait(x + K * s, (base.name if base else
-                                                            "cmd") + "-corrected")
+            corrected = self.family.family.gait(x + K * s, name)
         except ParameterError:
             return None, dx, dtheta
+        if mirrored:
+            corrected = replace(corrected.mirrored(), name=name)
         if playable is not None and not playable(corrected):
             return base, dx, dtheta
         return corrected, dx, dtheta

@@ -21,7 +21,9 @@ by the overhead camera's tracker at the cycle boundary.
   at the join, so the robot rolls on at a constant velocity. The plant waits for the
   frames up to t_end + ``measure`` and fits a straight line to the poses tracked in
   [t_end, t_end + measure]: its value at t_end is the pose at the boundary, its slope the
-  velocity (in the body frame; None with ``velocity=False``). *Latency*: a frame is
+  velocity (in the body frame; None with ``velocity=False``, or with fewer than
+  ``MIN_VELOCITY_FRAMES`` frames over 60 % of that time: a noisy velocity would make a
+  wrong correction). *Latency*: a frame is
   taken at the time its source stamps it (an MJPEG part's ``X-Timestamp``, else the
   time it was read less ``latency``); the controller's thinking time is spent with the
   legs held, the robot rolling on at that velocity (on the model: at rest).
@@ -35,6 +37,7 @@ by the overhead camera's tracker at the cycle boundary.
 from __future__ import annotations
 
 import math
+import os
 import socket
 import threading
 import time
@@ -49,6 +52,10 @@ from ..gaits import Gait
 from ..model.robot import Robot
 from ..trajectory import Trajectory
 from .plant import PlantState
+
+
+#: Fewest tracked frames (spanning 60 % of the measuring time) a velocity is fitted to.
+MIN_VELOCITY_FRAMES = 4
 
 
 class CameraLost(RollerbladerError):
@@ -145,6 +152,28 @@ class MjpegReader:
             self._sock.close()
 
 
+def camera_source(source) -> str | int:
+    """A camera index, a video file or an ``http://`` MJPEG URL, checked (before anything
+    moves); ParameterError for anything else.
+
+    Parameters
+    ----------
+    source : str or int
+        What ``--camera`` gave.
+    """
+    from ..tracking.video import parse_source
+
+    src = source if isinstance(source, int) else parse_source(str(source))
+    if isinstance(src, str) and "://" in src and not (
+            src.startswith("http://") and urlparse(src).hostname):
+        raise ParameterError("--camera", src, "a camera index, a video file or an "
+                             "http://HOST:PORT/ MJPEG stream")
+    if isinstance(src, str) and "://" not in src and not os.path.isfile(src):
+        raise ParameterError("--camera", src, "a camera index, a video file that exists, "
+                             "or an http://HOST:PORT/ MJPEG stream")
+    return src
+
+
 @dataclass(frozen=True)
 class Sighting:
     """One camera frame's tracking outcome.
@@ -182,7 +211,7 @@ class CameraFeed:
 
     def __init__(self, source, calibration, options, latency: float = 0.0):
         from ..tracking.tracker import Tracker
-        from ..tracking.video import VideoSource, parse_source
+        from ..tracking.video import VideoSource
 
         self.latency = finite("--latency", latency, low=0.0, high=5.0)
         self.tracker = Tracker(calibration, options)
@@ -190,14 +219,11 @@ class CameraFeed:
         self._cond = threading.Condition()
         self._stop = threading.Event()
         self.error: str | None = None
-        src = source if isinstance(source, int) else parse_source(str(source))
+        src = camera_source(source)
         self.name = str(source)
         self._mjpeg = self._video = None
         if isinstance(src, str) and src.startswith("http://"):
             self._mjpeg = MjpegReader(src)
-        elif isinstance(src, str) and "://" in src:
-            raise ParameterError("--camera", src, "a camera index, a video file or an "
-                                 "http://HOST:PORT/ MJPEG stream")
         else:
             self._video = VideoSource(src)
         self._thread = threading.Thread(target=self._run, daemon=True, name="camera-feed")
@@ -578,7 +604,7 @@ class PrototypePlant:
     """
 
     def __init__(self, servos: ServoStream, camera: CameraFeed, join, *,
-                 model: Robot | None = None, measure: float = 0.3, timeout: float = 3.0,
+                 model: Robot | None = None, measure: float = 0.4, timeout: float = 3.0,
                  max_lost: int = 2, velocity: bool = True,
                  on_lost: Callable[[str], None] | None = None):
         self.servos = servos
@@ -629,8 +655,9 @@ class PrototypePlant:
         A = np.column_stack([np.ones_like(t), t])
         coef, *_ = np.linalg.lstsq(A, P, rcond=None)
         pose, vw = coef[0], coef[1]
-        if not self.use_velocity:
-            return pose, None
+        if not self.use_velocity or len(got) < MIN_VELOCITY_FRAMES or \
+                np.ptp(t) < 0.6 * self.measure:
+            return pose, None  # too few frames for a velocity worth correcting for
         c, s = math.cos(pose[2]), math.sin(pose[2])
         return pose, np.array([c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1], vw[2]])
 
