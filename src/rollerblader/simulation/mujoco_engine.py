@@ -368,6 +368,10 @@ sample_stride, n_samples, extremes, options
         MuJoCo's shape minus the gait's, (gamma1, d1, gamma2, d2) [rad, m].
     mu : float
         The friction coefficient used [-].
+    unloaded_fraction : tuple of 2 floats
+        For each wheel, the share of the samples in which the gait has it down but the
+        floor carries none of its load (MuJoCo's soft contact lifts a sliding wheel:
+        docs/mujoco.md) [-].
     mujoco_options : MujocoOptions
         How the model was built and stepped.
     """
@@ -378,6 +382,7 @@ sample_stride, n_samples, extremes, options
     slip: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=bool))
     shape_error: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     mu: float = IDEAL_ROBOT_MU
+    unloaded_fraction: tuple[float, float] = (0.0, 0.0)
     mujoco_options: MujocoOptions = field(default_factory=MujocoOptions)
 
     @property
@@ -422,7 +427,8 @@ sample_stride, n_samples, extremes, options
     def summary(self) -> dict[str, Any]:
         """The JSON summary of :class:`SimResult` plus ``plant`` (``"mujoco"``), ``mu``,
         ``tracking_error`` [rad, m], the mean normal force of each wheel while down [N],
-        the largest lateral force [N] and slip speed [m/s] and the MuJoCo options."""
+        the ``unloaded_fraction`` of each wheel, the largest lateral force [N] and slip
+        speed [m/s] and the MuJoCo options."""
         out = super().summary()
         out["plant"] = "mujoco"
         out["mu"] = self.mu
@@ -432,6 +438,7 @@ sample_stride, n_samples, extremes, options
             down = self.contacts[:, i]
             nf.append(float(np.mean(self.normal_force[down, i])) if down.any() else None)
         out["normal_force_mean"] = nf
+        out["unloaded_fraction"] = list(self.unloaded_fraction)
         out["max_lateral_force"] = float(np.max(np.abs(self.lateral_force), initial=0.0))
         out["max_slip_speed"] = float(np.max(np.abs(self.lateral_velocity) * self.slip,
                                              initial=0.0))
@@ -447,7 +454,8 @@ sample_stride, n_samples, extremes, options
             f"mujoco          mu = {self.mu:g}, step {self.options['dt']:.3g} s, "
             f"shape tracking within {max(te['gamma1'], te['gamma2']):.2g} rad, "
             f"{max(te['d1'], te['d2']):.2g} m; normal load "
-            + (", ".join(f"{v:.3f}" for v in nf) + " N" if nf else "none"))
+            + (", ".join(f"{v:.3f}" for v in nf) + " N" if nf else "none")
+            + ", unloaded {:.1%}, {:.1%} of the time down".format(*self.unloaded_fraction))
 
 
 def _down(gait: Gait, t: np.ndarray) -> np.ndarray:
@@ -784,6 +792,9 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
     cq = np.array(cycle_q).reshape(-1, 3)
     residual = np.max(np.abs(vlat) * contacts, axis=1)
     err = qs[:, 3:] - gait.shape(ts).r
+    sched = _down(gait, ts)
+    unloaded = tuple(float(np.mean(fn[sched[:, i], i] <= 0.0)) if sched[:, i].any() else 0.0
+                     for i in (0, 1))
     return MujocoResult(
         t=ts, q=qs, qdot=qds, momenta=np.full((n_samples, 3), np.nan), energy=energy,
         residual=residual, contacts=contacts, event_log=log, cycle_t=np.array(cycle_t),
@@ -797,7 +808,7 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
         options={"dt": dt, "rate": rate, "start": start, "wall_time": wall,
                  "mujoco_version": mj.__version__},
         normal_force=fn, lateral_force=fl, lateral_velocity=vlat, slip=slip,
-        shape_error=err, mu=mu, mujoco_options=opt)
+        shape_error=err, mu=mu, unloaded_fraction=unloaded, mujoco_options=opt)
 
 
 def _mode(down) -> str:
