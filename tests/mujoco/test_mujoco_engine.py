@@ -64,6 +64,24 @@ def test_mjcf_mass_matrix_is_the_robots():
         assert np.max(np.abs(full[np.ix_(dofs, dofs)] - ours)) <= 1e-12
 
 
+def test_the_blades_own_inertia_turns_with_the_leg():
+    # with its axle fixed along the leg (delta = 0), a blade's inertia Ib about the
+    # vertical turns at theta' + gamma_i' exactly as the leg's Ip does
+    robot = Robot(Ip=0.004, Ib=0.0015, mu=0.5)
+    model = mujoco.MjModel.from_xml_string(mujoco_model(robot))
+    data = mujoco.MjData(model)
+    q = np.array([0.1, -0.2, 0.7, 0.3, 0.31, -0.45, 0.38])
+    for name, v in zip(PLANAR, q, strict=True):
+        data.qpos[model.joint(name).qposadr[0]] = v
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    dofs = [int(model.joint(n).dofadr[0]) for n in PLANAR]
+    ours, rows = np.zeros((7, 7)), np.zeros((2, 7))
+    world_mass(q, Robot(Ip=0.0055).params, ours, rows)
+    assert np.max(np.abs(full[np.ix_(dofs, dofs)] - ours)) <= 1e-12
+
+
 def test_mjcf_takes_friction_and_load_from_the_robot():
     robot = Robot(mu=0.37, blade_load=0.2, caster_viscous=0.8, rolling=0.02)
     model = mujoco.MjModel.from_xml_string(mujoco_model(robot))
@@ -96,6 +114,8 @@ def test_what_the_engine_does_not_model_is_refused():
         MujocoOptions(dt=1e-3, contact_timeconst=1e-3)
     with pytest.raises(ParameterError, match=r"^cycles: got -1"):
         simulate_mujoco(Robot(), get_gait("symmetric"), cycles=-1)
+    with pytest.raises(ParameterError, match=r"^gait.steering: .* axles are fixed"):
+        simulate_mujoco(Robot(), get_gait("steer-sideways"))
     with pytest.raises(ParameterError, match=r"^start: got 'moving'"):
         simulate_mujoco(Robot(), get_gait("symmetric"), start="moving")
 
@@ -111,6 +131,16 @@ def test_at_rest_with_the_shape_held_it_stays_at_rest_on_the_blades_share_of_the
     assert np.allclose(res.normal_force, 0.3 * (robot.M + 2 * robot.m) * GRAVITY,
                        rtol=1e-6)
     assert np.max(np.abs(res.shape_error)) <= 1e-12
+
+
+def test_a_rolling_wheel_carries_the_blades_share_of_the_weight():
+    # moving, with friction to spare (no slip): the floor's load on each wheel stays
+    # blade_load (M + 2 m) g, however the legs swing
+    robot = Robot(mu=100.0)
+    res = simulate_mujoco(robot, get_gait("symmetric"), cycles=1.0, options=FAST)
+    assert not res.slip.any()
+    assert np.allclose(res.normal_force, robot.blade_load * robot.weight, rtol=1e-3)
+    assert res.unloaded_fraction == (0.0, 0.0)
 
 
 @pytest.mark.parametrize("name,tol_gamma,tol_d", [("symmetric", 4e-4, 2e-4),
@@ -175,6 +205,17 @@ def test_a_lower_mu_moves_less_in_both_engines():
         assert abs(dx[mu][1] - dx[mu][0]) <= 0.02 * dx[mu][0]
     assert dx[0.1][0] < 0.6 * dx[1.0][0]
     assert dx[0.1][1] < 0.6 * dx[1.0][1]
+
+
+def test_a_mujoco_run_of_something_else_is_not_compared():
+    g = get_gait("gait2")
+    res = simulate_mujoco(Robot(mu=0.5), g, cycles=0.2, options=FAST)
+    with pytest.raises(ParameterError, match=r"^mujoco_result: .* of this robot, gait"):
+        compare_engines(Robot(mu=0.5), g, 0.3, mujoco_result=res)
+    with pytest.raises(ParameterError, match=r"^mujoco_result"):
+        compare_engines(Robot(mu=0.6), g, 0.2, mujoco_result=res)
+    c = compare_engines(Robot(mu=0.5), g, 0.2, mujoco_result=res)
+    assert c.mujoco is res and len(c.t) == 21
 
 
 def test_caster_friction_and_rolling_resistance_decelerate_as_the_laws_say():

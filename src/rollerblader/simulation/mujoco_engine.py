@@ -3,9 +3,9 @@ finite friction (docs/mujoco.md).
 
 :func:`mujoco_model` writes the MJCF of the robot: the platform on slide x, slide y and
 hinge z joints above a floor with gravity; each leg a hinge (gamma_i) at its pivot (0, +-b)
-and a slide (d_i) along it; at its end the blade, a rounded wheel (an ellipsoid, as an
-inline-skate wheel's profile) on a hinge axle along the leg, that rolls freely and whose
-contact with the floor has friction mu; the wheel hangs on a short vertical slide pressed
+and a slide (d_i) along it; at its end the blade, a wheel (a sphere where it meets the
+floor, drawn as an inline-skate wheel's rounded profile) on a hinge axle along the leg,
+that rolls freely and whose contact with the floor has friction mu; the wheel hangs on a short vertical slide pressed
 down with a constant force so that the floor carries N_i = blade_load (M + 2 m) g under it,
 as in our slip plant. The platform has no vertical freedom: its planar joints are the
 casters, frictionless supports that carry the rest of the weight, (1 - 2 blade_load) W.
@@ -209,7 +209,8 @@ def _layout(robot: Robot, gait: Gait | None, opt: MujocoOptions) -> _Layout:
     I_spin = 0.5 * m_w * r * r
     # about the vertical: the wheel (a disc: I_spin / 2), the lift slide and the carriage
     # (TINY_INERTIA each) turn with the leg; the leg link gets the rest of Ip
-    I_leg = robot.Ip - 0.5 * I_spin - 2 * TINY_INERTIA
+    # (the blade's own inertia Ib turns with the leg too: its axle is fixed along it)
+    I_leg = robot.Ip + getattr(robot, "Ib", 0.0) - 0.5 * I_spin - 2 * TINY_INERTIA
     if I_leg < TINY_INERTIA:
         raise ParameterError("robot.Ip", robot.Ip, f">= {0.5 * I_spin + 3 * TINY_INERTIA:.3g}"
                              " kg m^2 with the MuJoCo engine (the wheel's own inertia about "
@@ -227,7 +228,7 @@ def _layout(robot: Robot, gait: Gait | None, opt: MujocoOptions) -> _Layout:
         rr = gait.shape(np.linspace(0.0, gait.period, 513)).r
         d_max = float(np.max(np.abs(rr[:, [1, 3]])))
     w = 2 * math.pi * opt.servo_frequency
-    I_g = robot.Ip + robot.m * d_max**2
+    I_g = robot.Ip + getattr(robot, "Ib", 0.0) + robot.m * d_max**2
     I_d = robot.m
     return _Layout(m_w, m_l, m_c, I_spin, I_leg, M_plate, Ic_plate, N, preload,
                    (I_g * w * w, I_d * w * w), (2 * I_g * w, 2 * I_d * w))
@@ -564,9 +565,9 @@ def _start_velocity(robot: Robot, gait: Gait, initial_velocity) -> np.ndarray:
     transitions), for a MuJoCo run to begin where ours do."""
     from .simulate import simulate
 
-    ideal = Robot(M=robot.M, Ic=robot.Ic, Ip=robot.Ip, m=robot.m, b=robot.b)
-    res = simulate(ideal, gait, cycles=min(1e-3, 1.0), rate=1e5,
-                   initial_velocity=initial_velocity)
+    ideal = replace(robot, mu=math.inf, viscous_lateral=0.0, rolling=0.0,
+                    caster_viscous=0.0, caster_coulomb=0.0)
+    res = simulate(ideal, gait, cycles=1e-3, rate=1e5, initial_velocity=initial_velocity)
     return np.array(res.events[0].qdot_after)
 
 
@@ -616,6 +617,9 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
     _check_robot(robot)
     if not isinstance(gait, Gait):
         raise ParameterError("gait", gait, "a rollerblader.Gait")
+    if getattr(gait, "steering", None) is not None:
+        raise ParameterError("gait.steering", "a steering path", "none with the MuJoCo "
+                             "engine (its wheels' axles are fixed along the legs)")
     cycles = finite("cycles", cycles, low=0.0, low_open=True, high=1e5)
     rate = finite("rate", rate, low=0.0, low_open=True, high=1e5)
     if start not in ("model", "rest"):
@@ -1012,6 +1016,12 @@ def compare_engines(robot: Robot, gait: Gait, cycles: float = 3.0, *, rate: floa
 
     mu = engine_mu(robot)
     finite_robot = replace(robot, mu=mu)
+    if mujoco_result is not None and (
+            not isinstance(mujoco_result, MujocoResult) or mujoco_result.gait != gait
+            or mujoco_result.robot != finite_robot or mujoco_result.cycles != cycles
+            or mujoco_result.options.get("rate") != rate):
+        raise ParameterError("mujoco_result", "a different run", "a MujocoResult of this "
+                             "robot, gait, number of cycles and rate")
     if mujoco_result is None:
         mujoco_result = simulate_mujoco(finite_robot, gait, cycles=cycles, rate=rate,
                                         initial_velocity=initial_velocity, options=options,
