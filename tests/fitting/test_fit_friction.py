@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 
+import numpy as np
 import pytest
 from fitting_data import noisy_experiment
 
@@ -119,3 +120,58 @@ def test_the_friction_the_fitted_run_needs_is_where_holding_blades_start_to_slip
 
     assert holding_slips(1.03 * r.mu_needed) == []
     assert holding_slips(0.97 * r.mu_needed) != []
+
+
+def _gentle():
+    """``asymmetric`` slowed to a 2.5 s period: no touchdowns, and on ideal blades it
+    needs a friction coefficient of only about 0.71, so at the registry's start of
+    mu = 1 no blade slides and the path does not depend on mu at all."""
+    from rollerblader.gaits import Gait, Sinusoid, SinusoidalLeg
+
+    T = 2.5
+    return Gait("gentle",
+                SinusoidalLeg(Sinusoid(0.35, 0.25, T), Sinusoid(0.345, 0.075, T, 1.5 * np.pi)),
+                SinusoidalLeg(Sinusoid(-0.35, 0.15, T, np.pi / 3),
+                              Sinusoid(0.345, 0.05, T, np.pi)), T, "slow asymmetric")
+
+
+@pytest.fixture(scope="module")
+def gentle_run():
+    gait = _gentle()
+    res = simulate(Robot(mu=0.5, rolling=0.01), gait, cycles=2, rate=100)
+    assert res.event_log.count("slip") > 0 and not gait.contact_events(0.0, 5.0)
+    return gait, noisy_experiment(res.trajectory, seed=8)
+
+
+@pytest.mark.parametrize("start", [None, {"mu": 1.0}])
+def test_mu_is_found_from_a_start_where_no_blade_slides(gentle_run, start):
+    # None: mu starts at 0.9 of the friction the start plant needs (inside the slipping
+    # range); mu = 1: the optimiser sees no gradient in mu and stops, the fit notices
+    # that no blade slides, tries mu below the need and starts again where the data fit
+    gait, exp = gentle_run
+    r = fit(exp, gait, params="mu,rolling", start=start)
+    k = r.names.index("mu")
+    if start is None:
+        assert 0.6 < r.start[k] < 0.71
+    assert r.determined[k] and abs(r.value("mu") - 0.5) <= 3 * r.uncertainty[k]
+    assert abs(r.value("rolling") - 0.01) <= 3 * r.uncertainty[r.names.index("rolling")]
+    assert r.lower_bounds == {} and r.mu_needed is None
+    assert r.rms_after[0] < 0.001
+
+
+def test_the_resplined_servo_response_stays_within_its_tolerance():
+    # checked at 4096 points per cycle, not at the 8 per original piece the choice uses
+    from rollerblader.fitting.fit import COARSE_TOL, _coarse
+    from rollerblader.hardware.servo_model import ServoDynamics, follow
+
+    for name in ("gait2", "asymmetric", "gait1"):
+        fine = follow(get_gait(name), ServoDynamics(tau=0.05, gain=(0.9, 1.0)), tol=1e-7,
+                      max_knots=1024).gait
+        coarse, err = _coarse(fine)
+        t = np.linspace(0.0, 2 * fine.period, 8193)
+        gap = np.abs(coarse.path(t).r - fine.path(t).r).max()
+        assert gap <= 1.01 * COARSE_TOL and err <= COARSE_TOL, name
+        pieces = [len(s) for s in coarse.path.segments]
+        assert max(pieces) <= 128 < min(len(s) for s in fine.path.segments), name
+        assert coarse.contact_events(0.0, 2 * fine.period) == \
+            fine.contact_events(0.0, 2 * fine.period)

@@ -72,6 +72,7 @@ TOLERANCE = 1e-6       # optimiser's ftol and xtol: far below the values' uncert
 CORRELATED = 0.95      # |correlation| above this is reported
 MU_START = 0.9         # mu starts at this fraction of the friction the start plant needs
 BOUND_SIGMAS = 3.0     # a one-sided bound: where chi^2 has risen by this squared
+RESTART_FRACTIONS = (0.9, 0.7, 0.5, 0.35, 0.25)   # of the friction needed, tried below
 OFFSET_MARGIN = 0.2    # the fitted time offset stays within this many periods of compare's
 #                        estimate (a periodic gait's motion repeats every period, a symmetric
 #                        one's every half period: the fit must not wander to the next copy)
@@ -416,8 +417,8 @@ class _Runner:
         """(slips, mu needed) of the plant's run at 1000 Hz: the number of times a blade
         that holds starts to slide (a landing blade's slide, which any finite mu has for
         about 1/mu, does not count), and the largest |lateral force| / normal load of
-        the blades over the samples while they hold (the friction coefficient the run
-        needs)."""
+        the blades over the samples in which no blade slides (the friction coefficient
+        the run needs)."""
         from ..simulation import simulate
 
         try:
@@ -429,7 +430,10 @@ class _Runner:
         self.bar.update(1)
         loads = np.array([res.friction["N1"], res.friction["N2"]])
         with np.errstate(divide="ignore", invalid="ignore"):
-            need = np.where((loads > 0) & ~res.slip, np.abs(res.lateral_force) / loads, 0.0)
+            # not while a blade slides: a landing blade's friction, about mu N over about
+            # m v / (mu N), is met by the other blade with a force that grows with mu
+            holding = (loads > 0) & ~np.any(res.slip, axis=1)[:, None]
+            need = np.where(holding, np.abs(res.lateral_force) / loads, 0.0)
         landings = {(e.t, e.blade) for e in res.event_log if e.kind == "touchdown"}
         slips = sum(1 for e in res.event_log
                     if e.kind == "slip" and (e.t, e.blade) not in landings)
@@ -477,14 +481,8 @@ def _lower_bound(residuals_at: Any, r0: np.ndarray, J_other: np.ndarray, var: np
     floor : float
         The parameter's lower bound.
     """
-    w = 1.0 / np.sqrt(var)
-    Jw = J_other * w[:, None]
-
     def chi2(r: np.ndarray) -> float:
-        rw = r * w
-        d = np.linalg.lstsq(Jw, rw, rcond=None)[0] if Jw.shape[1] else np.zeros(0)
-        e = rw - Jw @ d
-        return float(e @ e)
+        return _refitted_chi2(r, J_other, var)[0]
 
     base = chi2(r0)
     rise = BOUND_SIGMAS**2
@@ -498,6 +496,62 @@ def _lower_bound(residuals_at: Any, r0: np.ndarray, J_other: np.ndarray, var: np
         else:
             b = m
     return math.exp(0.5 * (a + b))
+
+
+def _refitted_chi2(r: np.ndarray, J_other: np.ndarray, var: np.ndarray
+                   ) -> tuple[float, np.ndarray]:
+    """(chi^2, d): sum (r - J_other d)^2 / var at its least d, the change of the other
+    values [their units] that best takes up the residuals ``r`` [m] to first order."""
+    w = 1.0 / np.sqrt(var)
+    Jw = J_other * w[:, None]
+    rw = r * w
+    d = np.linalg.lstsq(Jw, rw, rcond=None)[0] if Jw.shape[1] else np.zeros(0)
+    e = rw - Jw @ d
+    return float(e @ e), d
+
+
+def _restart_below(residuals_at: Any, r0: np.ndarray, J: np.ndarray, k: int,
+                   x: np.ndarray, need: float, lo: np.ndarray, hi: np.ndarray
+                   ) -> np.ndarray | None:
+    """Where to start the fit again when it stopped at a ``mu`` above the friction the
+    run needs (``need``), where the residuals do not depend on mu: the trial mu of
+    ``need`` x RESTART_FRACTIONS whose residuals, with the other values refitted to first
+    order through the Jacobian ``J`` (n, p), fit better than ``r0`` by more than
+    BOUND_SIGMAS^2 in chi^2, with those values; None if none does.
+
+    Parameters
+    ----------
+    residuals_at : callable
+        ``residuals_at(mu) -> r``: the residuals [m] with mu changed alone.
+    r0 : numpy.ndarray
+        The residuals where the fit stopped [m].
+    J : numpy.ndarray
+        (n, p) Jacobian there.
+    k : int
+        Index of mu among the p values.
+    x : numpy.ndarray
+        The values where the fit stopped.
+    need : float
+        The friction the run needs [1].
+    lo, hi : numpy.ndarray
+        The values' bounds.
+    """
+    r3 = r0.reshape(-1, 3)
+    var = np.empty(r0.size)
+    var.reshape(-1, 3)[:, :2] = max(float(np.mean(r3[:, :2] ** 2)), 1e-300)
+    var.reshape(-1, 3)[:, 2] = max(float(np.mean(r3[:, 2] ** 2)), 1e-300)
+    J_other = np.delete(J, k, axis=1)
+    base = _refitted_chi2(r0, J_other, var)[0]
+    best, best_chi2 = None, base - BOUND_SIGMAS**2
+    for f in RESTART_FRACTIONS:
+        m = f * need
+        if m <= lo[k]:
+            continue
+        c, d = _refitted_chi2(residuals_at(m), J_other, var)
+        if c < best_chi2:
+            best_chi2 = c
+            best = np.insert(np.delete(x, k) - d, k, m)
+    return None if best is None else np.clip(best, lo, hi)
 
 
 def _describe(values: np.ndarray, names: Sequence[str]) -> str:
@@ -682,6 +736,7 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
             x0 = np.append(x0, tau0)
         if n_res <= len(x0):
             raise RollerbladerError(f"fit: {n_res} residuals cannot fit {len(x0)} values")
+        p_all = len(x0)
 
         def residuals(x: np.ndarray, what: str, coarse: bool = True
                       ) -> tuple[np.ndarray, Comparison]:
@@ -735,10 +790,29 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
             return J
 
         r_before, cmp_before = residuals(given, "the plant as given", coarse=False)
-        sol = least_squares(fun, np.clip(x0, lo, hi), jac=jac, bounds=(lo, hi),
-                            x_scale=spans, method="trf", max_nfev=max_iterations,
-                            ftol=TOLERANCE, xtol=TOLERANCE)
+        def solve(start_x: np.ndarray) -> Any:
+            return least_squares(fun, np.clip(start_x, lo, hi), jac=jac, bounds=(lo, hi),
+                                 x_scale=spans, method="trf", max_nfev=max_iterations,
+                                 ftol=TOLERANCE, xtol=TOLERANCE)
+
+        sol = solve(x0)
         x = np.asarray(sol.x, dtype=float)
+        slips = need = None
+        if k_mu >= 0:
+            slips, need = runner.friction(plant_of(x), n_fit, "the fitted plant")
+            if not slips and need > 0:
+                # stopped where no holding blade slides, so the fit saw no gradient in
+                # mu there: look below, and start again where the data fit much better
+                again = _restart_below(
+                    lambda m: residuals(np.where(np.arange(p_all) == k_mu, m, x),
+                                        f"the plant with mu = {m:.4g}")[0],
+                    np.asarray(sol.fun), np.asarray(sol.jac), k_mu, x, need, lo, hi)
+                if again is not None:
+                    sol2 = solve(again)
+                    if sol2.cost < sol.cost:
+                        sol, x = sol2, np.asarray(sol2.x, dtype=float)
+                        slips, need = runner.friction(plant_of(x), n_fit,
+                                                      "the fitted plant")
         servos_x = plant_of(x).servos
         if runner.followed(servos_x, True) is runner.followed(servos_x, False):
             r_after, cmp_after = residuals(x, "the fitted plant")
@@ -759,8 +833,7 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
         var.reshape(-1, 3)[:, 2] = float(np.mean(r3[:, 2] ** 2)) / dof
         lower: dict[str, float] = {}
         mu_needed = None
-        if k_mu >= 0:
-            slips, need = runner.friction(plant_of(x), n_fit, "the fitted plant")
+        if k_mu >= 0 and need is not None:
             if not slips and need > 0:   # no holding blade slips: mu has a floor only
                 mu_needed = need
                 lower["mu"] = _lower_bound(

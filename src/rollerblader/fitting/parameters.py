@@ -158,8 +158,13 @@ def _registry() -> dict[str, FitParameter]:
         entries.append(_robot_field("mu", "1", "lateral friction coefficient of the blades",
                                     (0.0, 100.0), 1.0, 1.0))
     if "rolling" in robot_fields:
-        entries.append(_robot_field("rolling", "1", "rolling resistance of the blades",
-                                    (0.0, 10.0), 0.1, 0.01))
+        rolling = _robot_field("rolling", "1", "rolling resistance of the blades",
+                               (0.0, 10.0), 0.1, 0.01)
+        # none is the ideal blade, not a guess, and a poor start: without a loss along
+        # the rolling direction a run keeps its start's momentum (docs/slip.md), so the
+        # fit starts from a typical skate wheel's instead
+        entries.append(replace(rolling, start=lambda p: (
+            (0.01,) if rolling.get(p)[0] == 0.0 else rolling.start(p))))
     return {e.name: e for e in entries}
 
 
