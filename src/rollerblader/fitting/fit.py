@@ -360,7 +360,10 @@ def _coarse(gait: Gait, tol: float = COARSE_TOL) -> tuple[Gait, float]:
     from scipy.interpolate import CubicSpline
 
     from ..gaits.path import Segment
+    from ..hardware.servo_model import FollowedLeg
 
+    if not (isinstance(gait.left, FollowedLeg) and isinstance(gait.right, FollowedLeg)):
+        return gait, 0.0    # not a servo response (ideal or gain-only servos): as it is
     path = gait.path
     new: list[tuple[Segment, ...]] = list(path.segments)
     worst = 0.0
