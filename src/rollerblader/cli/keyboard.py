@@ -35,11 +35,14 @@ class _Keys:
             t1 / chooser.period
 
     def poll(self, until: float) -> None:
-        """Read keys until wall time ``until``."""
-        while time.monotonic() < until and not self.quit:
-            self.screen.timeout(max(1, int(1000 * (until - time.monotonic()))))
+        """Read keys until wall time ``until`` (those already typed even if it has passed:
+        streaming to the servos can put the run behind the clock)."""
+        while not self.quit:
+            self.screen.timeout(max(0, int(1000 * (until - time.monotonic()))))
             ch = self.screen.getch()
             if ch == -1:
+                if time.monotonic() >= until:
+                    return
                 continue
             now = time.monotonic()
             if ch in (ord("q"), ord("Q")):

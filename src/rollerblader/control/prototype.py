@@ -53,7 +53,6 @@ from ..model.robot import Robot
 from ..trajectory import Trajectory
 from .plant import PlantState
 
-
 #: Fewest tracked frames (spanning 60 % of the measuring time) a velocity is fitted to.
 MIN_VELOCITY_FRAMES = 4
 
@@ -361,6 +360,25 @@ class Played:
     what: str
 
 
+def _between_holds(gait: Gait) -> tuple[Gait, float]:
+    """``gait`` between two cycles that hold its end shapes with both blades down, and
+    where it starts in that sequence [s]: the blades' lift is then planned as in a run of
+    joined cycles, which all start and end with both blades down at the join (a ``coast``
+    lifts its blades at its start and lands them by its end, instead of holding them up
+    across the boundaries). The gait alone if it cannot be so placed."""
+    from ..gaits import gait_sequence
+    from ..gaits.braking import move
+
+    T = gait.period
+    a, b = gait.shape(0.0).r, gait.shape(T).r
+    try:
+        return gait_sequence([(move("hold", a, a, T, True), 1), (gait, 1),
+                              (move("hold", b, b, T, True), 1)],
+                             name=gait.name), T
+    except ParameterError:
+        return gait, 0.0
+
+
 class ServoStream:
     """The servos over one link held open for a run: ramp in, a cycle at a time, ramp out.
 
@@ -408,7 +426,8 @@ class ServoStream:
 
     def gait_frames(self, gait: Gait) -> tuple[np.ndarray, np.ndarray]:
         """Counts (N, 6) and task (N, 2, 3) of one cycle of ``gait`` at gait times
-        1/rate .. T, checked (reach, limits, servo speed) before anything is sent.
+        1/rate .. T, checked (reach, limits, servo speed) before anything is sent. The
+        blades' lift is planned as between two cycles with both blades down at the join.
 
         Parameters
         ----------
@@ -422,11 +441,12 @@ class ServoStream:
         if hit is not None and hit[0] is gait:
             return hit[1], hit[2]
         n = max(1, math.ceil(gait.period * self.rate - 1e-9))
-        g_times = np.minimum(np.arange(0, n + 1) / self.rate, gait.period)
-        check = check_gait(gait, self.rig, 1, self.voltage, self.speed_fraction, g_times)
+        played, t0 = _between_holds(gait)
+        g_times = t0 + np.minimum(np.arange(0, n + 1) / self.rate, gait.period)
+        check = check_gait(played, self.rig, 1, self.voltage, self.speed_fraction, g_times)
         if not check.speeds.ok:
             raise SpeedError(check.speeds)
-        task, _, _ = gait_task(gait, g_times, self.rig.lift)
+        task, _, _ = gait_task(played, g_times, self.rig.lift)
         joints = np.stack([self.rig.leg.inverse(*(task[:, i, c] for c in range(3)))
                            for i in range(2)], axis=1)
         servo = self.rig.leg.servo_from_joints(joints).reshape(len(g_times), 6)
