@@ -34,9 +34,12 @@ class _Keys:
         self.vmax, self.wmin, self.wmax = x1 / chooser.period, t0 / chooser.period, \
             t1 / chooser.period
 
-    def poll(self, until: float) -> None:
-        """Read keys until wall time ``until`` (those already typed even if it has passed:
-        streaming to the servos can put the run behind the clock)."""
+    def poll(self, until: float, behind: bool = False) -> None:
+        """Read keys until wall time ``until``; with ``behind``, also those already typed
+        once it has passed (streaming live to the servos keeps the run behind the clock:
+        each cycle takes its period on the line, after the ramp in)."""
+        if not behind and time.monotonic() >= until:
+            return
         while not self.quit:
             self.screen.timeout(max(0, int(1000 * (until - time.monotonic()))))
             ch = self.screen.getch()
@@ -108,13 +111,14 @@ def drive_with_keyboard(chooser, plant, duration: float | None):
     ----------
     chooser : GaitChooser
         The family's gaits.
-    plant : SimulatedPlant
-        The robot.
+    plant : SimulatedPlant or MirroredPlant
+        The robot (a MirroredPlant also streams each cycle to the servos).
     duration : float or None
         Most robot time [s]; None: until q (at most 10,000 cycles).
     """
     T = chooser.period
     limit = 10_000 * T if duration is None else duration
+    live = hasattr(plant, "servos")  # each cycle streamed to the servos as it is chosen
 
     def run(screen):
         curses.curs_set(0)
@@ -125,7 +129,7 @@ def drive_with_keyboard(chooser, plant, duration: float | None):
         wall0 = time.monotonic()
 
         def commands(t):
-            keys.poll(wall0 + t)  # real time: a cycle per period
+            keys.poll(wall0 + t, live)  # real time: a cycle per period
             if keys.quit:
                 raise _Quit
             state["cmd"] = keys.command(t)
