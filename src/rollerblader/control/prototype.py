@@ -265,11 +265,6 @@ class CameraFeed:
                 self._stop.set()
                 self._cond.notify_all()
 
-    @property
-    def ended(self) -> bool:
-        """Whether the source has no more frames (or failed)."""
-        return self._stop.is_set()
-
     def wait_until(self, t: float, timeout: float, stop: threading.Event | None = None
                    ) -> bool:
         """Wait until a frame showing time ``t`` or later [s, monotonic] has been

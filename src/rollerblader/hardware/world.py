@@ -37,12 +37,12 @@ from __future__ import annotations
 
 import csv
 import math
+import select
 import socket
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from typing import Any
 
@@ -241,38 +241,55 @@ class _Camera:
             self.cond.notify_all()
 
 
-def _handler(camera: _Camera) -> type[BaseHTTPRequestHandler]:
-    class Handler(BaseHTTPRequestHandler):
-        def log_message(self, *args: Any) -> None:  # quiet
-            pass
-
-        def do_GET(self) -> None:  # noqa: N802 - the http.server API
-            self.send_response(200)
-            self.send_header("Content-Type",
-                             f"multipart/x-mixed-replace; boundary={BOUNDARY}")
-            self.send_header("Cache-Control", "no-cache")
-            self.send_header("Connection", "close")
-            self.end_headers()
-            last = camera.index - 1 if camera.index >= 0 else -1  # start with the latest
-            try:
-                while True:
-                    got = camera.next_after(last, 1.0)
-                    if got is None:
-                        if camera.closed:
-                            return
-                        continue
-                    last, jpeg, stamp = got
-                    head = (f"--{BOUNDARY}\r\nContent-Type: image/jpeg\r\n"
-                            f"Content-Length: {len(jpeg)}\r\nX-Timestamp: {stamp:.6f}\r\n"
-                            "\r\n").encode()
-                    self.wfile.write(head + jpeg + b"\r\n")
-                    self.wfile.flush()
-                    with camera.cond:
-                        camera.served += 1
-            except (BrokenPipeError, ConnectionResetError, OSError):
+def _serve_client(conn: socket.socket, camera: _Camera) -> None:
+    """One camera client: read its request, then send every new frame as a part of a
+    ``multipart/x-mixed-replace`` response until it goes or the camera closes."""
+    try:
+        conn.settimeout(5.0)
+        req = b""
+        while b"\r\n\r\n" not in req and len(req) < 65536:
+            chunk = conn.recv(4096)
+            if not chunk:
                 return
+            req += chunk
+        if not req.startswith(b"GET "):
+            conn.sendall(b"HTTP/1.0 405 Method Not Allowed\r\nConnection: close\r\n\r\n")
+            return
+        conn.sendall((f"HTTP/1.0 200 OK\r\nContent-Type: multipart/x-mixed-replace; "
+                      f"boundary={BOUNDARY}\r\nCache-Control: no-cache\r\n"
+                      "Connection: close\r\n\r\n").encode())
+        last = camera.index - 1 if camera.index >= 0 else -1  # start with the latest
+        while True:
+            got = camera.next_after(last, 1.0)
+            if got is None:
+                if camera.closed:
+                    return
+                continue
+            last, jpeg, stamp = got
+            head = (f"--{BOUNDARY}\r\nContent-Type: image/jpeg\r\n"
+                    f"Content-Length: {len(jpeg)}\r\nX-Timestamp: {stamp:.6f}\r\n"
+                    "\r\n").encode()
+            conn.sendall(head + jpeg + b"\r\n")
+            with camera.cond:
+                camera.served += 1
+    except OSError:
+        return
+    finally:
+        conn.close()
 
-    return Handler
+
+def _serve_camera(srv: socket.socket, camera: _Camera, stop: threading.Event) -> None:
+    """Accept camera clients until ``stop``; each is served on its own thread."""
+    while not stop.is_set():
+        r, _, _ = select.select([srv], [], [], 0.05)
+        if not r:
+            continue
+        try:
+            conn, _ = srv.accept()
+        except OSError:
+            return
+        threading.Thread(target=_serve_client, args=(conn, camera), daemon=True,
+                         name="hil-camera-client").start()
 
 
 class HilWorld:
@@ -313,7 +330,7 @@ class HilWorld:
             fps=options.fps, marker=MarkerSpec(side=options.marker_side),
             robot=options.robot, effects=eff, grid=0.5))
         self.camera = _Camera()
-        self._http: ThreadingHTTPServer | None = None
+        self._http: socket.socket | None = None
         self.camera_address: tuple[str, int] | None = None
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
@@ -358,19 +375,23 @@ class HilWorld:
         check_loopback(host, "--listen")
         servo = ((self.emulator.open_pty(), 0) if pty
                  else self.emulator.listen_tcp(host, servo_port))
+        srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
-            self._http = ThreadingHTTPServer((host, camera_port), _handler(self.camera))
+            srv.bind((host, camera_port))
         except OSError as exc:
+            srv.close()
             self.emulator.close()
             raise RollerbladerError(f"cannot serve the camera on {host}:{camera_port}: "
                                     f"{exc.strerror or exc}") from None
-        self._http.daemon_threads = True
-        self.camera_address = self._http.server_address[:2]
+        srv.listen(4)
+        self._http = srv
+        self.camera_address = srv.getsockname()[:2]
         self.t0 = self.t_sim = self.clock()
         self._record(self.t_sim)
-        for target, name in ((self._http.serve_forever, "hil-camera-http"),
-                             (self._run, "hil-world")):
-            th = threading.Thread(target=target, daemon=True, name=name)
+        for target, args, name in ((_serve_camera, (srv, self.camera, self._stop),
+                                    "hil-camera"), (self._run, (), "hil-world")):
+            th = threading.Thread(target=target, args=args, daemon=True, name=name)
             th.start()
             self._threads.append(th)
         return servo, self.camera_address
@@ -379,11 +400,11 @@ class HilWorld:
         """Stop the threads, the camera server and the emulator."""
         self._stop.set()
         self.camera.close()
-        if self._http is not None:
-            self._http.shutdown()
-            self._http.server_close()
         for th in self._threads:
             th.join(timeout=5.0)
+        if self._http is not None:
+            self._http.close()
+            self._http = None
         self.emulator.close()
 
     def __enter__(self) -> HilWorld:
@@ -682,10 +703,3 @@ class HilWorld:
                 w.writerow([f"{ti:.6f}"] + [f"{v:.6f}" for v in qi])
 
         return atomic_write(path, write, "world truth CSV", newline="")
-
-
-def free_port() -> int:
-    """A free TCP port on the loopback (for tests and demos)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
