@@ -27,7 +27,12 @@ def _same(a, b):
     return np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
 
 
-@pytest.mark.parametrize("name", gait_names())
+# the fixed-blade gaits (a steered gait's singular configurations are its own matter:
+# steer-sideways holds gamma = 0 throughout, every sample an instant)
+FIXED_BLADE = [n for n in gait_names() if getattr(get_gait(n), "steering", None) is None]
+
+
+@pytest.mark.parametrize("name", FIXED_BLADE)
 def test_pruned_scan_finds_what_the_full_scan_finds_on_every_builtin_gait(name):
     gait = get_gait(name)
     plants = [gait, follow(gait, ServoDynamics(tau=0.05, gain=(0.9, 1.0)), tol=1e-7,

@@ -73,6 +73,7 @@ CORRELATED = 0.95      # |correlation| above this is reported
 MU_START = 0.9         # mu starts at this fraction of the friction the start plant needs
 BOUND_SIGMAS = 3.0     # a one-sided bound: where chi^2 has risen by this squared
 RESTART_FRACTIONS = (0.9, 0.7, 0.5, 0.35, 0.25)   # of the friction needed, tried below
+MU_MIN = 1e-3          # the optimiser's mu stays above this (it varies 1/mu)
 OFFSET_MARGIN = 0.2    # the fitted time offset stays within this many periods of compare's
 #                        estimate (a periodic gait's motion repeats every period, a symmetric
 #                        one's every half period: the fit must not wander to the next copy)
@@ -519,13 +520,14 @@ def _restart_below(residuals_at: Any, r0: np.ndarray, J: np.ndarray, k: int,
     """Where to start the fit again when it stopped at a ``mu`` above the friction the
     run needs (``need``), where the residuals do not depend on mu: the trial mu of
     ``need`` x RESTART_FRACTIONS whose residuals, with the other values refitted to first
-    order through the Jacobian ``J`` (n, p), fit better than ``r0`` by more than
-    BOUND_SIGMAS^2 in chi^2, with those values; None if none does.
+    order through the Jacobian ``J`` (n, p), fit best, with those values, if the
+    residuals simulated there fit better than ``r0`` by more than BOUND_SIGMAS^2 in
+    chi^2 (the first-order refit alone can promise too much); None otherwise.
 
     Parameters
     ----------
     residuals_at : callable
-        ``residuals_at(mu) -> r``: the residuals [m] with mu changed alone.
+        ``residuals_at(values) -> r``: the residuals [m] at a vector of values.
     r0 : numpy.ndarray
         The residuals where the fit stopped [m].
     J : numpy.ndarray
@@ -550,11 +552,15 @@ def _restart_below(residuals_at: Any, r0: np.ndarray, J: np.ndarray, k: int,
         m = f * need
         if m <= lo[k]:
             continue
-        c, d = _refitted_chi2(residuals_at(m), J_other, var)
+        c, d = _refitted_chi2(residuals_at(np.where(np.arange(x.size) == k, m, x)),
+                              J_other, var)
         if c < best_chi2:
             best_chi2 = c
-            best = np.insert(np.delete(x, k) - d, k, m)
-    return None if best is None else np.clip(best, lo, hi)
+            best = np.clip(np.insert(np.delete(x, k) - d, k, m), lo, hi)
+    if best is None:
+        return None
+    r = residuals_at(best)
+    return best if float(np.sum(r * r / var)) < base - BOUND_SIGMAS**2 else None
 
 
 def _describe(values: np.ndarray, names: Sequence[str]) -> str:
@@ -739,7 +745,6 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
             x0 = np.append(x0, tau0)
         if n_res <= len(x0):
             raise RollerbladerError(f"fit: {n_res} residuals cannot fit {len(x0)} values")
-        p_all = len(x0)
 
         def residuals(x: np.ndarray, what: str, coarse: bool = True
                       ) -> tuple[np.ndarray, Comparison]:
@@ -769,15 +774,6 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
             xk[k] += h
             return residuals(xk, f"the plant with {_describe(xk, names)}")[0]
 
-        def jac(x: np.ndarray) -> np.ndarray:
-            """Forward differences (one run per value), inward at an upper bound."""
-            f0 = fun(x)
-            J = np.empty((f0.size, x.size))
-            for k in range(x.size):
-                h = STEP * spans[k] * (-1.0 if x[k] + STEP * spans[k] > hi[k] else 1.0)
-                J[:, k] = (shifted(x, k, h) - f0) / h
-            return J
-
         def central_jac(x: np.ndarray) -> np.ndarray:
             """Central differences where the bounds allow (error O(h^2): an exactly
             undetermined combination then shows as a numerically zero singular value)."""
@@ -793,10 +789,48 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
             return J
 
         r_before, cmp_before = residuals(given, "the plant as given", coarse=False)
+        # the optimiser varies 1/mu rather than mu: above the friction a run needs, mu
+        # acts only through the landing blades' slides, about 1/mu long, so in 1/mu the
+        # fit walks straight to the bound instead of creeping up an almost flat slope
+        z_lo, z_hi = lo.copy(), hi.copy()
+        if k_mu >= 0:
+            z_lo[k_mu], z_hi[k_mu] = 1.0 / hi[k_mu], 1.0 / max(lo[k_mu], MU_MIN)
+
+        def x_of(z: np.ndarray) -> np.ndarray:
+            xz = np.array(z, dtype=float)
+            if k_mu >= 0:
+                xz[k_mu] = 1.0 / z[k_mu]
+            return xz
+
+        def zfun(z: np.ndarray) -> np.ndarray:
+            return fun(x_of(z))
+
         def solve(start_x: np.ndarray) -> Any:
-            return least_squares(fun, np.clip(start_x, lo, hi), jac=jac, bounds=(lo, hi),
-                                 x_scale=spans, method="trf", max_nfev=max_iterations,
-                                 ftol=TOLERANCE, xtol=TOLERANCE)
+            z0 = np.clip(start_x, lo, hi)
+            z_spans = spans.copy()
+            if k_mu >= 0:
+                z0[k_mu] = 1.0 / max(z0[k_mu], MU_MIN)
+                z_spans[k_mu] = spans[k_mu] * z0[k_mu] ** 2   # d(1/mu) = dmu / mu^2
+
+            def zjac(z: np.ndarray) -> np.ndarray:
+                """Forward differences (one run per value), inward at an upper bound."""
+                f0 = zfun(z)
+                J = np.empty((f0.size, z.size))
+                for k in range(z.size):
+                    h = STEP * z_spans[k] * (-1.0 if z[k] + STEP * z_spans[k] > z_hi[k]
+                                             else 1.0)
+                    zk = z.copy()
+                    zk[k] += h
+                    xk = x_of(zk)
+                    J[:, k] = (residuals(xk, f"the plant with {_describe(xk, names)}")[0]
+                               - f0) / h
+                return J
+
+            sol = least_squares(zfun, z0, jac=zjac, bounds=(z_lo, z_hi), x_scale=z_spans,
+                                method="trf", max_nfev=max_iterations, ftol=TOLERANCE,
+                                xtol=TOLERANCE)
+            sol.x = x_of(sol.x)
+            return sol
 
         sol = solve(x0)
         x = np.asarray(sol.x, dtype=float)
@@ -807,8 +841,7 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
                 # stopped where no holding blade slides, so the fit saw no gradient in
                 # mu there: look below, and start again where the data fit much better
                 again = _restart_below(
-                    lambda m: residuals(np.where(np.arange(p_all) == k_mu, m, x),
-                                        f"the plant with mu = {m:.4g}")[0],
+                    lambda xt: residuals(xt, f"the plant with {_describe(xt, names)}")[0],
                     np.asarray(sol.fun), np.asarray(sol.jac), k_mu, x, need, lo, hi)
                 if again is not None:
                     sol2 = solve(again)
