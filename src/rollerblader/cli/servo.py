@@ -203,9 +203,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "sharpest turns swing the legs through parallel, where the servos' "
                         "steps are amplified)")
     p.add_argument("--turn-step", type=float, default=0.1, metavar="RAD",
-                   help="turns are commanded on this grid [rad per cycle] (default 0.1); "
-                        "their gaits are all made before the robot moves, so that the "
-                        "controller decides in real time (the robot rolls on meanwhile)")
+                   help="turns are commanded on this grid [rad per cycle] (default 0.1; "
+                        "forward motion on a 5 cm grid); the gaits of every turn at --step "
+                        "are made before the robot moves, so that the controller decides "
+                        "in real time (the robot rolls on meanwhile)")
     g = p.add_argument_group("camera and marker")
     g.add_argument("--marker-side", type=float, default=0.08, metavar="M",
                    help="side of the square marker [m] (default 0.08)")
@@ -709,7 +710,7 @@ def _follow(args: argparse.Namespace, outs) -> int:
                           goal_tolerance=args.goal_tolerance)
         if isinstance(args.cycles, bool) or not 1 <= args.cycles <= 10_000:
             raise ParameterError("--cycles", args.cycles, "a whole number 1..10000")
-    chooser = GaitChooser(fam, max_turn=args.max_turn, grid=(0.01, args.turn_step))
+    chooser = GaitChooser(fam, max_turn=args.max_turn, grid=(0.05, args.turn_step))
     detector = DetectorOptions()
     options = TrackerOptions(marker=_marker_from_args(args), detector=detector,
                              initial_heading=math.radians(args.initial_heading))
@@ -781,8 +782,11 @@ def _run_follow(args, chooser, plant, path, law, brake_above, msg):
 
     def on_cycle(k, pose, dx, dth):
         what = "brake" if math.isnan(dx) else f"dx {dx:+.2f} m, dtheta {dth:+.2f} rad"
+        v = plant.state.velocity
+        vel = ("velocity not measured" if v is None else
+               f"velocity ({v[0]:+.3f} m/s, {v[1]:+.3f} m/s, {v[2]:+.3f} rad/s)")
         print(f"cycle {k + 1}: {what}; measured ({pose[0]:+.3f} m, {pose[1]:+.3f} m, "
-              f"{pose[2]:+.3f} rad), cross-track "
+              f"{pose[2]:+.3f} rad), {vel}, cross-track "
               f"{100 * path.project(pose[0], pose[1]).cross_track:+.1f} cm",
               file=msg, flush=True)
 
