@@ -125,3 +125,20 @@ def test_steer_sideways_mirrored_moves_left():
     res = simulate(Robot(), get_gait("steer-sideways").mirrored(), cycles=1, rate=20,
                    rtol=1e-10, atol=1e-12)
     assert res.cycle_displacements()[-1][1] > 0.8
+
+
+def test_layers_that_cannot_steer_refuse_a_steering_gait_or_keep_its_steering():
+    """Sequences and the servo model would drop the steering paths: they refuse them,
+    naming the field; scaling the strokes keeps them."""
+    from rollerblader.gaits.scaling import scale_strokes
+    from rollerblader.gaits.sequence import gait_sequence
+    from rollerblader.hardware.servo_model import ServoDynamics, follow
+
+    g = get_gait("steer-sideways")
+    with pytest.raises(ParameterError, match=r"segment\[0\]\.gait.*do not steer"):
+        gait_sequence([(g, 1)])
+    with pytest.raises(ParameterError, match=r"gait\.steering.*steering servos"):
+        follow(g, ServoDynamics(tau=0.02))
+    assert follow(g, ServoDynamics()).gait.steering == g.steering
+    scaled = scale_strokes(g, (0.9, 1.0), np.zeros(4))
+    assert scaled.steering == g.steering

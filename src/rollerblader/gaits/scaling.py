@@ -49,4 +49,4 @@ def scale_strokes(gait: Gait, gains: tuple[float, float], about: np.ndarray) -> 
         g, ag, ad = gains[i], float(about[2 * i]), float(about[2 * i + 1])
         legs.append(_scaled_leg(leg, g, ag, ad))
     return Gait(gait.name, legs[0], legs[1], gait.period, gait.description,
-                family=gait.family)
+                family=gait.family, steering=gait.steering)

@@ -253,6 +253,8 @@ class SequenceGait(Gait):
         ``"sequence"``; not compared.
     parts : tuple of Part
         The segments, in order.
+    steering : None
+        Sequences do not steer (their members have fixed blades).
     """
 
     parts: tuple[Part, ...] = ()
@@ -407,6 +409,9 @@ def gait_sequence(segments: Sequence, *, name: str = "sequence",
             g = get_gait(g)
         elif not isinstance(g, (str, Gait)):
             raise ParameterError(where + ".gait", g, "a Gait or a built-in gait's name")
+        if isinstance(g, Gait) and g.steering is not None:
+            raise ParameterError(where + ".gait", g.name, "a gait with fixed blades: "
+                                 "sequences do not steer (docs/steering.md)")
         resolved.append((g, int(n)))
     parts: list[Part] = []
     t = 0.0

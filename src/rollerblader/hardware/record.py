@@ -59,7 +59,7 @@ class SentLog:
             self._t0 = deadline - max(source, 0) / plan.rate
             self._fh = open(self.path, "w", newline="")  # noqa: SIM115 - kept open
             self._writer = csv.writer(self._fh)
-            names = [s.name for s in plan.rig.calibration.servos]
+            names = [s.name for s in plan.servos]
             self._writer.writerow(["frame", "t_s", "sent_s", "phase", "plan_frame",
                                    "gait_time_s"] + [f"{n}_count" for n in names]
                                   + [f"{n}_deg" for n in names])

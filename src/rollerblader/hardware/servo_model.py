@@ -664,6 +664,10 @@ def follow(gait: Gait, servos: ServoDynamics, leg: LegGeometry | None = None,
 
     if not isinstance(servos, ServoDynamics):
         raise ParameterError("servos", servos, "a ServoDynamics")
+    if gait.steering is not None and not servos.is_ideal:
+        raise ParameterError("gait.steering", f"gait {gait.name!r} steers its blades",
+                             "a gait with fixed blades: the servo model covers the six leg "
+                             "servos, not the steering servos (docs/steering.md)")
     if servos.is_ideal:
         return ServoResponse(gait, gait, servos, exact=True)
     if servos.gain_only:
