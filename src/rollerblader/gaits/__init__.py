@@ -7,11 +7,12 @@ from .library import BUILTIN, gait_from_dict, gait_names, get_gait, load_gait, s
 from .path import ContactEvent, ContactSchedule, Segment, ShapePath, ShapeSample
 from .sequence import SequenceGait, gait_sequence, segment_displacements
 from .sinusoidal import Sinusoid, SinusoidalLeg
+from .steering import BladeSteering, Steering
 from .stroke import Phase, StrokeLeg
 
 __all__ = [
     "BUILTIN", "ContactEvent", "ContactSchedule", "FourierLeg", "FourierSeries", "Gait", "Leg", "Segment", "ShapePath",
     "Phase", "ShapeSample", "Sinusoid", "SinusoidalLeg", "StrokeLeg", "gait_from_dict", "gait_names", "get_gait",
     "load_gait", "save_gait",
-    "SequenceGait", "brake_for", "coast", "gait_sequence", "segment_displacements",
+    "SequenceGait", "BladeSteering", "Steering", "brake_for", "coast", "gait_sequence", "segment_displacements",
 ]
