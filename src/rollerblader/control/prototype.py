@@ -103,6 +103,7 @@ class MjpegReader:
             self.close()
             raise RollerbladerError(f"camera {url!r}: not an MJPEG stream ({status!r}, "
                                     f"content type {ctype!r})")
+        self._sock.settimeout(None)  # a slow frame is waited for; close() ends the wait
 
     def _headers(self) -> dict[str, str]:
         out: dict[str, str] = {}
@@ -409,6 +410,7 @@ class ServoStream:
         self.safe_speed = safe_speed
         self.settle = finite("settle", settle, low=0.0, high=60.0)
         self.played: list[Played] = []
+        self.skipped = 0  # frames skipped because this process fell behind
         self._last_task: np.ndarray | None = None
         self._last_deadline: float | None = None
         self._frames: dict[int, tuple[Gait, np.ndarray, np.ndarray]] = {}
@@ -494,6 +496,7 @@ class ServoStream:
                 self.stop.event.wait(wait)
         streamer = Streamer(_KeepOpen(self.link), self.channels, self.rate, self.stop)
         res = streamer.run(counts, lambda k: self._to_safe(task[k], counts[k]))
+        self.skipped += res.skipped
         if res.sent:
             self._last_deadline = float(res.deadlines[-1])
             sent = counts[res.sources[res.sources >= 0]]
@@ -746,8 +749,10 @@ class PrototypePlant:
             self.camera.close()
 
     def summary(self) -> dict:
-        """Cycles played, frames sent and the boundaries dead-reckoned, JSON-ready."""
+        """Cycles played, frames sent (and skipped: the process fell behind), the
+        boundaries dead-reckoned, camera frames read and tracked, JSON-ready."""
         return {"cycles": self.cycles, "frames_sent": self.servos.frames_sent(),
+                "frames_skipped": self.servos.skipped,
                 "lost_cycles": self.lost_cycles,
                 "camera_frames": len(self.camera.sightings),
                 "camera_tracked": sum(s.pose is not None for s in self.camera.sightings)}

@@ -13,7 +13,12 @@ The chain, in order:
    (gamma, d) about ``about``, as :class:`~rollerblader.control.SimulatedPlant` does.
 3. **Motion.** The servos are taken to reach each sample at its arrival time and to move
    between samples along a C1 cubic (Hermite; the rate at a sample is the central
-   difference of its neighbours). A sample not followed by another within ``gap`` is
+   difference of its neighbours). Within a stream a sample's time is the last one's
+   plus the usual interval, pulled towards its arrival time by ``LOCK`` (a phase lock):
+   the sender streams on absolute deadlines, while the arrival times jitter with this
+   process's scheduling, which a real robot's servos do not see. And a servo moves no
+   faster than its rated no-load speed (the HS-805BB's at 4.8 V): a jump (a sender that
+   fell behind and skipped frames) is reached that much later. A sample not followed by another within ``gap`` is
    held (rate 0 there: the controller holds its last position), and the stream that
    starts again after a hold leaves the held shape one sample interval before its first
    sample. The robot is simulated exactly (:func:`~rollerblader.simulation.simulate`)
@@ -62,6 +67,10 @@ LOOPBACK = ("127.0.0.1", "localhost", "::1")
 #: still (near the singular two-blade mode the ideal blades would turn the servos'
 #: quantisation into large motions that a real blade's friction does not allow).
 PARALLEL = 0.15
+#: Samples closer than this fraction of the usual interval are spread to it.
+BURST = 0.6
+#: How fast a stream's sample times follow the arrival times (a phase lock, per sample).
+LOCK = 0.05
 BOUNDARY = "rollerbladerframe"
 
 
@@ -185,6 +194,16 @@ class ShapeDecoder:
         self.rig = rig
         self.options = options
         self.index = {s.channel: k for k, s in enumerate(rig.calibration.servos)}
+
+    def angles(self, counts: np.ndarray) -> np.ndarray:
+        """Servo angles (n, 6) [rad] of counts (n, 6).
+
+        Parameters
+        ----------
+        counts : numpy.ndarray, shape (n, 6)
+            Position counts.
+        """
+        return self.rig.calibration.to_angles(counts)
 
     def decode(self, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Shapes (n, 4) [rad, m], blade heights (n, 2) [m] and contacts (n, 2) of
@@ -337,6 +356,8 @@ class HilWorld:
         self._lock = threading.Lock()
         # the simulation's state
         self._knots: list[_Knot] = []
+        self._arrivals: list[float] = []   # arrival times of the last samples [s]
+        self._angles: np.ndarray | None = None  # the last sample's servo angles [rad]
         self._used = 0                     # records consumed from the emulator
         self._partial: dict[int, int] = {}
         self._j = -1                       # the knot the simulation has reached
@@ -474,10 +495,23 @@ class HilWorld:
         if not rows:
             return
         shapes, _, down = dec.decode(np.array(rows))
+        angles = dec.angles(np.array(rows))
+        speed = self.rig.model.rated_speed(4.8)
         with self._lock:
-            for t, r, d in zip(times, shapes, down, strict=True):
-                if self._knots and t <= self._knots[-1].t + 1e-6:
-                    t = self._knots[-1].t + 1e-6  # two samples in one read: keep order
+            for t, r, d, a in zip(times, shapes, down, angles, strict=True):
+                self._arrivals = self._arrivals[-40:] + [t]
+                if self._knots and t - self._knots[-1].t <= self.options.gap:
+                    # within a stream, the samples' times follow the usual interval and
+                    # only slowly the arrival times: the sender keeps its clock (absolute
+                    # deadlines) while the arrivals jitter with this process's own
+                    # scheduling, which the servos of a real robot do not see
+                    pred = self._knots[-1].t + self._spacing()
+                    t = max(pred + LOCK * (t - pred),
+                            self._knots[-1].t + BURST * self._spacing())
+                if self._angles is not None and self._knots:  # no faster than rated
+                    t = max(t, self._knots[-1].t
+                            + float(np.abs(a - self._angles).max()) / speed)
+                self._angles = a
                 if self._knots and t - self._knots[-1].t > self.options.gap:
                     spacing = self._spacing()
                     prev = self._knots[-1]
@@ -487,9 +521,10 @@ class HilWorld:
                 self.samples += 1
 
     def _spacing(self) -> float:
-        ts = [k.t for k in self._knots[-6:]]
+        """The usual interval between samples as they arrive [s] (1/40 s before any)."""
+        ts = self._arrivals[-21:]
         dts = [b - a for a, b in zip(ts[:-1], ts[1:], strict=True)
-               if b - a <= self.options.gap]
+               if 1e-4 < b - a <= self.options.gap]
         return float(np.median(dts)) if dts else 1.0 / 40.0
 
     def _rate(self, j: int, now: float) -> np.ndarray | None:
