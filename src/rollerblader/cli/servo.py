@@ -1,9 +1,12 @@
 """``rollerblader servo``: play gaits on the prototype, move it to named poses, check a
-gait against the servos, and emulate the MiniSSC II controller.
+gait against the servos, follow a path closed through the camera, and emulate the
+MiniSSC II controller (with ``--world``, also the robot and its camera: hardware in the
+loop).
 
-Exit codes: 0 done; 1 the link dropped (``play``, ``pose``) or the gait is too fast for
-the servos (``check``); 2 bad input or a refusal (reach, limits, speed, link capacity);
-130 stopped by Ctrl-C or SIGTERM (after ramping to the safe pose).
+Exit codes: 0 done; 1 the link dropped (``play``, ``pose``, ``follow``), the marker was
+lost (``follow``) or the gait is too fast for the servos (``check``); 2 bad input or a
+refusal (reach, limits, speed, link capacity); 130 stopped by Ctrl-C or SIGTERM (after
+ramping to the safe pose).
 """
 
 from __future__ import annotations
@@ -64,7 +67,8 @@ def _add_speed_options(p: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``servo`` and its subcommands ``play``, ``pose``, ``emulate``, ``check``.
+    """Add ``servo`` and its subcommands ``play``, ``pose``, ``emulate``, ``follow``,
+    ``check``.
 
     Parameters
     ----------
