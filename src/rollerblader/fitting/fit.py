@@ -23,7 +23,8 @@ heading come as close as possible to the experiment's, aligned as ``compare`` al
 
 Friction. A run in which no holding blade slides does not depend on ``mu``. So ``mu``
 starts just below the friction the start plant needs (when the robot as given has none
-in bounds), and when the fitted run needs less than the fitted ``mu`` the data bound it
+in bounds), the optimiser varies 1/mu, a fit that stops where no holding blade slides
+tries mu below (:func:`_restart_below`), and if it still stops there the data bound mu
 from below only: :func:`_lower_bound` (docs/fitting.md, Friction and rolling
 resistance).
 
@@ -353,9 +354,11 @@ def _coarse(gait: Gait, tol: float = COARSE_TOL) -> tuple[Gait, float]:
     A servo-followed gait is a periodic cubic spline on at least 256 knots per cycle;
     each knot is a piece that the slip plant integrates with a SciPy start-up of its
     own, so the pieces, not the tolerance, set a run's cost. The servos' response is
-    smooth (a Type II gait's is within 1e-6 rad on 32 knots), and 1e-6 rad moves a
-    blade by 1e-7 m, far below any tracker. Variables that are not splines (exact
-    sinusoids, constants: at most 16 pieces) are kept."""
+    smooth (a Type II gait's is within 1e-6 rad on 16 to 32 knots); what the
+    difference does to the residuals is measured at the optimum
+    (``FitResult.representation_gap``: 5 to 13 um on the benchmark's runs, a twentieth
+    of their tracking error). Variables that are not splines (exact sinusoids,
+    constants: at most 16 pieces) are kept."""
     from dataclasses import replace
 
     from scipy.interpolate import CubicSpline
