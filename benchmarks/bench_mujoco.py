@@ -36,18 +36,19 @@ def best_time(fn, repeat: int = 3) -> float:
 
 def main() -> int:
     try:
-        from rollerblader.simulation.mujoco_engine import MujocoOptions, simulate_mujoco
         import mujoco  # noqa: F401
+
+        from rollerblader.simulation.mujoco_engine import MujocoOptions, simulate_mujoco
     except ImportError:
         print('skipped: mujoco is not installed (pip install "rollerblader[mujoco]")')
         return 0
     print(f"MuJoCo vs our simulators: {CYCLES} cycles, wall ms per simulated second")
     print(f"{'gait':<10} {'exact':>8} {'slip':>8} {'ratio':>6} {'mj 1e-4':>8} {'ratio':>6} "
           f"{'mj 2.5e-4':>9} {'ratio':>6}")
+    slippy = Robot(mu=0.5)
     for name in ("symmetric", "gait2"):
         g = get_gait(name)
         sim_s = CYCLES * g.period
-        slippy = Robot(mu=0.5)
         runs = {
             "exact": lambda g=g: simulate(Robot(), g, cycles=CYCLES),
             "slip": lambda g=g: simulate(slippy, g, cycles=CYCLES),
