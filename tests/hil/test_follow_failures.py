@@ -1,5 +1,6 @@
-"""``servo follow`` when things go wrong: no marker in view (exit 1 after ramping the
-servos back to the safe pose, nothing written), Ctrl-C (exit 130, ramped, nothing
+"""``servo follow`` when things go wrong: the marker out of view (a boundary
+dead-reckoned, then exit 1 after ramping the servos back to the safe pose, nothing
+written), Ctrl-C (exit 130, ramped, nothing
 written), bad flags (one line, exit 2, before anything moves)."""
 
 from __future__ import annotations
@@ -33,9 +34,10 @@ def run(capsys, monkeypatch, tmp_path):
     return go
 
 
-def test_no_marker_in_view_ramps_back_and_writes_nothing(run, tmp_path):
+def test_a_marker_leaving_the_view_is_dead_reckoned_then_stops_the_run(run, tmp_path):
     (tmp_path / "line.csv").write_text("x,y\n0,0\n3,0\n")
-    world = World(tmp_path, "--start", "5,5,0")  # far outside the camera's view
+    # the camera sees x up to 1.1 m: the robot starts at its edge and drives out of it
+    world = World(tmp_path, "--start", "0.85,0,0")
     try:
         code, out, err = run("servo", "follow", "line.csv", "--port", world.port,
                              "--camera", world.camera, "--calibration", world.cam,
@@ -45,9 +47,12 @@ def test_no_marker_in_view_ramps_back_and_writes_nothing(run, tmp_path):
     finally:
         world.kill()
     assert code == 1
+    warned = [ln for ln in err.splitlines() if ln.startswith("warning: cycle")]
+    # each boundary without the marker is dead-reckoned; the second in a row (--max-lost
+    # 2) ends the run
+    assert len(warned) == 2 and all("dead-reckoned on the model" in w for w in warned), err
     lines = [ln for ln in err.splitlines() if ln.startswith("rollerblader")]
-    assert lines == [ln for ln in err.splitlines() if "error" in ln or "rollerblader" in ln]
-    assert len(lines) == 1 and "no marker seen within 1 s after the ramp in" in lines[0]
+    assert len(lines) == 1 and "not seen at 2 cycle boundaries in a row" in lines[0], err
     assert "servos ramped to the safe pose" in lines[0]
     assert not (tmp_path / "f.csv").exists() and not (tmp_path / "f.json").exists()
     assert wcode == 0, werr
