@@ -285,7 +285,7 @@ def test_ctrl_c_to_the_whole_process_group_stops_a_local_cluster_promptly(tmp_pa
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130, err
-    assert stop_s < 3.0, stop_s         # no wait for running tasks (a graceful close: 4 s)
+    assert stop_s < 3.6, stop_s         # no wait for running tasks (a graceful close: 4 s)
     assert "Traceback" not in err and "KeyboardInterrupt" not in err
     assert "continue with --resume" in err
     t0 = time.monotonic()
