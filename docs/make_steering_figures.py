@@ -64,13 +64,16 @@ def draw(path: Path = OUT) -> None:
     """
     fig = Figure(figsize=(10, 6.5))
     FigureCanvasAgg(fig)
-    axa = fig.add_subplot(1, 5, (1, 2))
-    axb = fig.add_subplot(2, 5, (4, 5))
+    axa = fig.add_subplot(1, 3, 1)
+    axb = fig.add_subplot(2, 3, (2, 3))
+    axc = fig.add_subplot(2, 3, (5, 6))
     for gait, dx, style in ((get_gait("steer-sideways"), 0.0, "-"), (held_gait(), 0.6, "--")):
         res = simulate(Robot(), gait, cycles=CYCLES, rate=100)
         B = _blades(res)
         x, y, th = res.q[:, 0] + dx, res.q[:, 1], res.q[:, 2]
         axa.plot(x, y, "k" + style, lw=1.5, label=f"O, {gait.name}")
+        axc.plot(res.t, res.q[:, 1], "k" + style, lw=1.2, label=f"y, {gait.name}")
+        axc.plot(res.t, res.q[:, 0], "C2" + style, lw=1.0, label=f"x, {gait.name}")
         axa.plot(B[:, 0, 0] + dx, B[:, 0, 1], "C0" + style, lw=0.8)
         axa.plot(B[:, 1, 0] + dx, B[:, 1, 1], "C3" + style, lw=0.8)
         for k in range(0, len(res.t), 50):
@@ -102,8 +105,14 @@ def draw(path: Path = OUT) -> None:
     ax2.plot(t, d, "k:", label="d1 = d2")
     ax2.set_ylabel("reach d [m]")
     axb.set_title("(b) one cycle")
-    axb.legend(loc="lower left", fontsize=8, bbox_to_anchor=(0.0, -0.5))
-    ax2.legend(loc="lower right", fontsize=8, bbox_to_anchor=(1.0, -0.5))
+    lines = axb.get_lines() + ax2.get_lines()
+    axb.legend(lines, [ln.get_label() for ln in lines], loc="upper center", fontsize=8,
+               ncol=3, bbox_to_anchor=(0.5, -0.18))
+    axc.set_xlabel("t [s]")
+    axc.set_ylabel("position of O [m]")
+    axc.set_title("(c) sideways (y) and forward (x) position", fontsize=10)
+    axc.legend(loc="lower left", fontsize=8)
+    axc.grid(alpha=0.3)
     fig.tight_layout()
     with atomic_output(path, "figure") as tmp:
         fig.savefig(tmp, dpi=110, format="png")
