@@ -142,3 +142,21 @@ def test_layers_that_cannot_steer_refuse_a_steering_gait_or_keep_its_steering():
     assert follow(g, ServoDynamics()).gait.steering == g.steering
     scaled = scale_strokes(g, (0.9, 1.0), np.zeros(4))
     assert scaled.steering == g.steering
+
+
+def test_the_csv_carries_the_steering_after_the_usual_columns(tmp_path):
+    """delta1, delta2 and their rates follow the fixed-blade columns, read back by the
+    project's CSV reader and equal to the gait's own steering path at the sample times."""
+    from rollerblader.trajectory import CSV_HEADER, Trajectory
+
+    g = get_gait("steer-sideways")
+    res = simulate(Robot(), g, cycles=0.5, rate=20)
+    path = tmp_path / "s.csv"
+    res.to_csv(path)
+    header = path.read_text().splitlines()[0].split(",")
+    assert header[:len(CSV_HEADER)] == list(CSV_HEADER)
+    assert header[-4:] == ["delta1", "delta2", "delta1dot", "delta2dot"]
+    back = Trajectory.from_csv(path)
+    delta, rate = g.steering(res.t, g.period)[:2]
+    np.testing.assert_allclose(back.column("delta1"), delta[:, 0], atol=1e-9)
+    np.testing.assert_allclose(back.column("delta2dot"), rate[:, 1], atol=1e-9)

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -40,6 +40,7 @@ from ..gaits.gait import Gait
 from ..gaits.path import ShapeSample
 from ..gaits.steering import Steering
 from ..model.robot import Robot
+from ..trajectory import Trajectory
 from .result import ContactChange, EventLog, RunStatus, SimResult
 from .samples import Keeper, SampleChunk
 from .singular import COMPATIBILITY_TOL, SINGULAR_SIN, SingularConfigurationError
@@ -69,6 +70,19 @@ sample_stride, n_samples, extremes, options
 
     steering: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     steering_rate: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+
+    @property
+    def trajectory(self) -> Trajectory:
+        """The samples as a :class:`~rollerblader.trajectory.Trajectory`, with the
+        steering as four more columns after :class:`SimResult`'s: ``delta1``, ``delta2``
+        [rad] and ``delta1dot``, ``delta2dot`` [rad/s]."""
+        tr = super().trajectory
+        extra = dict(tr.extra)
+        for i in range(2):
+            extra[f"delta{i + 1}"] = self.steering[:, i]
+        for i in range(2):
+            extra[f"delta{i + 1}dot"] = self.steering_rate[:, i]
+        return replace(tr, extra=extra)
 
     def summary(self) -> dict[str, Any]:
         """The JSON summary of :class:`SimResult` plus the steering's range [rad] and
