@@ -119,7 +119,9 @@ class MjpegReader:
 
     def read(self) -> tuple[float, np.ndarray] | None:
         """The next frame: (monotonic time it shows [s], BGR image), or None at the end."""
-        import cv2
+        from ..tracking._optional import cv2 as _cv2
+
+        cv2 = _cv2()
 
         try:
             line = b""

@@ -661,8 +661,9 @@ class HilWorld:
             self.hist_c.append(self.down)
 
     def _render(self) -> None:
-        import cv2
+        from ..tracking._optional import cv2 as _cv2
 
+        cv2 = _cv2()
         period = 1.0 / self.options.fps
         while True:
             tc = self.t0 + self.frames_rendered * period
