@@ -7,7 +7,7 @@ the current pose). It may differ from the controller's model: its own robot file
 hip width; a robot with finite friction or losses runs on the slip plant), and a weak
 leg (``leg_gain``: that leg's stroke scaled about the join shape, so that consecutive
 cycles still meet). Anything with ``state`` and ``step(gait)`` can be a plant: the
-prototype with the camera in the loop is one (:mod:`rollerblader.control.hardware`).
+prototype with the camera in the loop is one (:mod:`rollerblader.control.prototype`).
 """
 
 from __future__ import annotations
