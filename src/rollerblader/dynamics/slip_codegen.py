@@ -16,7 +16,7 @@ from pathlib import Path
 import sympy as sp
 
 from ..model import symbolic as S
-from ..model.codegen import _bindings, _emit
+from ..model.codegen import _bindings, _emit, write_or_check
 
 TARGET = Path(__file__).with_name("_slip_generated.py")
 
@@ -65,18 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     argv : list of str, optional
         Command-line arguments (``--check``); ``sys.argv[1:]`` when None.
     """
-    argv = sys.argv[1:] if argv is None else argv
-    text = generate()
-    if "--check" in argv:
-        current = TARGET.read_text() if TARGET.exists() else ""
-        if current != text:
-            print(f"{TARGET} is out of date; run python -m rollerblader.dynamics.slip_codegen")
-            return 1
-        print(f"{TARGET} is current")
-        return 0
-    TARGET.write_text(text)
-    print(f"wrote {TARGET}")
-    return 0
+    return write_or_check(TARGET, generate(), "rollerblader.dynamics.slip_codegen", argv)
 
 
 if __name__ == "__main__":

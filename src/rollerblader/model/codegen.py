@@ -120,6 +120,40 @@ def generate() -> str:
     return "\n\n".join(parts)
 
 
+def write_or_check(target: Path, text: str, module: str,
+                   argv: list[str] | None = None) -> int:
+    """Write a generated module, or with ``--check`` in ``argv`` only say whether the file
+    on disk is current (status 1 if not). The one command behind every ``*codegen``.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The generated module's file.
+    text : str
+        Its source text, as generated now.
+    module : str
+        The generating module's name, for the message (``python -m MODULE``).
+    argv : list of str, optional
+        Command-line arguments (``--check``); ``sys.argv[1:]`` when None.
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
+    argv = sys.argv[1:] if argv is None else argv
+    if "--check" in argv:
+        current = target.read_text() if target.exists() else ""
+        if current != text:
+            print(f"{target} is out of date; run python -m {module}")
+            return 1
+        print(f"{target} is current")
+        return 0
+    target.write_text(text)
+    print(f"wrote {target}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Write the generated kernels' module (``_generated.py``), or with ``--check`` only
     say whether it is current (exit status 1 if not).
@@ -129,18 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     argv : list of str, optional
         Command-line arguments (``--check``); ``sys.argv[1:]`` when None.
     """
-    argv = sys.argv[1:] if argv is None else argv
-    text = generate()
-    if "--check" in argv:
-        current = TARGET.read_text() if TARGET.exists() else ""
-        if current != text:
-            print(f"{TARGET} is out of date; run python -m rollerblader.model.codegen")
-            return 1
-        print(f"{TARGET} is current")
-        return 0
-    TARGET.write_text(text)
-    print(f"wrote {TARGET}")
-    return 0
+    return write_or_check(TARGET, generate(), "rollerblader.model.codegen", argv)
 
 
 if __name__ == "__main__":
