@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from rollerblader import Robot
-from rollerblader.cli.main import main
 from rollerblader.gaits import get_gait, load_gait
 from rollerblader.hardware import PlaybackOptions, Rig, plan_playback
 from rollerblader.hardware.emulator import Emulator, received_counts
@@ -22,18 +21,9 @@ ROLL_AND_STOP = EXAMPLE.read_text()  # gait2 x 5, coast x 3, brake x 1
 
 
 @pytest.fixture
-def run(capsys, monkeypatch, tmp_path):
-    monkeypatch.chdir(tmp_path)
-
-    def go(*argv):
-        try:
-            code = main([str(a) for a in argv])
-        except SystemExit as exc:
-            code = exc.code
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return go
+def run(cli):
+    """The shared ``cli`` fixture (tests/conftest.py) under this file's name."""
+    return cli
 
 
 def test_simulate_a_sequence_file_reports_each_segment(run, tmp_path):

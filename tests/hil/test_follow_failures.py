@@ -15,23 +15,13 @@ import time
 import pytest
 from hil_support import World, safe_counts  # tests/hil
 
-from rollerblader.cli.main import main
 from rollerblader.tracking.calibration import Calibration
 
 
 @pytest.fixture
-def run(capsys, monkeypatch, tmp_path):
-    monkeypatch.chdir(tmp_path)
-
-    def go(*argv):
-        try:
-            code = main([str(a) for a in argv])
-        except SystemExit as exc:
-            code = exc.code
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return go
+def run(cli):
+    """The shared ``cli`` fixture (tests/conftest.py) under this file's name."""
+    return cli
 
 
 def test_a_marker_leaving_the_view_is_dead_reckoned_then_stops_the_run(run, tmp_path):

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 from hil_support import World, safe_counts  # tests/hil
 
-from rollerblader.cli.main import main
 from rollerblader.control import GaitChooser
 from rollerblader.control.defaults import default_family
 from rollerblader.gaits import save_gait
@@ -24,18 +23,9 @@ WEAK = "0.85,1"  # the left leg 15 % weak, as in issue 11's tests
 
 
 @pytest.fixture
-def run(capsys, monkeypatch, tmp_path):
-    monkeypatch.chdir(tmp_path)
-
-    def go(*argv):
-        try:
-            code = main([str(a) for a in argv])
-        except SystemExit as exc:
-            code = exc.code
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return go
+def run(cli):
+    """The shared ``cli`` fixture (tests/conftest.py) under this file's name."""
+    return cli
 
 
 def _join_counts(rig: Rig) -> np.ndarray:

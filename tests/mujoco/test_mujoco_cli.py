@@ -9,24 +9,7 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from rollerblader.cli.main import main  # noqa: E402
 from rollerblader.trajectory import Trajectory  # noqa: E402
-
-
-@pytest.fixture
-def cli(capsys, monkeypatch, tmp_path):
-    """``cli(*argv)`` -> (exit status, stdout, stderr), run in ``tmp_path``."""
-    monkeypatch.chdir(tmp_path)
-
-    def run(*argv):
-        try:
-            code = main([str(a) for a in argv])
-        except SystemExit as exc:  # argparse errors
-            code = exc.code
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return run
 
 
 def test_simulate_with_mujoco_writes_the_outputs_and_the_gap(cli, tmp_path):
