@@ -116,3 +116,33 @@ def test_weak_leg_world_is_followed_closed_loop_and_open_loop_drifts(run, tmp_pa
     open_end = _before_ramp_out(world.truth_rows())
     # (measured: 0.14 to 0.3 rad after 5 cycles open loop, 0.01 to 0.12 closed loop)
     assert abs(open_end[3]) > 0.08 and abs(open_end[3]) > abs(end[3]), (open_end, end)
+
+
+def test_a_short_path_is_followed_to_its_goal_on_the_weak_leg_world(run, tmp_path):
+    """Issue 11: the hardware-in-the-loop run reaches its goal. An open path 0.45 m long
+    (three cycles of the 0.15 m step): the run stops by itself at the goal, and the world's
+    own simulated robot, not only the camera, stands there.
+
+    Without the velocity correction (``--no-velocity``): with it, a boundary that measures
+    more spin than ``REST_DRIFT`` at the goal is braked, and on this world (quantised
+    servos, a weak leg) the brake spins the robot up instead (about -0.65 rad/s measured;
+    docs/control.md, Known problems), so that part is not what this test can pin down."""
+    goal = np.array([0.45, 0.0])
+    (tmp_path / "short.csv").write_text(f"x,y\n0,0\n{goal[0]},{goal[1]}\n")
+    world = World(tmp_path, "--leg-gain", WEAK, name="goal")
+    try:
+        code, out, err = run("servo", "follow", "short.csv", "--port", world.port,
+                             "--camera", world.camera, "--calibration", world.cam,
+                             "--cycles", 8, "--max-turn", "0.1", "--no-velocity",
+                             "--json", "g.json")
+        assert code == 0, err
+        wcode, _, werr = world.finish()
+    finally:
+        world.kill()
+    assert wcode == 0, werr
+    s = json.loads((tmp_path / "g.json").read_text())
+    assert s["reached"] and s["cycles"] < 8, out
+    fp = np.array([s["final_pose"]["x"], s["final_pose"]["y"]])
+    assert np.hypot(*(fp - goal)) < 0.1, fp  # the goal tolerance (0.05) and a cycle's roll
+    end = _before_ramp_out(world.truth_rows())
+    assert np.hypot(end[1] - goal[0], end[2] - goal[1]) < 0.1, end

@@ -423,7 +423,9 @@ def follow_path(path: ReferencePath, chooser: GaitChooser, plant, *, cycles: int
         The controller's gaits.
     plant : SimulatedPlant or any object with ``state`` and ``step(gait)``
         What is driven (one with a ``playable(gait)`` method, the prototype, is only
-        given gaits it can play: see :meth:`GaitChooser.gait`).
+        given gaits it can play: see :meth:`GaitChooser.gait`; one with a ``rest_drift``
+        [m per cycle] counts a velocity below it as rest at the end of an open path,
+        default ``CORRECT_ABOVE``).
     cycles : int, optional
         Most cycles to run (an open path stops at its end).
     law : PurePursuit, optional
@@ -447,6 +449,9 @@ def follow_path(path: ReferencePath, chooser: GaitChooser, plant, *, cycles: int
     """
     if isinstance(cycles, bool) or not isinstance(cycles, int) or not 1 <= cycles <= 10_000:
         raise ParameterError("cycles", cycles, "a whole number 1..10000")
+    # at the end of an open path the robot stops once at rest, as well as the plant can
+    # tell (a plant with a noisy velocity, the prototype, says how well: ``rest_drift``)
+    rest_drift = float(getattr(plant, "rest_drift", CORRECT_ABOVE))
     wall0 = time.perf_counter()
     parts, poses, times, cmds, ct = [], [plant.state.pose.copy()], [plant.state.t], [], []
     ct.append(path.project(*plant.state.pose[:2]).cross_track)
@@ -462,7 +467,7 @@ def follow_path(path: ReferencePath, chooser: GaitChooser, plant, *, cycles: int
             gait = None
             if drift(v, chooser.period) <= brake_above:
                 dx, dth, done = law.command(path, plant.state.pose)
-                if done and drift(v, chooser.period) < CORRECT_ABOVE:
+                if done and drift(v, chooser.period) < rest_drift:
                     reached = True
                     break
                 want = np.array([0.0, 0.0]) if done else np.array([dx, dth]) - bias

@@ -597,6 +597,14 @@ class ServoStream:
         return int(sum(len(p.counts) for p in self.played))
 
 
+# Drift per cycle [m] below which the velocity measured at a boundary counts as rest at the
+# end of a path. The camera's fit over --measure resolves a few mm/s, and the quantised
+# servos of a weak leg leave up to about 0.04 rad/s of spin at a boundary (tests/hil:
+# 0.012-0.039 rad/s measured, i.e. up to 1.2 cm per 1 s cycle at 0.3 m per rad); braking
+# such a remainder on the prototype does more harm than good (docs/control.md).
+REST_DRIFT = 0.02
+
+
 # -- the plant -------------------------------------------------------------------------------
 class PrototypePlant:
     """The prototype: servos over a link, the pose from the camera's tracker.
@@ -621,7 +629,16 @@ class PrototypePlant:
         Measure the body velocity at the boundaries (else None: no momentum correction).
     on_lost : callable, optional
         Called with a one-line message when a cycle is dead-reckoned.
+
+    Attributes
+    ----------
+    rest_drift : float
+        The drift per cycle [m] (:func:`~rollerblader.control.follow.drift`) below which
+        a measured velocity counts as rest: what the camera's velocity fit resolves, so
+        that a robot standing at its goal is not braked for measurement noise.
     """
+
+    rest_drift = REST_DRIFT
 
     def __init__(self, servos: ServoStream, camera: CameraFeed, join, *,
                  model: Robot | None = None, measure: float = 0.4, timeout: float = 3.0,
