@@ -103,3 +103,19 @@ def test_steering_servos_follow_the_gaits_delta_through_the_emulator_socket(
     ramp = (plan.phase == "ramp-in") | (plan.phase == "ramp-out")
     rate = np.abs(np.diff(plan.servo[:, 6:], axis=0))[ramp[1:]] * plan.rate
     assert rate.max() <= math.radians(200.0) * 1.01
+
+
+def test_the_default_frame_rate_leaves_room_for_the_steering_servos(capsys,
+                                                                    steer_calibration):
+    """Eight packets a frame take 25 ms at 9600 baud, so the six-servo default (40 Hz)
+    would fill the whole line: the default is the rate that fills 75 % of it, worked out
+    here from the line's arithmetic (24 bytes of 10 bits at 9600 baud)."""
+    code = main(["servo", "play", "steer-sideways", "--calibration", str(steer_calibration),
+                 "--dry-run", "--settle", "0.1"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    frame_s = 8 * 3 * 10 / 9600
+    want = math.floor(0.75 / frame_s * 10) / 10
+    assert want == 30.0
+    assert f"link: {want:g} Hz x 24 bytes at 9600 baud" in out, out
+    assert "75% of the line" in out

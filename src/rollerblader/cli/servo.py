@@ -56,7 +56,8 @@ def _add_link_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--baud", type=int, default=9600, metavar="{9600,2400}",
                    help="MiniSSC II line speed (default 9600)")
     p.add_argument("--rate", type=float, metavar="HZ",
-                   help="frames per second (default 40 at 9600 baud, 10 at 2400)")
+                   help="frames per second (default: 75%% of the line, 40 at 9600 baud and 10 at "
+                        "2400; 30 and 7.5 with two steering servos)")
 
 
 def _add_speed_options(p: argparse.ArgumentParser) -> None:
@@ -283,12 +284,12 @@ def _rig(args: argparse.Namespace):
     return Rig.load(args.leg, args.calibration, lift)
 
 
-def _rate(args: argparse.Namespace) -> tuple[int, float, float]:
+def _rate(args: argparse.Namespace, servos: int = 6) -> tuple[int, float, float]:
     from ..hardware.minissc import check_baud, check_link, default_rate
 
     baud = check_baud(args.baud)
-    rate = default_rate(baud) if args.rate is None else args.rate
-    use = check_link(baud, rate)
+    rate = default_rate(baud, servos) if args.rate is None else args.rate
+    use = check_link(baud, rate, servos)
     return baud, rate, use
 
 
@@ -347,8 +348,9 @@ def _play(args: argparse.Namespace, record) -> int:
     from ..hardware.record import SentLog
     from ..hardware.streamer import Stop, VirtualClock, stop_on_signals
 
-    baud, rate, _ = _rate(args)
     rig = _rig(args)
+    servos = len(rig.calibration.all_servos)  # the six, and any steering servos
+    baud, rate, _ = _rate(args, servos)
     gait = load_gait(args.gait)
     options = PlaybackOptions(rate=rate, cycles=args.cycles, voltage=args.voltage,
                               speed_fraction=args.speed_fraction,
@@ -358,7 +360,7 @@ def _play(args: argparse.Namespace, record) -> int:
     plan = plan_playback(gait, rig, options)  # refuses before anything is sent
     w = plan.check.speeds.worst
     print(f"gait {gait.name!r}: {plan.report()}")
-    print(f"link: {describe_link(baud, rate)}; peak servo speed {w.servo} "
+    print(f"link: {describe_link(baud, rate, servos)}; peak servo speed {w.servo} "
           f"{math.degrees(w.speed):.0f} deg/s = {100 * w.ratio:.0f}% of the "
           f"{plan.check.speeds.model.name}'s {math.degrees(w.allowed):.0f} deg/s at "
           f"{args.voltage:g} V")

@@ -34,6 +34,7 @@ BAUDS = (9600, 2400)
 BITS_PER_BYTE = 10          # start bit + 8 data bits + stop bit (8N1)
 PACKET_BYTES = 3
 MAX_UTILISATION = 0.9       # largest fraction of the line a stream may fill
+DEFAULT_UTILISATION = 0.75  # what the default frame rate fills
 
 
 class LinkError(RollerbladerError):
@@ -129,15 +130,20 @@ def max_rate(baud: int, servos: int = 6, utilisation: float = MAX_UTILISATION) -
     return utilisation / frame_time(baud, servos)
 
 
-def default_rate(baud: int) -> float:
-    """The default frame rate [Hz]: 40 Hz at 9600 baud (75 % of the line), 10 Hz at 2400.
+def default_rate(baud: int, servos: int = 6) -> float:
+    """The default frame rate [Hz]: the rate that fills 75 % of the line, to 0.1 Hz: with
+    the six leg servos 40 Hz at 9600 baud and 10 Hz at 2400; with two steering servos
+    more (eight packets a frame) 30 and 7.5 Hz.
 
     Parameters
     ----------
     baud : int
         Line speed [baud], 9600 or 2400.
+    servos : int, optional
+        Packets per frame (default 6).
     """
-    return 40.0 if check_baud(baud) == 9600 else 10.0
+    rate = max_rate(check_baud(baud), servos, DEFAULT_UTILISATION)
+    return math.floor(rate * 10 + 1e-9) / 10
 
 
 def check_link(baud: int, rate: float, servos: int = 6) -> float:
