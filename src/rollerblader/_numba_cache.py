@@ -32,7 +32,7 @@ KERNEL_MODULES = (
     "simulation/rhs.py",
     "simulation/dop853.py",
     "dynamics/slip.py",
-    "dynamics/_slip_generated.py",
+    "model/_slip_generated.py",
 )
 
 

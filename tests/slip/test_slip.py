@@ -229,8 +229,8 @@ def test_event_log_keeps_slip_and_stick_events():
 
 
 def test_rolling_rows_are_current_and_match_the_blade_velocity():
-    from rollerblader.dynamics import slip_codegen
     from rollerblader.dynamics.slip import rolling_rows
+    from rollerblader.model import slip_codegen
 
     assert slip_codegen.TARGET.read_text() == slip_codegen.generate()
     rng = np.random.default_rng(1)

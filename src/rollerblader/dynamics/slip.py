@@ -34,8 +34,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..model._slip_generated import rolling_rows as _rolling_rows_py
 from ..model.kernels import shape_eval, world_bias, world_mass
-from ._slip_generated import rolling_rows as _rolling_rows_py
 from .full import _chol_solve3, _cholesky3, _gauss_step, _pinv_sym
 
 _jit = njit(cache=True, nogil=True)
