@@ -19,7 +19,7 @@ import numpy as np
 
 from ._io import atomic_write
 from ._validation import RollerbladerError, read_text, show
-from .frames import body_from_world
+from .frames import body_from_world, world_from_body
 
 Q_NAMES = ("x", "y", "theta", "gamma1", "d1", "gamma2", "d2")
 QDOT_NAMES = ("xdot", "ydot", "thetadot", "gamma1dot", "d1dot", "gamma2dot", "d2dot")
@@ -187,6 +187,35 @@ class Trajectory:
         contacts = np.column_stack([col.get(k, np.ones(n)) > 0.5 for k in CONTACT_NAMES])
         extra = {h: col[h] for h in header if h not in CSV_HEADER}
         return cls(col["t"], q, qdot, contacts, extra)
+
+
+def place(traj: Trajectory, pose, t0: float) -> Trajectory:
+    """``traj``, a run that starts at the origin, moved rigidly to start at ``pose`` and
+    time ``t0``: every position turned by the pose's heading and shifted by its position,
+    every heading increased by it, the world velocities turned with them (the body
+    velocity, the shape and the contacts are unchanged; the dynamics do not depend on
+    where the robot is, so one cycle simulated from the origin serves at any pose).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        Samples of a run from the origin (x = y = theta = 0 at its start).
+    pose : array_like, shape (3,)
+        (x [m], y [m], theta [rad]) in the world frame to start from.
+    t0 : float
+        Start time [s], added to every sample time.
+
+    Returns
+    -------
+    Trajectory
+        A new trajectory (``traj`` is not changed); its extra columns are copied.
+    """
+    pose = np.asarray(pose, dtype=float)
+    q, qd = traj.q.copy(), traj.qdot.copy()
+    q[:, :2] = world_from_body(pose[2], traj.q[:, :2]) + pose[:2]
+    q[:, 2] += pose[2]
+    qd[:, :2] = world_from_body(pose[2], traj.qdot[:, :2])
+    return Trajectory(traj.t + t0, q, qd, traj.contacts.copy(), dict(traj.extra))
 
 
 def _is_number(text: str) -> bool:

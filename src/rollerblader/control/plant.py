@@ -12,7 +12,6 @@ prototype with the camera in the loop is one (:mod:`rollerblader.control.prototy
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -21,7 +20,7 @@ from .._validation import ParameterError, finite
 from ..gaits import Gait
 from ..gaits.scaling import scale_strokes as weaken
 from ..model.robot import Robot
-from ..trajectory import Trajectory
+from ..trajectory import Trajectory, place
 
 
 @dataclass(frozen=True)
@@ -42,27 +41,6 @@ class PlantState:
     t: float
     pose: np.ndarray
     velocity: np.ndarray | None = None
-
-
-def place(traj: Trajectory, pose: np.ndarray, t0: float) -> Trajectory:
-    """A trajectory that starts at the origin, moved to start at ``pose`` and time ``t0``.
-
-    Parameters
-    ----------
-    traj : Trajectory
-        Samples of a run from the origin.
-    pose : numpy.ndarray
-        (x, y, theta) [m, m, rad] to start from.
-    t0 : float
-        Start time [s].
-    """
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    R = np.array([[c, -s], [s, c]])
-    q, qd = traj.q.copy(), traj.qdot.copy()
-    q[:, :2] = traj.q[:, :2] @ R.T + pose[:2]
-    q[:, 2] += pose[2]
-    qd[:, :2] = traj.qdot[:, :2] @ R.T
-    return Trajectory(traj.t + t0, q, qd, traj.contacts.copy(), dict(traj.extra))
 
 
 def touchdown(robot: Robot, gait: Gait, xi: np.ndarray) -> np.ndarray:

@@ -74,7 +74,7 @@ def plot_plan(plan, run, path: str | os.PathLike) -> Path:
         The figure file (.png, .svg or .pdf).
     """
     from ..analysis.plots import _new_figure, draw_robot, save_figure
-    from .plant import place
+    from ..trajectory import place
 
     tr = place(run.trajectory, plan.start, 0.0)
     fig = _new_figure((6.6, 5.6))

@@ -583,10 +583,11 @@ class HilWorld:
             self._simulate(pieces)
 
     def _simulate(self, pieces) -> None:
-        from ..control.plant import place, touchdown
+        from ..control.plant import touchdown
         from ..gaits import Gait
         from ..gaits.path import Segment
         from ..simulation import simulate
+        from ..trajectory import place
         from .servo_model import FollowedLeg
 
         t_a = pieces[0][0]
