@@ -324,3 +324,21 @@ def test_animate_failure_leaves_nothing(stroke, tmp_path, monkeypatch):
     with pytest.raises(RuntimeError):
         animate_result(stroke, tmp_path / "run.gif", fps=5, dpi=20)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_new_figure_is_sized_has_its_own_agg_canvas_and_leaves_pyplot_alone(tmp_path):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from rollerblader.analysis.plots import new_figure, save_figure
+
+    before = set(sys.modules.get("matplotlib.pyplot").get_fignums()) \
+        if "matplotlib.pyplot" in sys.modules else set()
+    fig = new_figure((4.0, 3.0))
+    assert isinstance(fig.canvas, FigureCanvasAgg)
+    assert tuple(fig.get_size_inches()) == (4.0, 3.0)
+    assert fig.get_layout_engine() is not None
+    fig.add_subplot().plot([0, 1], [0, 1])
+    path = save_figure(fig, tmp_path / "f.png", dpi=50)
+    assert Image.open(path).size == (200, 150)
+    if "matplotlib.pyplot" in sys.modules:
+        assert set(sys.modules["matplotlib.pyplot"].get_fignums()) == before

@@ -40,7 +40,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..gaits.gait import Gait
     from ..simulation.result import SimResult
 
-__all__ = ["FIGURE_FORMATS", "plot_gait_diagram", "plot_result", "save_figure"]
+__all__ = ["FIGURE_FORMATS", "new_figure", "plot_gait_diagram", "plot_result", "save_figure"]
 
 #: File extensions :func:`save_figure` writes, and the matplotlib format of each.
 FIGURE_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
@@ -120,7 +120,20 @@ def _metadata(fmt: str) -> dict[str, Any] | None:
     return None
 
 
-def _new_figure(size: tuple[float, float]) -> Figure:
+def new_figure(size: tuple[float, float]) -> Figure:
+    """A new empty figure with its own Agg canvas and the constrained layout, outside
+    pyplot's global state (headless, thread-safe), as every figure of the package is.
+
+    Parameters
+    ----------
+    size : tuple of 2 floats
+        Width and height [inch].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Ready for ``add_subplot`` and :func:`save_figure`.
+    """
     fig = Figure(figsize=size, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
@@ -526,14 +539,14 @@ def plot_result(result: SimResult, path: str | os.PathLike | None = None, *,
     wide = aspect > WIDE_ASPECT
     if wide:
         path_h = min(5.0, 10.0 / aspect + 1.2)
-        fig = _new_figure(figsize or (13.0, path_h + 3.8))
+        fig = new_figure(figsize or (13.0, path_h + 3.8))
         gs = fig.add_gridspec(2, 3, height_ratios=(path_h, 3.4))
         ax_path = fig.add_subplot(gs[0, :], label="path")
         ax_th = fig.add_subplot(gs[1, 0], label="theta")
         ax_v = fig.add_subplot(gs[1, 1], sharex=ax_th, label="velocity")
         ax_e = fig.add_subplot(gs[1, 2], sharex=ax_th, label="energy")
     else:
-        fig = _new_figure(figsize or (13.0, 7.5))
+        fig = new_figure(figsize or (13.0, 7.5))
         gs = fig.add_gridspec(3, 2, width_ratios=(1.0, 1.15))
         ax_path = fig.add_subplot(gs[:, 0], label="path")
         ax_th = fig.add_subplot(gs[0, 1], label="theta")
@@ -821,7 +834,7 @@ def plot_gait_diagram(result_or_gait: SimResult | Gait, path: str | os.PathLike 
     else:
         gait = result_or_gait
         rob = robot or Robot()
-    fig = _new_figure(figsize)
+    fig = new_figure(figsize)
     gs = fig.add_gridspec(1, 2, width_ratios=(1.35, 1.0))
     ax_t = fig.add_subplot(gs[0, 0], label="timing")
     ax_b = fig.add_subplot(gs[0, 1], label="blade-paths")

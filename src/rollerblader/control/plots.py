@@ -23,11 +23,11 @@ def plot_follow(result, path: str | os.PathLike, robot=None, title: str = "") ->
     title : str, optional
         A title.
     """
-    from ..analysis.plots import _new_figure, draw_robot, save_figure
+    from ..analysis.plots import draw_robot, new_figure, save_figure
     from ..model.robot import Robot
 
     robot = robot or Robot()
-    fig = _new_figure((11.0, 5.0))
+    fig = new_figure((11.0, 5.0))
     ax, ax2 = fig.subplots(1, 2, width_ratios=(1.4, 1.0))
     ref = result.path.sample(600)
     ax.plot(ref[:, 0], ref[:, 1], "--", color="0.4", lw=1.2, label="path")
@@ -73,11 +73,11 @@ def plot_plan(plan, run, path: str | os.PathLike) -> Path:
     path : str or path-like
         The figure file (.png, .svg or .pdf).
     """
-    from ..analysis.plots import _new_figure, draw_robot, save_figure
+    from ..analysis.plots import draw_robot, new_figure, save_figure
     from ..trajectory import place
 
     tr = place(run.trajectory, plan.start, 0.0)
-    fig = _new_figure((6.6, 5.6))
+    fig = new_figure((6.6, 5.6))
     ax = fig.add_subplot()
     ax.plot(tr.q[:, 0], tr.q[:, 1], color="tab:blue", lw=1.0, label="planned path (O)")
     period = plan.legs[0][3].period

@@ -932,11 +932,11 @@ class EngineComparison:
         dpi : float
             Resolution of a saved PNG [dots per inch].
         """
-        from ..analysis.plots import _figure_format, _new_figure, draw_robot, save_figure
+        from ..analysis.plots import _figure_format, draw_robot, new_figure, save_figure
 
         if path is not None:
             _figure_format(path, "plot")
-        fig = _new_figure((13.0, 7.0))
+        fig = new_figure((13.0, 7.0))
         gs = fig.add_gridspec(2, 2, height_ratios=(1.6, 1.0))
         runs = (("rollerblader (slip plant)", self.ours, "#0072b2"),
                 ("MuJoCo", self.mujoco, "#d55e00"))

@@ -31,12 +31,12 @@ def plot_synthesis(result: SynthesisResult, robot: Robot, path: str | os.PathLik
     cycles : int, optional
         Cycles simulated and drawn (from rest).
     """
-    from ..analysis.plots import _new_figure, draw_robot, save_figure
+    from ..analysis.plots import draw_robot, new_figure, save_figure
     from ..simulation import simulate
 
     n = max(cycles, result.target.from_rest or 0)
     run = simulate(robot, result.gait, cycles=n, rate=100.0 / result.gait.period)
-    fig = _new_figure((6.4, 5.6))
+    fig = new_figure((6.4, 5.6))
     ax = fig.add_subplot()
     ax.plot(run.q[:, 0], run.q[:, 1], color="tab:blue", lw=1.2, label="exact path")
     at = np.searchsorted(run.t, np.arange(n + 1) * result.gait.period - 1e-9)
@@ -82,12 +82,12 @@ def plot_family(family: GaitFamily, path: str | os.PathLike) -> Path:
     path : str or path-like
         The figure file (.png, .svg or .pdf).
     """
-    from ..analysis.plots import _new_figure, save_figure
+    from ..analysis.plots import new_figure, save_figure
 
     varied = [k for k, a in enumerate(AXES) if len(family.axes[a]) > 1] or [0]
     u = varied[0]
     v = varied[1] if len(varied) > 1 else None
-    fig = _new_figure((10.0, 4.6))
+    fig = new_figure((10.0, 4.6))
     ax, ax2 = fig.subplots(1, 2)
     tg = np.array([m.target for m in family.members])
     ac = np.array([m.achieved for m in family.members])
