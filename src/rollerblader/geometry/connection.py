@@ -191,6 +191,45 @@ class _Evaluator:
         return A, B[:, 0]
 
 
+# The height function F from the connection by central differences, beside the evaluator
+# it differentiates (its convention and derivation: rollerblader.geometry.height).
+_FD_STEP = 1e-5  # central-difference step of the height function [rad or m]
+
+
+def se2_bracket(a, b) -> np.ndarray:
+    """The Lie bracket of se(2) for body twists (v_x, v_y, w).
+
+    Parameters
+    ----------
+    a, b : array_like, shape (3,)
+        Twists (v_x [m/s], v_y [m/s], w [rad/s]) (or any consistent units).
+
+    Returns
+    -------
+    numpy.ndarray, shape (3,)
+        [a, b] = (w_a J v_b - w_b J v_a, 0), J = R(pi/2).
+    """
+    a = np.asarray(a, float)
+    b = np.asarray(b, float)
+    return np.array([-a[2] * b[1] + b[2] * a[1], a[2] * b[0] - b[2] * a[0], 0.0])
+
+
+def _height_at(ev: _Evaluator, sl: ShapeSlice, u: float, v: float, tol: float):
+    """F at (u, v) by central differences, or None if any stencil point is singular."""
+    i, j = sl.indices
+    h = _FD_STEP
+    cols = {}
+    for du, dv in ((0, 0), (h, 0), (-h, 0), (0, h), (0, -h)):
+        out = ev.connection(sl.point(u + du, v + dv), tol)
+        if out is None:
+            return None
+        cols[du, dv] = out[0][:, [i, j]]
+    dAv_du = (cols[h, 0][:, 1] - cols[-h, 0][:, 1]) / (2 * h)
+    dAu_dv = (cols[0, h][:, 0] - cols[0, -h][:, 0]) / (2 * h)
+    Au, Av = cols[0, 0][:, 0], cols[0, 0][:, 1]
+    return -(dAv_du - dAu_dv) + se2_bracket(Au, Av)
+
+
 def local_connection(robot: Robot, shape_slice: ShapeSlice, u: float, v: float, *,
                      singular_tol: float = SINGULAR_TOL) -> tuple[np.ndarray, np.ndarray]:
     """The connection's columns of the varied variables and the momentum coefficient.
@@ -313,8 +352,6 @@ def connection_fields(robot: Robot, shape_slice: ShapeSlice, u_range: tuple[floa
     ConnectionFields
         The fields.
     """
-    from .height import _height_at
-
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or not 3 <= grid <= 201:
         raise ParameterError("grid", grid, "an integer in [3, 201]")
     singular_tol = finite("singular_tol", singular_tol, low=0.0, high=0.1, low_open=True)

@@ -38,43 +38,7 @@ import numpy as np
 
 from .._validation import ParameterError, finite
 from ..model.robot import Robot
-from .connection import SINGULAR_TOL, ShapeSlice, _Evaluator, check_shape_value
-
-_FD_STEP = 1e-5  # central-difference step of the height function [rad or m]
-
-
-def se2_bracket(a, b) -> np.ndarray:
-    """The Lie bracket of se(2) for body twists (v_x, v_y, w).
-
-    Parameters
-    ----------
-    a, b : array_like, shape (3,)
-        Twists (v_x [m/s], v_y [m/s], w [rad/s]) (or any consistent units).
-
-    Returns
-    -------
-    numpy.ndarray, shape (3,)
-        [a, b] = (w_a J v_b - w_b J v_a, 0), J = R(pi/2).
-    """
-    a = np.asarray(a, float)
-    b = np.asarray(b, float)
-    return np.array([-a[2] * b[1] + b[2] * a[1], a[2] * b[0] - b[2] * a[0], 0.0])
-
-
-def _height_at(ev: _Evaluator, sl: ShapeSlice, u: float, v: float, tol: float):
-    """F at (u, v) by central differences, or None if any stencil point is singular."""
-    i, j = sl.indices
-    h = _FD_STEP
-    cols = {}
-    for du, dv in ((0, 0), (h, 0), (-h, 0), (0, h), (0, -h)):
-        out = ev.connection(sl.point(u + du, v + dv), tol)
-        if out is None:
-            return None
-        cols[du, dv] = out[0][:, [i, j]]
-    dAv_du = (cols[h, 0][:, 1] - cols[-h, 0][:, 1]) / (2 * h)
-    dAu_dv = (cols[0, h][:, 0] - cols[0, -h][:, 0]) / (2 * h)
-    Au, Av = cols[0, 0][:, 0], cols[0, 0][:, 1]
-    return -(dAv_du - dAu_dv) + se2_bracket(Au, Av)
+from .connection import SINGULAR_TOL, ShapeSlice, _Evaluator, _height_at, check_shape_value
 
 
 def height_function(robot: Robot, shape_slice: ShapeSlice, u: float, v: float, *,
