@@ -11,6 +11,14 @@ standard ones, so that on the same problem this loop takes the same steps as
 
 The loop knows nothing of the robot: it calls :func:`rollerblader.simulation.rhs.evaluate`
 with a :class:`~rollerblader.simulation.rhs.Problem`, which says what to evaluate.
+
+Events. :func:`integrate_events` also watches terminal event functions, each a functional
+of the observation vector that ``evaluate`` writes (:class:`Events`), as SciPy's
+``solve_ivp(events=...)`` does: after every accepted step the functions are evaluated at
+the step's end (from that step's last right-hand side evaluation, no extra one), and where
+one changes sign in its allowed direction its root is located on the step's dense output
+by Brent's method (``brentq``'s algorithm, to 4 eps relative in t, as SciPy). The run stops
+at the earliest root, with the outputs filled up to it.
 """
 
 from __future__ import annotations
@@ -135,10 +143,84 @@ class StepControl(NamedTuple):
 # What the loop counts, by index into its ``stats`` array.
 NFEV, NSTEPS, NREJECTED, T_STOP, LAST_STEP = range(5)
 N_STATS = 5
-STATUS_OK, STATUS_SMALL_STEP, STATUS_NOT_FINITE = 0, 1, 2
+STATUS_OK, STATUS_SMALL_STEP, STATUS_NOT_FINITE, STATUS_EVENT = 0, 1, 2, 3
 STATUS_MESSAGES = {STATUS_OK: "ok",
                    STATUS_SMALL_STEP: "the step size fell below the resolution of t",
-                   STATUS_NOT_FINITE: "the right-hand side is not finite there"}
+                   STATUS_NOT_FINITE: "the right-hand side is not finite there",
+                   STATUS_EVENT: "a terminal event occurred"}
+# Brent's tolerances on an event's time, relative and absolute [s] (SciPy's: 4 eps).
+EVENT_RTOL = EVENT_XTOL = 4.0 * np.finfo(float).eps
+# Most iterations of Brent's method per event (SciPy's default).
+EVENT_MAXITER = 100
+
+
+class Events(NamedTuple):
+    """Terminal event functions as functionals of the observation vector ``obs`` that
+    :func:`~rollerblader.simulation.rhs.evaluate` writes:
+    ``g_j(t, y) = scale[j] * (|obs[index[j]]| if use_abs[j] else obs[index[j]]) +
+    offset[j]``. An event fires where ``g_j`` crosses zero in its direction.
+
+    Attributes
+    ----------
+    index : numpy.ndarray of int64, shape (k,)
+        Which observation each function reads.
+    scale, offset : numpy.ndarray, shape (k,)
+        Its scale and offset (in the observation's units).
+    use_abs : numpy.ndarray of bool, shape (k,)
+        Whether it reads the observation's absolute value.
+    direction : numpy.ndarray, shape (k,)
+        +1: only rising crossings (g from <= 0 to >= 0) fire, -1: only falling ones,
+        0: both.
+    """
+
+    index: np.ndarray
+    scale: np.ndarray
+    offset: np.ndarray
+    use_abs: np.ndarray
+    direction: np.ndarray
+
+
+def make_events(index=(), scale=None, offset=None, use_abs=None, direction=None) -> Events:
+    """An :class:`Events` from sequences, checked (defaults: scale 1, offset 0, no abs,
+    both directions).
+
+    Parameters
+    ----------
+    index : sequence of int
+        Observation index of each function (>= 0).
+    scale, offset : sequence of float, optional
+        Scales and offsets (finite).
+    use_abs : sequence of bool, optional
+        Whether each function reads an absolute value.
+    direction : sequence of float, optional
+        -1, 0 or +1 per function.
+    """
+    idx = np.ascontiguousarray(index, dtype=np.int64).reshape(-1)
+    k = idx.shape[0]
+
+    def vec(v, default, name):
+        a = np.full(k, default, dtype=float) if v is None else \
+            np.ascontiguousarray(v, dtype=float).reshape(-1)
+        if a.shape[0] != k:
+            raise ValueError(f"events.{name}: {a.shape[0]} entries for {k} functions "
+                             f"(allowed: one per function)")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"events.{name}: {a.tolist()} (allowed: finite numbers)")
+        return a
+    if np.any(idx < 0):
+        raise ValueError(f"events.index: {idx.tolist()} (allowed: integers >= 0)")
+    d = vec(direction, 0.0, "direction")
+    if not np.all(np.isin(d, (-1.0, 0.0, 1.0))):
+        raise ValueError(f"events.direction: {d.tolist()} (allowed: -1, 0 or +1)")
+    ab = np.zeros(k, dtype=np.bool_) if use_abs is None else \
+        np.ascontiguousarray(use_abs, dtype=np.bool_).reshape(-1)
+    if ab.shape[0] != k:
+        raise ValueError(f"events.use_abs: {ab.shape[0]} entries for {k} functions "
+                         f"(allowed: one per function)")
+    return Events(idx, vec(scale, 1.0, "scale"), vec(offset, 0.0, "offset"), ab, d)
+
+
+NO_EVENTS = make_events()
 
 
 @_jit
@@ -201,45 +283,105 @@ def _dense_coefficients(pb, t, y, y_new, f_new, hh, K, tab, ys, F, stats):
 
 
 @_jit
-def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
-    """Integrate dy/dt = f(t, y) (as ``evaluate(pb, ...)`` defines it) from ``pb.ta`` to
-    ``pb.tb``, writing the state and the observation at each time of ``t_out`` (sorted,
-    within [ta, tb]) into the rows of ``out_y`` and ``out_obs``.
+def _dense_at(t, t0, hh, y, F, out):
+    """The continuous extension of the step from (t0, y) of size hh, at t (as SciPy's)."""
+    x = (t - t0) / hh
+    for i in range(y.shape[0]):
+        acc = 0.0
+        for r in range(7):
+            acc += F[6 - r, i]
+            acc *= x if r % 2 == 0 else (1.0 - x)
+        out[i] = y[i] + acc
 
-    Returns ``(status, t, y)``: the status code, and the time and state reached.
-    ``stats`` (N_STATS,) accumulates NFEV, NSTEPS and NREJECTED, and receives T_STOP (the
-    time where a failure happened) and LAST_STEP (the last full step, which the next piece
-    may start with).
 
-    Parameters
-    ----------
-    pb : Problem
-        The piece to integrate (see :class:`~rollerblader.simulation.rhs.Problem`).
-    y0 : numpy.ndarray, shape (n,)
-        State at ``pb.ta``.
-    t_out : numpy.ndarray, shape (m,)
-        Output times [s], sorted, within [ta, tb].
-    ctl : StepControl
-        Tolerances and step limits.
-    tab : Tableau
-        The Runge-Kutta tableau (DOP853).
-    out_y : numpy.ndarray, shape (m, n)
-        Filled with the states at ``t_out``.
-    out_obs : numpy.ndarray, shape (m, n_obs)
-        Filled with the observations at ``t_out``.
-    stats : numpy.ndarray, shape (N_STATS,)
-        Counters, accumulated (see above).
-    """
+@_jit
+def _event_value(ev, j, obs):
+    v = obs[ev.index[j]]
+    if ev.use_abs[j]:
+        v = abs(v)
+    return ev.scale[j] * v + ev.offset[j]
+
+
+@_jit
+def _g_dense(pb, ev, j, t, t0, hh, y, F, yi, dy, obs, stats):
+    """Event function j on the dense output of the step at time t."""
+    _dense_at(t, t0, hh, y, F, yi)
+    evaluate(pb, t, yi, dy, obs)
+    stats[NFEV] += 1
+    return _event_value(ev, j, obs)
+
+
+@_jit
+def _event_root(pb, ev, j, t0, t1, hh, y, F, yi, dy, obs, stats):
+    """Root of event j in [t0, t1] on the step's dense output, by Brent's method
+    (bisection safeguarding inverse quadratic interpolation, as ``scipy.optimize.brentq``).
+    The step's end is returned if round-off hides the bracket."""
+    xpre, xcur = t0, t1
+    fpre = _g_dense(pb, ev, j, xpre, t0, hh, y, F, yi, dy, obs, stats)
+    fcur = _g_dense(pb, ev, j, xcur, t0, hh, y, F, yi, dy, obs, stats)
+    if fpre == 0.0:
+        return xpre
+    if fcur == 0.0:
+        return xcur
+    if (fpre < 0.0) == (fcur < 0.0):
+        return t1
+    xblk = fblk = spre = scur = 0.0
+    for _ in range(EVENT_MAXITER):
+        if fpre != 0.0 and fcur != 0.0 and (fpre < 0.0) != (fcur < 0.0):
+            xblk, fblk = xpre, fpre
+            spre = scur = xcur - xpre
+        if abs(fblk) < abs(fcur):
+            xpre, xcur, xblk = xcur, xblk, xcur
+            fpre, fcur, fblk = fcur, fblk, fcur
+        delta = 0.5 * (EVENT_XTOL + EVENT_RTOL * abs(xcur))
+        sbis = 0.5 * (xblk - xcur)
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur
+        bisect = True
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:  # secant
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:  # inverse quadratic
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre, scur = scur, stry
+                bisect = False
+        if bisect:
+            spre = scur = sbis
+        xpre, fpre = xcur, fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0.0 else -delta
+        fcur = _g_dense(pb, ev, j, xcur, t0, hh, y, F, yi, dy, obs, stats)
+    return xcur
+
+
+@_jit
+def _run(pb, y0, t_out, ctl, tab, ev, out_y, out_obs, stats, fired):
+    """The loop behind :func:`integrate` and :func:`integrate_events`: returns
+    ``(status, t, y, n_out)``, n_out the number of output rows filled."""
     ta, tb = pb.ta, pb.tb
     n = y0.shape[0]
+    nev = ev.index.shape[0]
     K = np.empty((16, n))
     y = y0.copy()
     t = ta
     f = np.empty(n)
     obs = np.empty(out_obs.shape[1])
     no_obs = np.empty(0)
+    # the observation at each step's end, for the event functions (none without events)
+    obs_end = np.empty(out_obs.shape[1]) if nev > 0 else no_obs
+    g_old = np.empty(nev)
+    g_new = np.empty(nev)
+    roots = np.empty(nev)
     evaluate(pb, t, y, f, obs)
     stats[NFEV] += 1
+    for j in range(nev):
+        g_old[j] = _event_value(ev, j, obs)
+        fired[j] = False
     iout = 0
     nout = t_out.shape[0]
     while iout < nout and t_out[iout] <= ta:
@@ -249,9 +391,9 @@ def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
     for i in range(n):
         if not math.isfinite(f[i]):
             stats[T_STOP] = t
-            return STATUS_NOT_FINITE, t, y
+            return STATUS_NOT_FINITE, t, y, iout
     if tb <= ta:
-        return STATUS_OK, t, y
+        return STATUS_OK, t, y, iout
     if ctl.first_step > 0.0:
         h = min(ctl.first_step, ctl.max_step, tb - ta)
     else:
@@ -261,6 +403,8 @@ def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
     f_new = np.empty(n)
     F = np.empty((7, n))
     yi = np.empty(n)
+    dg = np.empty(n)
+    obs_g = np.empty(out_obs.shape[1])
     A, B, C, E3, E5 = tab.A, tab.B, tab.C, tab.E3, tab.E5
     while t < tb:
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
@@ -268,7 +412,7 @@ def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
         while True:
             if h < min_step:
                 stats[T_STOP] = t
-                return STATUS_SMALL_STEP, t, y
+                return STATUS_SMALL_STEP, t, y, iout
             t_new = t + h
             if t_new >= tb or tb - t_new < min_step:
                 t_new = tb
@@ -286,7 +430,7 @@ def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
                 for j in range(N_STAGES):
                     acc += B[j] * K[j, i]
                 y_new[i] = y[i] + hh * acc
-            evaluate(pb, t_new, y_new, f_new, no_obs)
+            evaluate(pb, t_new, y_new, f_new, obs_end)
             K[N_STAGES] = f_new
             stats[NFEV] += N_STAGES
             e5 = 0.0
@@ -325,29 +469,125 @@ def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
             rejected = True
             stats[NREJECTED] += 1
         stats[NSTEPS] += 1
-        if iout < nout and t_out[iout] <= t_new:
-            _dense_coefficients(pb, t, y, y_new, f_new, hh, K, tab, ys, F, stats)
-            while iout < nout and t_out[iout] <= t_new:
+        have_dense = False
+        # events: sign changes over the step, in each function's direction (SciPy's rule)
+        t_ev = math.inf
+        for j in range(nev):
+            g_new[j] = _event_value(ev, j, obs_end)
+            up = g_old[j] <= 0.0 and g_new[j] >= 0.0
+            down = g_old[j] >= 0.0 and g_new[j] <= 0.0
+            d = ev.direction[j]
+            roots[j] = math.inf
+            if (up and d > 0.0) or (down and d < 0.0) or ((up or down) and d == 0.0):
+                if not have_dense:
+                    _dense_coefficients(pb, t, y, y_new, f_new, hh, K, tab, ys, F, stats)
+                    have_dense = True
+                roots[j] = _event_root(pb, ev, j, t, t_new, hh, y, F, yi, dg, obs_g, stats)
+                t_ev = min(t_ev, roots[j])
+            g_old[j] = g_new[j]
+        t_fill = t_new if t_ev == math.inf else t_ev
+        if iout < nout and t_out[iout] <= t_fill:
+            if not have_dense:
+                _dense_coefficients(pb, t, y, y_new, f_new, hh, K, tab, ys, F, stats)
+                have_dense = True
+            while iout < nout and (t_out[iout] < t_fill or
+                                   (t_out[iout] == t_fill and t_ev == math.inf)):
                 if t_out[iout] == t_new:
                     yi[:] = y_new
                 else:
-                    x = (t_out[iout] - t) / hh
-                    for i in range(n):
-                        acc = 0.0
-                        for r in range(7):
-                            acc += F[6 - r, i]
-                            acc *= x if r % 2 == 0 else (1.0 - x)
-                        yi[i] = y[i] + acc
+                    _dense_at(t_out[iout], t, hh, y, F, yi)
                 out_y[iout] = yi
                 evaluate(pb, t_out[iout], yi, ys, obs)
                 out_obs[iout] = obs
                 iout += 1
+        if t_ev < math.inf:
+            tol = 2.0 * (EVENT_XTOL + EVENT_RTOL * abs(t_ev))
+            for j in range(nev):
+                fired[j] = roots[j] - t_ev <= tol
+            _dense_at(t_ev, t, hh, y, F, yi)
+            stats[LAST_STEP] = hh
+            return STATUS_EVENT, t_ev, yi.copy(), iout
         t = t_new
         y[:] = y_new
         f[:] = f_new
         if t_new < tb:
             stats[LAST_STEP] = hh
-    return STATUS_OK, t, y
+    return STATUS_OK, t, y, iout
+
+
+@_jit
+def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
+    """Integrate dy/dt = f(t, y) (as ``evaluate(pb, ...)`` defines it) from ``pb.ta`` to
+    ``pb.tb``, writing the state and the observation at each time of ``t_out`` (sorted,
+    within [ta, tb]) into the rows of ``out_y`` and ``out_obs``.
+
+    Returns ``(status, t, y)``: the status code, and the time and state reached.
+    ``stats`` (N_STATS,) accumulates NFEV, NSTEPS and NREJECTED, and receives T_STOP (the
+    time where a failure happened) and LAST_STEP (the last full step, which the next piece
+    may start with).
+
+    Parameters
+    ----------
+    pb : Problem
+        The piece to integrate (see :class:`~rollerblader.simulation.rhs.Problem`).
+    y0 : numpy.ndarray, shape (n,)
+        State at ``pb.ta``.
+    t_out : numpy.ndarray, shape (m,)
+        Output times [s], sorted, within [ta, tb].
+    ctl : StepControl
+        Tolerances and step limits.
+    tab : Tableau
+        The Runge-Kutta tableau (DOP853).
+    out_y : numpy.ndarray, shape (m, n)
+        Filled with the states at ``t_out``.
+    out_obs : numpy.ndarray, shape (m, n_obs)
+        Filled with the observations at ``t_out``.
+    stats : numpy.ndarray, shape (N_STATS,)
+        Counters, accumulated (see above).
+    """
+    ev = Events(np.empty(0, dtype=np.int64), np.empty(0), np.empty(0),
+                np.empty(0, dtype=np.bool_), np.empty(0))
+    status, t, y, _ = _run(pb, y0, t_out, ctl, tab, ev, out_y, out_obs, stats,
+                           np.empty(0, dtype=np.bool_))
+    return status, t, y
+
+
+@_jit
+def integrate_events(pb, y0, t_out, ctl, tab, ev, out_y, out_obs, stats, fired):
+    """:func:`integrate` with the terminal events ``ev``: the run stops at the earliest
+    root of an event function that changes sign in its direction over an accepted step.
+
+    Returns ``(status, t, y, n_out)``: STATUS_EVENT with the event's time and the state
+    there (from the step's dense output) when an event fired, else as :func:`integrate`;
+    n_out is the number of output rows filled (the times of ``t_out`` before the event,
+    all of them when none fired). ``fired`` (k,) says which events fired: the earliest,
+    and any other whose root is within Brent's tolerance of it.
+
+    Parameters
+    ----------
+    pb : Problem
+        The piece to integrate.
+    y0 : numpy.ndarray, shape (n,)
+        State at ``pb.ta``.
+    t_out : numpy.ndarray, shape (m,)
+        Output times [s], sorted, within [ta, tb].
+    ctl : StepControl
+        Tolerances and step limits.
+    tab : Tableau
+        The Runge-Kutta tableau (DOP853).
+    ev : Events
+        The event functions (their indices must be within the observation's length).
+    out_y : numpy.ndarray, shape (m, n)
+        Filled with the states at ``t_out``.
+    out_obs : numpy.ndarray, shape (m, n_obs)
+        Filled with the observations at ``t_out``; n_obs is also the length of the
+        observation the event functions read.
+    stats : numpy.ndarray, shape (N_STATS,)
+        Counters, accumulated.
+    fired : numpy.ndarray of bool, shape (k,)
+        Filled with which events fired.
+    """
+    return _run(pb, y0, t_out, ctl, tab, ev, out_y, out_obs, stats, fired)
 
 
 class Solution(NamedTuple):
@@ -372,6 +612,11 @@ class Solution(NamedTuple):
         Right-hand side evaluations, steps taken, steps rejected.
     last_step : float
         The last full step [s], which the next piece may start with.
+    fired : numpy.ndarray of bool, shape (k,)
+        Which events fired (status STATUS_EVENT; see :func:`integrate_events`).
+    n_out : int
+        How many rows of ``y_out`` and ``obs_out`` were filled (all of them unless an
+        event or a failure stopped the run early).
     """
 
     status: int
@@ -384,10 +629,14 @@ class Solution(NamedTuple):
     nsteps: int
     nrejected: int
     last_step: float
+    fired: np.ndarray = np.zeros(0, dtype=bool)
+    n_out: int = 0
 
 
-def solve(pb: Problem, y0, t_out, control: StepControl, n_obs: int = 0) -> Solution:
-    """Run :func:`integrate` from Python: allocate the outputs, name the counters.
+def solve(pb: Problem, y0, t_out, control: StepControl, n_obs: int = 0,
+          events: Events | None = None) -> Solution:
+    """Run :func:`integrate_events` (:func:`integrate` when there are no events) from
+    Python: allocate the outputs, name the counters.
 
     Parameters
     ----------
@@ -400,14 +649,23 @@ def solve(pb: Problem, y0, t_out, control: StepControl, n_obs: int = 0) -> Solut
     control : StepControl
         Tolerances and step limits.
     n_obs : int
-        Length of the observation the problem writes per output time (0 for none).
+        Length of the observation the problem writes per output time (0 for none); the
+        event functions read this observation.
+    events : Events, optional
+        Terminal events (see :class:`Events`); None or empty: none.
     """
     y0 = np.ascontiguousarray(y0, dtype=np.float64)
     t_out = np.ascontiguousarray(t_out, dtype=np.float64)
     out_y = np.zeros((len(t_out), len(y0)))
     out_obs = np.zeros((len(t_out), n_obs))
     stats = np.zeros(N_STATS)
-    status, t, y = integrate(pb, y0, t_out, control, DOP853, out_y, out_obs, stats)
+    events = NO_EVENTS if events is None else events
+    if len(events.index) and int(np.max(events.index)) >= n_obs:
+        raise ValueError(f"events.index: {events.index.tolist()} (allowed: 0 to "
+                         f"n_obs - 1 = {n_obs - 1}, the observation's length)")
+    fired = np.zeros(len(events.index), dtype=np.bool_)
+    status, t, y, n_out = integrate_events(pb, y0, t_out, control, DOP853, events, out_y,
+                                           out_obs, stats, fired)
     return Solution(int(status), STATUS_MESSAGES.get(int(status), f"status {status}"), float(t),
                     y, out_y, out_obs, int(stats[NFEV]), int(stats[NSTEPS]),
-                    int(stats[NREJECTED]), float(stats[LAST_STEP]))
+                    int(stats[NREJECTED]), float(stats[LAST_STEP]), fired, int(n_out))

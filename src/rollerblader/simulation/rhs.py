@@ -23,12 +23,18 @@ from numba import njit
 from ..dynamics.common import N_OBS, observe
 from ..dynamics.full import full_rhs
 from ..dynamics.reduced import reduced_rhs
+from ..dynamics.slip import N_AUX, plant
 from ..model.kernels import shape_eval
 
 _jit = njit(cache=True, nogil=True)
 
 # Problem kinds.
-REDUCED, FULL, LINEAR = 0, 1, 2
+REDUCED, FULL, LINEAR, SLIP = 0, 1, 2, 3
+# The slip plant's fields, for the kinds that have none (read only).
+_NO_F = np.zeros(8)
+_NO_ST = np.zeros(2, dtype=np.int64)
+_NO_SGN = np.ones(2)
+_NO_PIECE = np.zeros(2)
 
 
 class Problem(NamedTuple):
@@ -51,7 +57,16 @@ class Problem(NamedTuple):
     window : float
         Half-width [s] of the interpolation window around a singular instant.
     ta, tb : float
-        The piece [s].
+        The piece [s] (for SLIP: the interval to integrate, within ``piece``).
+    F : ndarray, shape (8,)
+        SLIP: the friction parameters (:data:`rollerblader.dynamics.slip.F_NAMES`).
+    st : ndarray of int64, shape (2,)
+        SLIP: the blade states.
+    sgn : ndarray, shape (2,)
+        SLIP: the slip directions.
+    piece : ndarray, shape (2,)
+        SLIP: the piece [s] between scheduled cuts (the singular window's nodes stay in
+        it; at its end the right-hand side is the left limit).
     """
 
     kind: int
@@ -65,6 +80,10 @@ class Problem(NamedTuple):
     window: float
     ta: float
     tb: float
+    F: np.ndarray = _NO_F
+    st: np.ndarray = _NO_ST
+    sgn: np.ndarray = _NO_SGN
+    piece: np.ndarray = _NO_PIECE
 
 
 def linear_problem(A, ta: float, tb: float) -> Problem:
@@ -110,6 +129,8 @@ def evaluate_at(pb, t, y, sgn, dy, obs):
             for j in range(n):
                 acc += pb.P[i * n + j] * y[j]
             dy[i] = acc
+        for i in range(min(n, obs.shape[0])):  # the observation of a test system: y
+            obs[i] = y[i]
         return
     S = np.empty((3, 4))
     shape_eval(pb.rows, pb.first, pb.periods, t, S)
@@ -173,8 +194,12 @@ def evaluate(pb, t, y, dy, obs):
     dy : numpy.ndarray
         Filled with dy/dt.
     obs : numpy.ndarray
-        Filled with the observation (see ``OBS_NAMES``), if it has N_OBS entries.
+        Filled with the observation (see ``OBS_NAMES``), if it has N_OBS entries (SLIP:
+        the auxiliary outputs, ``AUX_NAMES``, if it has N_AUX entries).
     """
+    if pb.kind == SLIP:
+        evaluate_slip(pb, t, y, dy, obs)
+        return
     sing, signs, w = pb.sing, pb.signs, pb.window
     idx = 0
     near = -1
@@ -212,3 +237,31 @@ def evaluate(pb, t, y, dy, obs):
         for j in range(oi.shape[0]):
             # momenta past S_q's dimension are NaN: keep them NaN
             obs[j] += wt * oi[j]
+
+
+@_jit
+def evaluate_slip(pb, t, y, dy, obs):
+    """The slip plant (:func:`rollerblader.dynamics.slip.plant`) at (t, y), blades in the
+    states ``pb.st``: its own singular-instant treatment over ``pb.piece``, and the left
+    limit at the piece's end.
+
+    Parameters
+    ----------
+    pb : Problem
+        A SLIP problem.
+    t : float
+        Time [s].
+    y : numpy.ndarray, shape (10,)
+        The plant's state.
+    dy : numpy.ndarray, shape (10,)
+        Filled with dy/dt.
+    obs : numpy.ndarray
+        Filled with the auxiliary outputs if it has N_AUX entries.
+    """
+    pa, pe = pb.piece[0], pb.piece[1]
+    tt = t
+    if pe > pa:
+        tt = min(t, np.nextafter(pe, -np.inf))
+    aux = obs if obs.shape[0] == N_AUX else np.empty(N_AUX)
+    plant(tt, y, pb.rows, pb.first, pb.periods, pb.P, pb.F, pb.st, pb.sgn, pb.sing,
+          pb.window, pa, pe, dy, aux)
