@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 
 from rollerblader import ParameterError, Robot
-from rollerblader.gaits import get_gait
+from rollerblader.gaits import gait_sequence, get_gait
 from rollerblader.gaits.braking import BRAKE_TIMES, REFERENCE_SHAPE, brake_for
-from rollerblader.gaits.sequence import gait_sequence
 from rollerblader.hardware import Rig
 from rollerblader.hardware.playback import check_gait
 from rollerblader.hardware.servo_model import ServoDynamics, follow

@@ -10,9 +10,17 @@ import numpy as np
 import pytest
 
 from rollerblader import ParameterError, Robot
-from rollerblader.gaits import Gait, Sinusoid, SinusoidalLeg, get_gait, load_gait, save_gait
+from rollerblader.gaits import (
+    Gait,
+    Sinusoid,
+    SinusoidalLeg,
+    gait_sequence,
+    get_gait,
+    load_gait,
+    save_gait,
+)
 from rollerblader.gaits.braking import brake_for, coast
-from rollerblader.gaits.sequence import SequenceGait, gait_sequence, segment_displacements
+from rollerblader.gaits.sequence import SequenceGait, segment_displacements
 from rollerblader.simulation import simulate
 
 ROBOT = Robot()

@@ -130,8 +130,8 @@ def test_steer_sideways_mirrored_moves_left():
 def test_layers_that_cannot_steer_refuse_a_steering_gait_or_keep_its_steering():
     """Sequences and the servo model would drop the steering paths: they refuse them,
     naming the field; scaling the strokes keeps them."""
+    from rollerblader.gaits import gait_sequence
     from rollerblader.gaits.scaling import scale_strokes
-    from rollerblader.gaits.sequence import gait_sequence
     from rollerblader.hardware.servo_model import ServoDynamics, follow
 
     g = get_gait("steer-sideways")

@@ -3,9 +3,17 @@
 from .braking import brake_for, coast
 from .fourier import FourierLeg, FourierSeries
 from .gait import Gait, Leg
-from .library import BUILTIN, gait_from_dict, gait_names, get_gait, load_gait, save_gait
+from .library import (
+    BUILTIN,
+    gait_from_dict,
+    gait_names,
+    gait_sequence,
+    get_gait,
+    load_gait,
+    save_gait,
+)
 from .path import ContactEvent, ContactSchedule, Segment, ShapePath, ShapeSample
-from .sequence import SequenceGait, gait_sequence, segment_displacements
+from .sequence import SequenceGait, segment_displacements
 from .sinusoidal import Sinusoid, SinusoidalLeg
 from .steering import BladeSteering, Steering
 from .stroke import Phase, StrokeLeg

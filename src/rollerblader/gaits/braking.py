@@ -38,14 +38,13 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 
 from .._validation import ParameterError, finite
 from .gait import Gait
 from .limits import GAMMA_LIMIT, LEG_REACH
-from .sequence import SequenceGait, gait_sequence
+from .sequence import Adaptive, SequenceGait, compile_sequence
 from .sinusoidal import Sinusoid, SinusoidalLeg
 
 # The shape coast and brake hold when they stand alone: legs swept back as in the Type I
@@ -273,7 +272,7 @@ def brake_for(robot=None, shape=REFERENCE_SHAPE, period: float = BRAKE_PERIOD
         (move("brake-stop-2", b, b, (t_r - t_b) * T, True), 1),
         (move("brake-return", b, r0, (1.0 - t_r) * T, False), 1),
     ]
-    return gait_sequence(strokes, name="brake",
+    return compile_sequence(strokes, name="brake",
                          description="two touchdowns (legs parallel, then an axle across "
                                      "the momentum's line) stop the robot from any velocity")
 
@@ -283,10 +282,10 @@ def brake() -> SequenceGait:
     return brake_for(None, REFERENCE_SHAPE)
 
 
-# Gaits that take their shape from their place in a sequence: name -> f(shape) -> Gait.
-ADAPTIVE: dict[str, Callable[[tuple], Gait]] = {
-    "coast": lambda shape: coast(shape),
-    "brake": lambda shape: brake_for(None, shape),
+# Gaits that take their shape from their place in a sequence, by name.
+ADAPTIVE: dict[str, Adaptive] = {
+    "coast": Adaptive(lambda shape: coast(shape), REFERENCE_SHAPE),
+    "brake": Adaptive(lambda shape: brake_for(None, shape), REFERENCE_SHAPE),
 }
 
 __all__ = ["ADAPTIVE", "BRAKE_TIMES", "REFERENCE_SHAPE", "air_turn", "brake", "brake_for",

@@ -1,106 +1,36 @@
-"""The reference gaits of the project's model (docs/conventions.md, "Reference gaits")."""
+"""Gait names and gait files: the look-up of the built-in gaits by name, the readers and
+the writer of TOML gait files (single gaits and ``[[segment]]`` sequences), and
+:func:`gait_sequence`, which takes members by name as well as gaits.
+
+The gait data classes (:mod:`.gait`, the legs, :mod:`.sequence`, :mod:`.braking`) do not
+import this module: it sits above them (docs/architecture.md).
+"""
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .._io import dumps_toml, write_text_atomic
 from .._validation import ParameterError, check_keys, finite, in_file, read_toml
+from . import braking
+from .braking import ADAPTIVE
 from .fourier import FourierLeg
 from .gait import Gait, Leg
-from .sinusoidal import Sinusoid, SinusoidalLeg
-from .steering import BladeSteering, Steering
-from .stroke import Phase, StrokeLeg
-
-_TWO_PI = 2.0 * math.pi
-_D = Sinusoid(offset=0.345, amplitude=0.075, period=1.0, phase=1.5 * math.pi)
-
-
-def symmetric() -> Gait:
-    """Legs mirror each other (gamma2 = -gamma1, d1 = d2): the robot moves along +x.
-
-    The paper prints gamma2c = -gamma1c = +0.3; with outward legs those signs drive the
-    robot backwards, so the reference flips them (docs/errata.md).
-    """
-    return Gait("symmetric", SinusoidalLeg(Sinusoid(0.0, +0.3), _D),
-                SinusoidalLeg(Sinusoid(0.0, -0.3), _D), 1.0,
-                "Type II, gamma2 = -gamma1, d1 = d2: straight ahead along body x",
-                family="type2")
-
-
-def symmetric_paper_signs() -> Gait:
-    """The symmetric gait with the paper's printed signs (gamma2c = -gamma1c = +0.3)."""
-    return Gait("symmetric-paper", SinusoidalLeg(Sinusoid(0.0, -0.3), _D),
-                SinusoidalLeg(Sinusoid(0.0, +0.3), _D), 1.0,
-                "the paper's printed symmetric gait: moves backwards (-x), see errata",
-                family="type2")
-
-
-def antisymmetric() -> Gait:
-    """Legs move in phase (gamma1 = gamma2, d1 = d2): the robot turns in place."""
-    return Gait("antisymmetric", SinusoidalLeg(Sinusoid(0.0, 0.3), _D),
-                SinusoidalLeg(Sinusoid(0.0, 0.3), _D), 1.0,
-                "Type II, gamma1 = gamma2, d1 = d2: turns in place about O",
-                family="type2")
-
-
-def asymmetric() -> Gait:
-    """No symmetry and no singular configuration; its path depends on the masses."""
-    return Gait("asymmetric",
-                SinusoidalLeg(Sinusoid(0.35, 0.25), Sinusoid(0.345, 0.075, 1.0, 1.5 * math.pi)),
-                SinusoidalLeg(Sinusoid(-0.35, 0.15, 1.0, math.pi / 3),
-                              Sinusoid(0.345, 0.05, 1.0, math.pi)),
-                1.0, "Type II with no symmetry: a curved path that depends on the masses",
-                family="type2")
-
-
-def _type1(name: str, phases: tuple[Phase, ...], description: str) -> Gait:
-    """Legs swept back (gamma1 = +0.4, gamma2 = -0.4), leg 2 half a cycle behind leg 1."""
-    return Gait(name, StrokeLeg(+0.4, phases, 0.27, 0.42, offset=0.0),
-                StrokeLeg(-0.4, phases, 0.27, 0.42, offset=0.5), 1.0, description,
-                family="type1")
-
-
-def gait1() -> Gait:
-    """The paper's GAIT 1: PUSH 0.25 T, COAST 0.5 T, RETURN 0.25 T (duty factor 0.75)."""
-    return _type1("gait1", (Phase("PUSH", 0.25), Phase("COAST", 0.5), Phase("RETURN", 0.25)),
-                  "Type I: PUSH 1/4, COAST 1/2, RETURN 1/4, legs half a cycle apart")
-
-
-def gait2() -> Gait:
-    """The paper's GAIT 2: PUSH 0.5 T, RETURN 0.5 T, no COAST (duty factor 0.5)."""
-    return _type1("gait2", (Phase("PUSH", 0.5), Phase("RETURN", 0.5)),
-                  "Type I: PUSH 1/2, RETURN 1/2, blades down alternately")
-
-
-def skate_and_stride() -> Gait:
-    """A mixed gait: the left leg skates sinusoidally with its blade always down while the
-    right leg pushes, lifts and returns (see docs/gaits.md)."""
-    left = SinusoidalLeg(Sinusoid(0.35, 0.25), Sinusoid(0.345, 0.075, 1.0, 1.5 * math.pi))
-    right = StrokeLeg(-0.4, (Phase("PUSH", 0.5), Phase("RETURN", 0.5)), 0.27, 0.42,
-                      offset=0.0)
-    return Gait("skate-and-stride", left, right, 1.0,
-                "mixed: left leg skates (Type II), right leg pushes and returns (Type I)",
-                family="mixed")
-
-
-def steer_sideways() -> Gait:
-    """Sideways by steering the blades (docs/steering.md): the legs stay along the body y
-    axis (gamma = 0) and reach in and out together, d = 0.345 + 0.075 sin(2 pi t / 1 s);
-    each blade is turned a quarter turn and back, delta1 = (pi/2) sin(pi t / 1 s),
-    delta2 = -(pi/2) cos(pi t / 1 s), so that the blade of the leg that reaches out grips
-    sideways (delta = 0: it cannot slide along the leg) while the other one, turned across
-    (delta = +-pi/2), rolls along its leg. Period 2 s (two strokes, the blades turning
-    one way in the first and back in the second)."""
-    d = Sinusoid(0.345, 0.075, 1.0, 0.0)
-    steer = Steering(BladeSteering(0.0, 0.5 * math.pi, 0.0),
-                     BladeSteering(0.0, 0.5 * math.pi, -0.5 * math.pi))
-    return Gait("steer-sideways", SinusoidalLeg(Sinusoid(0.0), d), SinusoidalLeg(Sinusoid(0.0), d),
-                2.0, "steerable blades: legs along body y, blades turned in turn: moves "
-                "sideways (to the right, -y)", family="steer", steering=steer)
-
+from .reference import (
+    antisymmetric,
+    asymmetric,
+    gait1,
+    gait2,
+    skate_and_stride,
+    steer_sideways,
+    symmetric,
+    symmetric_paper_signs,
+)
+from .sequence import SequenceGait, compile_sequence
+from .sinusoidal import SinusoidalLeg
+from .steering import Steering
+from .stroke import StrokeLeg
 
 BUILTIN: dict[str, Callable[[], Gait]] = {
     "gait1": gait1,
@@ -110,17 +40,11 @@ BUILTIN: dict[str, Callable[[], Gait]] = {
     "antisymmetric": antisymmetric,
     "asymmetric": asymmetric,
     "symmetric-paper": symmetric_paper_signs,
-    "coast": lambda: _braking().coast(),
-    "brake": lambda: _braking().brake(),
+    "coast": braking.coast,
+    "brake": braking.brake,
     "steer-sideways": steer_sideways,
 }
 
-
-def _braking():
-    """The coasting and braking gaits' module (imported late: it builds on sequences)."""
-    from . import braking
-
-    return braking
 
 # Leg readers by the ``type`` key of a gait file's [left]/[right] table.
 LEG_READERS: dict[str, Callable[[dict, str, float], Leg]] = {
@@ -210,9 +134,126 @@ def load_gait(name_or_path: str | Path) -> Gait:
     if s.endswith(".toml") or Path(s).exists():
         data = read_toml(s, "gait")
         with in_file(s, "gait"):
-            from .sequence import is_sequence_table, sequence_from_dict
-
             if is_sequence_table(data):  # [[segment]] entries: a gait sequence
                 return sequence_from_dict(data, base=Path(s).parent)
             return gait_from_dict(data)
     return get_gait(s)
+
+
+def gait_sequence(segments: Sequence, *, name: str = "sequence",
+                  description: str = "", sources: Sequence[str] | None = None
+                  ) -> SequenceGait:
+    """Compile segments run back to back into one gait.
+
+    Parameters
+    ----------
+    segments : sequence of (Gait or str, int)
+        Each a gait (or the name of a built-in gait; ``"coast"`` and ``"brake"`` are
+        placed at the shape where the segment before ends) and its number of whole
+        cycles (a positive integer).
+    name : str
+        The sequence's name.
+    description : str
+        One line.
+    sources : sequence of str, optional
+        How each segment was named (for messages); default ``"inline"``.
+
+    Returns
+    -------
+    SequenceGait
+        Period = the sum of cycles x period over the segments [s].
+
+    Raises
+    ------
+    ParameterError
+        Naming ``segment[i]`` for a bad entry, a jump in shape at a join, or a jump in
+        shape rate while a blade stays down (see :mod:`rollerblader.gaits.sequence`).
+    """
+    entries = []
+    for entry in segments:
+        if isinstance(entry, (tuple, list)) and len(entry) == 2 and isinstance(entry[0], str):
+            g = ADAPTIVE[entry[0]] if entry[0] in ADAPTIVE else get_gait(entry[0])
+            entry = (g, entry[1])
+        entries.append(entry)
+    return compile_sequence(entries, name=name, description=description, sources=sources)
+
+
+# -- sequence files ---------------------------------------------------------------------------------
+def is_sequence_table(data: dict) -> bool:
+    """Whether a parsed gait file holds a sequence (a ``[[segment]]`` list).
+
+    Parameters
+    ----------
+    data : dict
+        The parsed TOML table.
+    """
+    return isinstance(data, dict) and "segment" in data
+
+
+def sequence_from_dict(data: dict, where: str = "gait", base: str | Path = ".",
+                       _depth: int = 0) -> SequenceGait:
+    """Build a sequence from a parsed TOML table (see docs/gaits.md, "Gait sequences").
+
+    Parameters
+    ----------
+    data : dict
+        The table: ``name``, ``description`` and a ``segment`` list, each entry with
+        ``cycles`` (a positive integer) and one of ``gait = "NAME"`` (built in),
+        ``file = "PATH"`` (relative to ``base``) or an inline ``[segment.gait]`` table.
+    where : str
+        Prefix of field names in error messages.
+    base : str or Path
+        The folder that relative ``file`` paths start from (the sequence file's).
+    """
+    check_keys(where, data, {"name", "description", "segment"}, {"segment"})
+    segs = data["segment"]
+    if not isinstance(segs, list) or not segs:
+        raise ParameterError("segment", segs, "a list of [[segment]] tables")
+    if _depth > 8:
+        raise ParameterError("segment", "nested sequences", "at most 8 levels of "
+                             "sequence files inside sequence files")
+    entries, sources = [], []
+    for i, seg in enumerate(segs):
+        w = f"segment[{i}]"
+        if not isinstance(seg, dict):
+            raise ParameterError(w, seg, "a table with cycles and gait or file")
+        check_keys(w, seg, {"gait", "file", "cycles"}, {"cycles"})
+        if ("gait" in seg) == ("file" in seg):
+            raise ParameterError(w, sorted(seg), "exactly one of gait (a built-in name or "
+                                 "an inline table) and file")
+        if "file" in seg:
+            f = seg["file"]
+            if not isinstance(f, str) or not f:
+                raise ParameterError(w + ".file", f, "the path of a .toml gait file")
+            path = Path(base) / f
+            sub = read_toml(path, "gait")
+            with in_file(path, "gait"):
+                if is_sequence_table(sub):
+                    g = sequence_from_dict(sub, "gait", path.parent, _depth + 1)
+                else:
+                    g = load_gait(path)
+            sources.append(f"file = {f}")
+        elif isinstance(seg["gait"], str):
+            g = seg["gait"]
+            if g not in BUILTIN:
+                raise ParameterError(w + ".gait", g, "one of " + ", ".join(BUILTIN) +
+                                     " (or an inline [segment.gait] table, or file = ...)")
+            sources.append(f"gait = {g}")
+        elif isinstance(seg["gait"], dict):
+            table = seg["gait"]
+            g = (sequence_from_dict(table, w + ".gait", base, _depth + 1)
+                 if is_sequence_table(table) else gait_from_dict(table, w + ".gait"))
+            sources.append("inline")
+        else:
+            raise ParameterError(w + ".gait", seg["gait"], "a built-in gait's name or an "
+                                 "inline table")
+        entries.append((g, seg["cycles"]))
+    name = data.get("name", "sequence")
+    if not isinstance(name, str) or not name:
+        raise ParameterError(where + ".name", name, "a non-empty string")
+    return gait_sequence(entries, name=name, description=str(data.get("description", "")),
+                         sources=sources)
+
+
+__all__ = ["BUILTIN", "LEG_READERS", "gait_from_dict", "gait_names", "gait_sequence",
+           "get_gait", "is_sequence_table", "load_gait", "save_gait", "sequence_from_dict"]

@@ -35,14 +35,13 @@ starts), see :mod:`rollerblader.gaits.braking`.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from pathlib import Path
 
 import numpy as np
 
-from .._validation import ParameterError, check_keys, in_file, read_toml
+from .._validation import ParameterError
 from .gait import Gait, Leg
 from .path import Segment
 
@@ -236,7 +235,8 @@ class SequenceLeg(Leg):
 class SequenceGait(Gait):
     """A gait sequence compiled into one gait: its period is the whole sequence.
 
-    Build it with :func:`gait_sequence` (or from a file with :func:`sequence_from_dict`);
+    Build it with :func:`rollerblader.gaits.gait_sequence` (or from a file with
+    :func:`rollerblader.gaits.library.sequence_from_dict`);
     ``parts`` keeps the segments, so :func:`segment_displacements` can report each.
 
     Parameters
@@ -268,9 +268,9 @@ class SequenceGait(Gait):
 
     def mirrored(self) -> SequenceGait:
         """The mirror image (y -> -y) of every member, in the same order."""
-        return gait_sequence([(p.gait.mirrored(), p.cycles) for p in self.parts],
-                             name=self.name + "-mirrored",
-                             description="mirror image of " + self.name)
+        return compile_sequence([(p.gait.mirrored(), p.cycles) for p in self.parts],
+                                name=self.name + "-mirrored",
+                                description="mirror image of " + self.name)
 
     def to_dict(self) -> dict:
         """A TOML-ready sequence (every member written inline) that
@@ -346,31 +346,48 @@ def _check_join(prev: Part, nxt: Part, where: str, t: float) -> None:
             "be dragged sideways); lift the blade at the join or make the rates meet")
 
 
+@dataclass(frozen=True)
+class Adaptive:
+    """A segment that takes its shape from its place in a sequence: ``coast`` and
+    ``brake`` (:data:`rollerblader.gaits.braking.ADAPTIVE`) start and end at the shape
+    where the segment before ends (the first segment: where the next fixed one starts).
+
+    Attributes
+    ----------
+    build : callable
+        shape (gamma1 [rad], d1 [m], gamma2 [rad], d2 [m]) -> the Gait that starts and
+        ends at it.
+    alone : tuple of 4 floats
+        The shape [rad, m, rad, m] it takes where no fixed segment gives one.
+    """
+
+    build: Callable[[tuple[float, float, float, float]], Gait]
+    alone: tuple[float, float, float, float]
+
+
 def _place(entries: list, index: int, prev_end: np.ndarray | None) -> Gait:
     """Resolve an adaptive entry (``coast``, ``brake``) at its place in the sequence."""
-    from .braking import ADAPTIVE, REFERENCE_SHAPE
-
     gait = entries[index][0]
-    if not isinstance(gait, str):
+    if not isinstance(gait, Adaptive):
         return gait
     shape = prev_end
     if shape is None:  # the first segment: where the next fixed one starts
-        nxt = next((g for g, _ in entries[index + 1:] if not isinstance(g, str)), None)
-        shape = np.asarray(REFERENCE_SHAPE) if nxt is None else nxt.path(0.0).r
-    return ADAPTIVE[gait](tuple(float(v) for v in shape))
+        nxt = next((g for g, _ in entries[index + 1:] if isinstance(g, Gait)), None)
+        shape = np.asarray(gait.alone) if nxt is None else nxt.path(0.0).r
+    return gait.build(tuple(float(v) for v in shape))
 
 
-def gait_sequence(segments: Sequence, *, name: str = "sequence",
-                  description: str = "", sources: Sequence[str] | None = None
-                  ) -> SequenceGait:
-    """Compile segments run back to back into one gait.
+def compile_sequence(segments: Sequence, *, name: str = "sequence",
+                     description: str = "", sources: Sequence[str] | None = None
+                     ) -> SequenceGait:
+    """Compile segments run back to back into one gait: :func:`gait_sequence` once the
+    members named by a string are looked up (:mod:`rollerblader.gaits.library`).
 
     Parameters
     ----------
-    segments : sequence of (Gait or str, int)
-        Each a gait (or the name of a built-in gait; ``"coast"`` and ``"brake"`` are
-        placed at the shape where the segment before ends) and its number of whole
-        cycles (a positive integer).
+    segments : sequence of (Gait or Adaptive, int)
+        Each a gait (or an :class:`Adaptive` segment, placed at the shape where the
+        segment before ends) and its number of whole cycles (a positive integer).
     name : str
         The sequence's name.
     description : str
@@ -389,9 +406,6 @@ def gait_sequence(segments: Sequence, *, name: str = "sequence",
         Naming ``segment[i]`` for a bad entry, a jump in shape at a join, or a jump in
         shape rate while a blade stays down (see the module's docstring).
     """
-    from .braking import ADAPTIVE
-    from .library import get_gait
-
     entries = list(segments)
     if not entries:
         raise ParameterError("segment", entries, "at least one [[segment]]")
@@ -405,9 +419,7 @@ def gait_sequence(segments: Sequence, *, name: str = "sequence",
                 or not 1 <= n <= MAX_CYCLES:
             raise ParameterError(where + ".cycles", n, f"a whole number of cycles in "
                                  f"1..{MAX_CYCLES} (fractions would end a gait mid-stroke)")
-        if isinstance(g, str) and g not in ADAPTIVE:
-            g = get_gait(g)
-        elif not isinstance(g, (str, Gait)):
+        if not isinstance(g, (Adaptive, Gait)):
             raise ParameterError(where + ".gait", g, "a Gait or a built-in gait's name")
         if isinstance(g, Gait) and g.steering is not None:
             raise ParameterError(where + ".gait", g.name, "a gait with fixed blades: "
@@ -436,85 +448,6 @@ def gait_sequence(segments: Sequence, *, name: str = "sequence",
     ptuple = tuple(parts)
     return SequenceGait(name, SequenceLeg(0, ptuple), SequenceLeg(1, ptuple), t,
                         description, family="sequence", parts=ptuple)
-
-
-# -- files ---------------------------------------------------------------------------------
-def is_sequence_table(data: dict) -> bool:
-    """Whether a parsed gait file holds a sequence (a ``[[segment]]`` list).
-
-    Parameters
-    ----------
-    data : dict
-        The parsed TOML table.
-    """
-    return isinstance(data, dict) and "segment" in data
-
-
-def sequence_from_dict(data: dict, where: str = "gait", base: str | Path = ".",
-                       _depth: int = 0) -> SequenceGait:
-    """Build a sequence from a parsed TOML table (see docs/gaits.md, "Gait sequences").
-
-    Parameters
-    ----------
-    data : dict
-        The table: ``name``, ``description`` and a ``segment`` list, each entry with
-        ``cycles`` (a positive integer) and one of ``gait = "NAME"`` (built in),
-        ``file = "PATH"`` (relative to ``base``) or an inline ``[segment.gait]`` table.
-    where : str
-        Prefix of field names in error messages.
-    base : str or Path
-        The folder that relative ``file`` paths start from (the sequence file's).
-    """
-    from .library import BUILTIN, gait_from_dict, load_gait
-
-    check_keys(where, data, {"name", "description", "segment"}, {"segment"})
-    segs = data["segment"]
-    if not isinstance(segs, list) or not segs:
-        raise ParameterError("segment", segs, "a list of [[segment]] tables")
-    if _depth > 8:
-        raise ParameterError("segment", "nested sequences", "at most 8 levels of "
-                             "sequence files inside sequence files")
-    entries, sources = [], []
-    for i, seg in enumerate(segs):
-        w = f"segment[{i}]"
-        if not isinstance(seg, dict):
-            raise ParameterError(w, seg, "a table with cycles and gait or file")
-        check_keys(w, seg, {"gait", "file", "cycles"}, {"cycles"})
-        if ("gait" in seg) == ("file" in seg):
-            raise ParameterError(w, sorted(seg), "exactly one of gait (a built-in name or "
-                                 "an inline table) and file")
-        if "file" in seg:
-            f = seg["file"]
-            if not isinstance(f, str) or not f:
-                raise ParameterError(w + ".file", f, "the path of a .toml gait file")
-            path = Path(base) / f
-            sub = read_toml(path, "gait")
-            with in_file(path, "gait"):
-                if is_sequence_table(sub):
-                    g = sequence_from_dict(sub, "gait", path.parent, _depth + 1)
-                else:
-                    g = load_gait(path)
-            sources.append(f"file = {f}")
-        elif isinstance(seg["gait"], str):
-            g = seg["gait"]
-            if g not in BUILTIN:
-                raise ParameterError(w + ".gait", g, "one of " + ", ".join(BUILTIN) +
-                                     " (or an inline [segment.gait] table, or file = ...)")
-            sources.append(f"gait = {g}")
-        elif isinstance(seg["gait"], dict):
-            table = seg["gait"]
-            g = (sequence_from_dict(table, w + ".gait", base, _depth + 1)
-                 if is_sequence_table(table) else gait_from_dict(table, w + ".gait"))
-            sources.append("inline")
-        else:
-            raise ParameterError(w + ".gait", seg["gait"], "a built-in gait's name or an "
-                                 "inline table")
-        entries.append((g, seg["cycles"]))
-    name = data.get("name", "sequence")
-    if not isinstance(name, str) or not name:
-        raise ParameterError(where + ".name", name, "a non-empty string")
-    return gait_sequence(entries, name=name, description=str(data.get("description", "")),
-                         sources=sources)
 
 
 # -- results -------------------------------------------------------------------------------
@@ -637,6 +570,5 @@ def segment_displacements(result, sequence: SequenceGait | None = None
     return out
 
 
-__all__ = ["JOIN_TOL", "Part", "SegmentDisplacement", "SequenceGait", "SequenceLeg",
-           "gait_sequence", "is_sequence_table", "segment_displacements",
-           "sequence_from_dict"]
+__all__ = ["JOIN_TOL", "Adaptive", "Part", "SegmentDisplacement", "SequenceGait",
+           "SequenceLeg", "compile_sequence", "segment_displacements"]
