@@ -87,10 +87,9 @@ def test_a_worker_count_with_a_scheduler_address_is_refused():
 
 
 def test_an_unreachable_scheduler_is_one_clear_error(monkeypatch):
-    from rollerblader import RollerbladerError
-    from rollerblader.sweep import engine
+    from rollerblader import RollerbladerError, parallel
 
-    monkeypatch.setattr(engine, "CONNECT_TIMEOUT", 2.0)
+    monkeypatch.setattr(parallel, "CONNECT_TIMEOUT", 2.0)
     with pytest.raises(RollerbladerError, match=r"scheduler 'tcp://127.0.0.1:9': cannot "
                                                 r"connect"):
         map_chunks(square, [1], options=EngineOptions(scheduler="tcp://127.0.0.1:9"))
@@ -124,3 +123,32 @@ def test_local_workers_start_warm_and_leave_ctrl_c_to_the_command():
     with connect(EngineOptions(workers=1)) as c:
         states = list(c.run(worker_state).values())
     assert states == [{"simulator": True, "sigint_ignored": True, "omp_threads": "1"}]
+
+
+def test_the_parallel_map_sits_below_the_simulator_and_keeps_its_old_names():
+    import subprocess
+
+    code = ("import sys, rollerblader.parallel as p; "
+            "bad = [m for m in sys.modules if m.startswith(('rollerblader.simulation', "
+            "'rollerblader.sweep', 'rollerblader.synthesis'))]; "
+            "print(bad)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]"
+    from rollerblader import parallel
+    from rollerblader.sweep import engine
+
+    for name in ("EngineOptions", "connect", "default_chunk_size", "map_chunks",
+                 "CONNECT_TIMEOUT"):
+        assert getattr(engine, name) is getattr(parallel, name)
+
+
+def test_the_sweep_store_reads_its_columns_without_importing_the_runs():
+    import ast
+    from pathlib import Path
+
+    import rollerblader.sweep.store as store
+
+    tree = ast.parse(Path(store.__file__).read_text())
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert "run" not in imported and "columns" in imported

@@ -1,6 +1,6 @@
 """Many independent simulations: in this process, or on every core through Dask.
 
-Runs go to worker processes through :func:`rollerblader.sweep.engine.map_chunks` (a
+Runs go to worker processes through :func:`rollerblader.parallel.map_chunks` (a
 ``distributed.LocalCluster`` by default, or an existing cluster), in chunks. Processes,
 not threads: the hybrid loop's bookkeeping between compiled pieces is Python and holds
 the GIL (a thread pool was once measured at a speed-up of 1.5 on two cores, and slower
@@ -225,7 +225,7 @@ def simulate_many(robot: Robot | Sequence[Robot], gaits: Sequence[Gait], *,
         finally:
             bar.close()
         return out
-    from ..sweep.engine import EngineOptions, map_chunks
+    from ..parallel import EngineOptions, map_chunks
 
     options = EngineOptions(scheduler=scheduler, workers=workers, chunk_size=chunk_size,
                             progress=progress, client=client)

@@ -17,30 +17,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from . import params
-
-# the output columns after the varied parameters, in order, with their units; the
-# figures are the batch engine's SUMMARY_COLUMNS (rollerblader.simulation.batch, not
-# imported here so that planning a sweep does not load the kernels; a test checks)
-RESULT_COLUMNS: dict[str, str] = {
-    "key": "",
-    "status": "",
-    "message": "",
-    "final_x": "m",
-    "final_y": "m",
-    "final_theta": "rad",
-    "dx_per_cycle": "m",
-    "dy_per_cycle": "m",
-    "dtheta_per_cycle": "rad",
-    "periodic": "",
-    "settled_dx": "m",
-    "settled_dy": "m",
-    "settled_dtheta": "rad",
-    "energy_final": "J",
-    "max_constraint_residual": "m/s",
-    "wall_s": "s",
-}
-FIGURES = [c for c in RESULT_COLUMNS if c not in ("key", "status", "message", "periodic")]
-TRAJECTORY_KEY = "_trajectory"  # where a row carries its trajectory (not a column)
+from .columns import FIGURES as FIGURES  # noqa: F401 - also importable from here
+from .columns import RESULT_COLUMNS, TRAJECTORY_KEY
 
 
 @dataclass(frozen=True)

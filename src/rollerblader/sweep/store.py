@@ -25,7 +25,7 @@ from typing import Any
 
 from .._io import atomic_output, write_text_atomic
 from .._validation import RollerbladerError
-from .run import RESULT_COLUMNS, TRAJECTORY_KEY
+from .columns import RESULT_COLUMNS, TRAJECTORY_KEY
 
 SPEC_FILE = "_spec.toml"
 META_FILE = "_sweep.json"
@@ -36,7 +36,7 @@ FORMAT_VERSION = 1
 
 def schema(paths: Sequence[str]):
     """The pyarrow schema of a sweep's rows: one float64 column per varied parameter,
-    then :data:`~rollerblader.sweep.run.RESULT_COLUMNS` (strings, a nullable bool
+    then :data:`~rollerblader.sweep.columns.RESULT_COLUMNS` (strings, a nullable bool
     ``periodic`` and float64 figures).
 
     Parameters

@@ -472,7 +472,7 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
         Unreached members are kept, with status ``unreachable`` and the closest motion.
     """
     from .._progress import progress_bar
-    from ..sweep.engine import EngineOptions, connect, map_chunks
+    from ..parallel import EngineOptions, connect, map_chunks
 
     fam = make_family(family, order=order, period=period) if isinstance(family, str) \
         else family
