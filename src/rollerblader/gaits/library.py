@@ -13,8 +13,7 @@ from pathlib import Path
 
 from .._io import dumps_toml, write_text_atomic
 from .._validation import ParameterError, check_keys, finite, in_file, read_toml
-from . import braking
-from .braking import ADAPTIVE
+from .braking import ADAPTIVE, brake, coast
 from .fourier import FourierLeg
 from .gait import Gait, Leg
 from .reference import (
@@ -40,8 +39,8 @@ BUILTIN: dict[str, Callable[[], Gait]] = {
     "antisymmetric": antisymmetric,
     "asymmetric": asymmetric,
     "symmetric-paper": symmetric_paper_signs,
-    "coast": braking.coast,
-    "brake": braking.brake,
+    "coast": coast,
+    "brake": brake,
     "steer-sideways": steer_sideways,
 }
 
@@ -178,7 +177,7 @@ def gait_sequence(segments: Sequence, *, name: str = "sequence",
     return compile_sequence(entries, name=name, description=description, sources=sources)
 
 
-# -- sequence files ---------------------------------------------------------------------------------
+# -- sequence files ------------------------------------------------------------------------
 def is_sequence_table(data: dict) -> bool:
     """Whether a parsed gait file holds a sequence (a ``[[segment]]`` list).
 
