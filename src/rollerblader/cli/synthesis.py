@@ -47,6 +47,10 @@ def _common(p: argparse.ArgumentParser, workers: int | None, order: int = 1) -> 
                    "reference robot)")
     p.add_argument("--voltage", type=float, default=4.8,
                    help="servo supply [V] at which the rated speed limits the gait, 4.8..6.0")
+    p.add_argument("--budget", default="1500", metavar="N",
+                   help="simulations each search may run, cost stage included, 50..1000000 "
+                   "(a count, not seconds: the same command and --seed give the same gait on "
+                   "any machine and load)")
     p.add_argument("--workers", type=int, default=workers, metavar="N",
                    help="worker processes (1: this process)"
                    + (" (default: one per core)" if workers is None else ""))
@@ -104,8 +108,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="run on an existing Dask scheduler (default: a local cluster)")
     p.add_argument("--plot", metavar="PNG|SVG|PDF", help="write a figure of the targets "
                    "against what the members achieve (default: none)")
-    p.add_argument("--budget", type=float, default=9.0, metavar="S",
-                   help="wall seconds each member's search may spend, cost stage included")
     p.set_defaults(func=cmd_synthesize_family)
 
 
@@ -122,6 +124,16 @@ def _limits(voltage: float):
         return Limits(voltage=voltage)
     except ParameterError as exc:
         raise exc.renamed("--voltage") from None
+
+
+def _budget(text: str) -> int:
+    from ..synthesis.search import check_budget
+
+    try:
+        value = int(text)
+    except ValueError:
+        value = text
+    return check_budget(value, "--budget")
 
 
 def _join(text: str | None):
@@ -151,6 +163,7 @@ def cmd_synthesize(args) -> int:
 
     if args.workers < 1:
         raise ParameterError("--workers", args.workers, "a whole number >= 1")
+    budget = _budget(args.budget)
     with Outputs() as outs:
         inputs = [args.robot] if args.robot else []
         gait_path = outs.add("--out", args.out, GAIT_EXT, inputs=inputs)
@@ -171,13 +184,14 @@ def cmd_synthesize(args) -> int:
             try:
                 res = synthesize(target, fam, robot=robot, cost=args.cost, limits=limits,
                                  seed=args.seed, tolerance=args.tolerance,
-                                 workers=args.workers, progress=say, join=_join(args.join))
+                                 workers=args.workers, progress=say, join=_join(args.join),
+                                 budget=budget)
             except UnreachableTarget as exc:
                 print(f"rollerblader synthesize: {exc}", file=sys.stderr)
                 outs.discard()
                 return 1
         if gait_path:
-            header = "".join(f"# {line}\n" for line in res.report().splitlines())
+            header = "".join(f"# {line}\n" for line in res.report(timing=False).splitlines())
             with open(gait_path, "w") as f:
                 f.write("# written by rollerblader synthesize\n" + header
                         + dumps_toml(res.gait.to_dict()))
@@ -211,6 +225,7 @@ def cmd_synthesize_family(args) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ParameterError("--workers", args.workers, "a whole number >= 1")
+    budget = _budget(args.budget)
     out = Path(args.out)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ParameterError("--out", args.out, "a new or empty folder")
@@ -233,7 +248,7 @@ def cmd_synthesize_family(args) -> int:
                                        from_rest=args.from_rest, limits=limits,
                                        tolerance=args.tolerance, seed=args.seed,
                                        workers=args.workers, scheduler=args.scheduler,
-                                       time_budget=args.budget,
+                                       budget=budget,
                                        progress=None if sys.stderr.isatty() else False)
         result.save(out)
         if plot:

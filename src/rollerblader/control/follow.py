@@ -137,7 +137,7 @@ class GaitChooser:
         of the opposite turn's gait is exact (the robot is symmetric)."""
         from ..synthesis import Limits, Target
         from ..synthesis.objective import Objective
-        from ..synthesis.search import _fd_points
+        from ..synthesis.search import fd_points as _fd_points
 
         fam = self.family
         x = fam.parameters(dx, 0.0, dtheta)

@@ -34,7 +34,7 @@ from .families import Family
 from .families import family as make_family
 from .limits import Limits
 from .objective import Join
-from .search import UnreachableTarget, synthesize
+from .search import DEFAULT_BUDGET, UnreachableTarget, check_budget, synthesize
 from .target import Target, size
 
 AXES = ("dx", "dy", "dtheta")
@@ -408,7 +408,7 @@ def _solve(job: tuple) -> Member:
                       math.inf)
     try:
         res = synthesize(t, fam, robot=robot, cost=cost, limits=limits, seed=seed,
-                         tolerance=tolerance, start=start, join=join, time_budget=budget)
+                         tolerance=tolerance, start=start, join=join, budget=budget)
     except UnreachableTarget as exc:
         if start is not None:  # the neighbour's branch failed: try the usual seeds
             return _solve((robot, fam, index, target_vec, from_rest, cost, limits, tolerance,
@@ -426,7 +426,7 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
                       limits: Limits | None = None, tolerance: float = 1e-3, seed: int = 0,
                       workers: int | None = None, scheduler: str | None = None,
                       client: Any = None, progress: bool = False,
-                      join: Join | None = None, time_budget: float = 9.0) -> GaitFamily:
+                      join: Join | None = None, budget: int = DEFAULT_BUDGET) -> GaitFamily:
     """Synthesise a gait for every target of a grid (see the module's notes).
 
     Parameters
@@ -463,8 +463,10 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
         A boundary shape every member begins its cycles at with its rates zero, so that a
         controller can switch members at cycle boundaries (two-blade families; give them
         order >= 2: order 1 has no freedom left once the 8 boundary equations hold).
-    time_budget : float, optional
-        Wall seconds each member's search may take before its cost stage stops.
+    budget : int, optional
+        Simulations each member's search may run (see
+        :func:`~rollerblader.synthesis.synthesize`; a count, so the same call gives the same
+        family on any machine).
 
     Returns
     -------
@@ -476,6 +478,7 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
 
     fam = make_family(family, order=order, period=period) if isinstance(family, str) \
         else family
+    budget = check_budget(budget)
     grid = parse_grid(axes) if isinstance(axes, str) else {a: tuple(axes.get(a, (0.0,)))
                                                             for a in AXES}
     robot = robot or Robot()
@@ -514,7 +517,7 @@ def synthesize_family(family: Family | str, axes: dict[str, tuple[float, ...]] |
                             and int(np.abs(np.array(i) - np.array(j)).max()) == 1]
                     start = near[0].x if near else None
                     jobs.append((robot, fam, i, tuple(targets[i]), from_rest, cost, limits,
-                                 tolerance, seed, start, join, time_budget))
+                                 tolerance, seed, start, join, budget))
                 for m in run(jobs):
                     solved[m.index] = m
                     bar.update(1)

@@ -31,6 +31,7 @@ from .._validation import ParameterError, finite
 from ..gaits import Gait
 from ..model.robot import Robot
 from ..simulation.batch import simulate_many
+from .cycle_map import CycleMap, admissible, cycle_map
 from .families import Family
 from .limits import SAMPLES, Limits, measure, shape_measures
 from .target import LENGTH_SCALE, Target, power, size
@@ -147,6 +148,7 @@ class Objective:
         self.cost_name = cost
         self.workers, self.client = workers, client
         self.cache: dict[bytes, Evaluation] = {}
+        self.maps: dict[bytes, CycleMap] = {}
         self.simulations = 0
         if join is not None and not family.always_down:
             raise ParameterError("join", join.shape, "a two-blade (type2) family: legs that "
@@ -234,18 +236,9 @@ class Objective:
         """
         if not self.orbit and self.initial_velocity is None:
             return None
-        from ..model.kernels import body_terms
-
         xi = (np.asarray(x[self.family.size:], dtype=float) if self.orbit
               else self.initial_velocity)
-        sample = gait.shape(0.0)
-        rows = [b for b, down in enumerate(gait.contacts(0.0)) if down]
-        if not rows:
-            return xi
-        Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
-        body_terms(sample.r, self.robot.params, Mb, Ab)
-        A = Ab[rows]
-        return xi - np.linalg.pinv(A[:, :3]) @ (A @ np.concatenate([xi, sample.rdot]))
+        return admissible(self.robot, gait, xi)[0]
 
     # -- gait-only figures -----------------------------------------------------------------
     def gait(self, x: np.ndarray, name: str = "synthesized", description: str = "") -> Gait:
@@ -343,6 +336,29 @@ class Objective:
         if self.join is not None:
             residual = np.concatenate([residual, self.join.residual(run.gait)])
         return Evaluation(x, residual, achieved, _actuator_work(run, self.cycles, T), True)
+
+    def stability(self, x: np.ndarray) -> CycleMap:
+        """The cycle map at the start state of the gait at ``x`` (an orbit's searched start
+        velocity, the given initial velocity, or the rest start), linearised; remembered.
+        A gait that fails to simulate gets one multiplier of infinite modulus.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The search vector.
+        """
+        key = b"stability" + np.asarray(x, dtype=float).tobytes()
+        if key not in self.maps:
+            try:
+                gait = self.gait(x)
+                m = cycle_map(self.robot, gait, self.start_velocity(x, gait), rtol=RTOL)
+                self.simulations += m.simulations
+            except ParameterError:
+                z = np.zeros(3)
+                m = CycleMap(z, z, np.eye(3), np.full((1, 1), math.inf),
+                             np.array([math.inf + 0j]), z, 0)
+            self.maps[key] = m
+        return self.maps[key]
 
     # -- costs ---------------------------------------------------------------------------
     def cost(self, x: np.ndarray) -> float:

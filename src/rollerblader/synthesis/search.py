@@ -38,19 +38,28 @@ from scipy.optimize import least_squares
 from .._validation import ParameterError, RollerbladerError, finite
 from ..gaits import Gait
 from ..model.robot import Robot
+from .cycle_map import CycleMap, multiplier_pairs
 from .families import Family
 from .families import family as make_family
 from .limits import Limits, measure
 from .objective import COSTS, Evaluation, Join, Objective
 from .seed import Seed, geometric_seeds
-from .target import LENGTH_SCALE, Target, size
+from .target import Target, size
 
 DEFAULT_TOLERANCE = 1e-3   # relative error of the reached displacement accepted
 _HINGE = 10.0              # weight of a broken margin in the residual [m per unit]
 _FD_STEP = 1e-6
+_RHO_FD_STEP = 1e-4        # relative step of the spectral radius' gradient (itself a
+                           # difference quotient of simulations)
+STABLE_RADIUS = 0.7        # an orbit's multipliers must be this far inside the unit circle
+                           # (0.7^25 < 1e-3: settled to 0.1 % within 25 cycles)
 MAX_COST_STEPS = 8          # projected steps of the cost stage
-TIME_BUDGET = 9.0           # wall seconds a search may take before its cost stage stops
+DEFAULT_BUDGET = 1500       # simulations a search may run before it stops trying more
+MIN_BUDGET = 50             # fewest a budget may allow (a few Jacobians)
+MAX_BUDGET = 1_000_000
 PERIODIC_TOL = 1e-9         # m: change of body velocity over a cycle x T, two-blade gaits
+SETTLE_CHECK_CYCLES = 30    # cycles from rest a periodic result is checked over
+SETTLE_RTOL = 0.01          # relative error within which a cycle counts as on the target
 SETTLED_TOL = 1e-6          # m: the same after SETTLE_CYCLES, gaits that lift blades
 
 
@@ -92,6 +101,18 @@ class SynthesisResult:
         With ``initial_velocity``: the spectral radius of the cycle map's Jacobian at the
         orbit (d xi(T) / d xi0). Below 1 the orbit attracts, and a run from rest nearby
         settles onto it; above 1 a run must start on it to stay on it.
+    stability : CycleMap or None
+        The cycle map at the measured cycle's start state, linearised: its multipliers and
+        stability margin (see :mod:`.cycle_map`); for a from-rest target at the rest start
+        (how an error in that start grows over a cycle). None if it could not be computed
+        (the gait did not simulate).
+    settle_cycles : int or None
+        Periodic targets: the cycles a run from rest takes before every later cycle, up to
+        SETTLE_CHECK_CYCLES, moves by the target within 1 % (0: from its first cycle);
+        None if it has not settled by then (or for a from-rest target).
+    last_cycle : numpy.ndarray or None
+        Periodic targets: the motion of cycle SETTLE_CHECK_CYCLES of that run from rest (x
+        [m], y [m], theta [rad]).
     achieved : numpy.ndarray
         The displacement per cycle the exact simulation gives (x [m], y [m], theta [rad]):
         periodic, or the mean of the first N cycles from rest (g with g^N the pose after N).
@@ -142,6 +163,14 @@ class SynthesisResult:
     wall_time: float
     seed: str
     stages: tuple[str, ...] = field(default=())
+    stability: CycleMap | None = None
+    settle_cycles: int | None = None
+    last_cycle: np.ndarray | None = None
+
+    @property
+    def attracting(self) -> bool | None:
+        """Whether every cycle-map multiplier lies inside the unit circle (None: unknown)."""
+        return None if self.stability is None else self.stability.attracting
 
     @property
     def periodic(self) -> bool | None:
@@ -176,10 +205,28 @@ class SynthesisResult:
             "initial_velocity": None if self.initial_velocity is None
             else [float(v) for v in self.initial_velocity],
             "orbit_multiplier": self.orbit_multiplier,
+            "multipliers": None if self.stability is None
+            else multiplier_pairs(self.stability.multipliers),
+            "spectral_radius": None if self.stability is None
+            else self.stability.spectral_radius,
+            "stability_margin": None if self.stability is None
+            else self.stability.stability_margin,
+            "attracting": self.attracting,
+            "settle_cycles": self.settle_cycles,
+            "settle_check_cycles": SETTLE_CHECK_CYCLES,
+            "last_cycle": None if self.last_cycle is None
+            else dict(zip(("dx", "dy", "dtheta"), map(float, self.last_cycle), strict=True)),
         }
 
-    def report(self) -> str:
-        """A few lines for people."""
+    def report(self, timing: bool = True) -> str:
+        """A few lines for people.
+
+        Parameters
+        ----------
+        timing : bool, optional
+            Include the search's wall time (False for a file's header, which must be the
+            same on every machine).
+        """
         t, a, e = self.target.vector, self.achieved, self.error
         mode = (f"first {self.target.from_rest} cycles from rest"
                 if self.target.from_rest is not None else "periodic regime")
@@ -193,22 +240,50 @@ class SynthesisResult:
             rows.append(f"periodic: {'yes' if self.periodic else 'no'} (body velocity "
                         f"change over a cycle x T: {self.periodicity:.1e} m)")
         if self.initial_velocity is not None:
-            v, rho = self.initial_velocity, self.orbit_multiplier
-            how = ("it attracts: runs nearby settle onto it" if rho < 1 else "it does not "
-                   "attract: a run must start on it (simulate --initial-velocity) or use "
-                   "--from-rest")
+            v = self.initial_velocity
             rows.append(f"periodic orbit starts at body velocity ({v[0]:+.4f} m/s, "
-                        f"{v[1]:+.4f} m/s, {v[2]:+.4f} rad/s); cycle-map multiplier "
-                        f"{rho:.3g}: {how}")
+                        f"{v[1]:+.4f} m/s, {v[2]:+.4f} rad/s)")
+        rows += self._stability_rows()
         rows += [f"cost ({self.cost_name}): {self.cost:.4g}; peak servo speed "
                  f"{100 * self.peak_servo_speed:.0f} % of allowed, servo travel "
                  f"{self.servo_travel:.2f} rad, actuator work {self.energy:.3g} J per cycle",
                  f"family {self.family.name}"
                  + (f" order {self.family.order}" if hasattr(self.family, "order") else "")
-                 + f", period {self.family.period:g} s; {self.simulations} simulations, "
-                 f"{self.wall_time:.2f} s",
+                 + f", period {self.family.period:g} s; {self.simulations} simulations"
+                 + (f", {self.wall_time:.2f} s" if timing else ""),
                  f"seed: {self.seed}"]
         return "\n".join(rows)
+
+    def _stability_rows(self) -> list[str]:
+        st = self.stability
+        rows = []
+        if st is not None:
+            mods = ", ".join(f"{abs(m):.3g}" for m in st.multipliers)
+            where = ("at the orbit" if self.target.from_rest is None
+                     else "at the rest start")
+            how = ("every one inside the unit circle: the orbit attracts" if st.attracting
+                   else "not all inside the unit circle: the orbit does not attract")
+            if self.target.from_rest is not None:
+                how = ("errors in the start shrink over a cycle" if st.attracting
+                       else "errors in the start grow over a cycle")
+            rows.append(f"cycle map {where}: multipliers of modulus {mods}; {how} "
+                        f"(stability margin {st.stability_margin:+.3g})")
+        if self.target.from_rest is None and self.last_cycle is not None:
+            n = SETTLE_CHECK_CYCLES
+            c = self.last_cycle
+            if self.settle_cycles is None:
+                rows.append(f"from rest: not on the target by cycle {n} (cycle {n} moves "
+                            f"dx {c[0]:+.4f} m, dy {c[1]:+.4f} m, dtheta {c[2]:+.4f} rad); "
+                            "start on the orbit (simulate --initial-velocity) or use "
+                            "--from-rest")
+            elif self.settle_cycles == 0:
+                rows.append(f"from rest: every one of {n} cycles moves by the target "
+                            "within 1 % (a run from rest starts on the orbit)")
+            else:
+                rows.append(f"from rest: settles onto the orbit; every cycle after cycle "
+                            f"{self.settle_cycles} (checked to {n}) moves by the target "
+                            "within 1 %")
+        return rows
 
 
 def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot | None = None,
@@ -218,7 +293,7 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
                client: Any = None, progress: Callable[[str], None] | None = None,
                start: np.ndarray | None = None, choose: bool = True,
                join: Join | None = None, initial_velocity: np.ndarray | None = None,
-               time_budget: float = TIME_BUDGET) -> SynthesisResult:
+               budget: int = DEFAULT_BUDGET) -> SynthesisResult:
     """Find a gait of ``family`` that moves ``robot`` by ``target`` per cycle.
 
     Parameters
@@ -264,8 +339,11 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
         A periodic target of a two-blade family only: start the cycle from this body
         velocity (xi_x [m/s], xi_y [m/s], xi_theta [rad/s]) and end it at rest, moving by
         the target on the way (a controller's correction of left-over momentum).
-    time_budget : float, optional
-        Wall seconds after which the cost stage stops (default 9 s).
+    budget : int, optional
+        Simulations the search may run (default 1500, at least 50): no further starting
+        point is tried, and no further step of the cost stage taken, once the search has
+        run that many. A count, not a time, so that the same call gives the same gait on
+        any machine and under any load.
 
     Returns
     -------
@@ -287,6 +365,7 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
     if cost not in COSTS:
         raise ParameterError("cost", cost, f"one of {', '.join(COSTS)}")
     tolerance = finite("tolerance", tolerance, low=1e-8, high=0.5)
+    budget = check_budget(budget)
     robot = robot or Robot()
     limits = limits or Limits()
     say = progress or (lambda line: None)
@@ -299,19 +378,37 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
         say(line)
 
     seeds = _starting_points(obj, robot, fam, target, seed, start)
-    note(f"{len(seeds)} starting point(s); best: {seeds[0].source}")
-    best: tuple[float, np.ndarray, Seed] | None = None
-    for s in seeds:
-        x = _reach(obj, s.x)
-        err = _relative_error(obj, x)
-        note(f"reached {100 * err:.3g} % from {s.source.split(' (')[0]}")
-        if best is None or err < best[0]:
-            best = (err, x, s)
-        if err <= tolerance:
+    note(f"{len(seeds)} starting point(s); best: {_short(seeds[0].source)}")
+    # reach the target from the seeds, best first; an orbit must also attract
+    best: tuple[tuple[int, float], np.ndarray, Seed] | None = None
+    for k, s in enumerate(seeds):
+        if k and obj.simulations >= budget:
+            note(f"no more starting points tried: the search has run {obj.simulations} "
+                 f"simulations, its budget is {budget}")
             break
-    err, x, s = best
-    if err <= tolerance and choose:
-        x = _choose(obj, x, tolerance, note, wall0 + time_budget)
+        x = _reach(obj, s.x)
+        why = _shortfall(obj, x, tolerance)
+        err = _relative_error(obj, x)
+        rank: tuple[int, float] = (0 if not why else 1, err)
+        if why:
+            note(f"from {_short(s.source)}: not reached ({why})")
+        elif obj.orbit:
+            rho = obj.stability(x).spectral_radius
+            rank = (0, rho)
+            note(f"from {_short(s.source)}: reached (error {100 * err:.2g} % of the target)"
+                 f"; the orbit's cycle-map multipliers reach {rho:.3g} in modulus")
+        else:
+            note(f"from {_short(s.source)}: reached (error {100 * err:.2g} % of the target)")
+        if best is None or rank < best[0]:
+            best = (rank, x, s)
+        if not why and (not obj.orbit or rank[1] <= STABLE_RADIUS):
+            break
+    rank, x, s = best
+    reached = rank[0] == 0
+    if reached and obj.orbit and rank[1] > STABLE_RADIUS:
+        x = _descend(obj, x, tolerance, note, budget, stage="stability")
+    if reached and choose:
+        x = _descend(obj, x, tolerance, note, budget, stage="cost")
     result = _result(obj, x, s.source, wall0, stages)
     why = _shortfall(obj, x, tolerance)
     if why:
@@ -322,6 +419,33 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
             f"closest it came is dx {a[0]:.4f} m, dy {a[1]:.4f} m, dtheta {a[2]:.4f} rad "
             f"({why})", result)
     return result
+
+
+def check_budget(budget: Any, name: str = "budget") -> int:
+    """``budget`` as a whole number of simulations, or a ParameterError naming ``name``.
+
+    Parameters
+    ----------
+    budget : int
+        Simulations a search may run, MIN_BUDGET..MAX_BUDGET.
+    name : str, optional
+        The field's name in the message (the CLI passes its flag).
+    """
+    allowed = (f"a whole number of simulations {MIN_BUDGET}..{MAX_BUDGET} (a count, not "
+               "seconds)")
+    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)):
+        if isinstance(budget, float) and budget.is_integer():
+            budget = int(budget)
+        else:
+            raise ParameterError(name, budget, allowed)
+    if not MIN_BUDGET <= budget <= MAX_BUDGET:
+        raise ParameterError(name, budget, allowed)
+    return int(budget)
+
+
+def _short(source: str) -> str:
+    """A seed's name without its parenthesised details."""
+    return source.split(" (")[0]
 
 
 def _starting_points(obj: Objective, robot: Robot, fam: Family, target: Target, seed: int,
@@ -355,9 +479,29 @@ def _penalised(obj: Objective, xs: list[np.ndarray]) -> list[np.ndarray]:
             for e, x in zip(evs, xs, strict=True)]
 
 
-def _fd_points(obj: Objective, x: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+def fd_points(obj: Objective, x: np.ndarray, step: float = 1e-6
+              ) -> tuple[list[np.ndarray], np.ndarray]:
+    """The points of a forward-difference Jacobian at ``x``: ``x`` itself, then ``x`` with
+    one parameter moved at a time, inwards at an upper bound.
+
+    Parameters
+    ----------
+    obj : Objective
+        Whose bounds apply.
+    x : numpy.ndarray
+        The search vector.
+    step : float, optional
+        Relative step (times max(1, |x_j|)) [units of each parameter].
+
+    Returns
+    -------
+    points : list of numpy.ndarray
+        ``x`` and the ``x.size`` moved points.
+    h : numpy.ndarray
+        The signed step of each.
+    """
     lo, hi = obj.bounds
-    h = _FD_STEP * np.maximum(1.0, np.abs(x))
+    h = step * np.maximum(1.0, np.abs(x))
     h = np.where(x + h > hi, -h, h)  # step inwards at an upper bound
     pts = [x]
     for j in range(x.size):
@@ -375,7 +519,7 @@ def _reach(obj: Objective, x0: np.ndarray, max_nfev: int = 60) -> np.ndarray:
         return _penalised(obj, [x])[0]
 
     def jac(x):
-        pts, h = _fd_points(obj, x)
+        pts, h = fd_points(obj, x)
         vals = _penalised(obj, pts)
         return np.stack([(v - vals[0]) / hj for v, hj in zip(vals[1:], h, strict=True)],
                         axis=1)
@@ -429,38 +573,56 @@ def _periodic_tol(obj: Objective) -> float:
     return PERIODIC_TOL if obj.family.always_down else SETTLED_TOL
 
 
-def _jacobian(obj: Objective, x: np.ndarray, what: Callable[[np.ndarray], np.ndarray]
-              ) -> np.ndarray:
-    pts, h = _fd_points(obj, x)
+def _jacobian(obj: Objective, x: np.ndarray, what: Callable[[np.ndarray], np.ndarray],
+              step: float = _FD_STEP) -> np.ndarray:
+    pts, h = fd_points(obj, x, step)
     obj.evaluate(pts)  # one batch
     vals = [what(p) for p in pts]
     return np.stack([(v - vals[0]) / hj for v, hj in zip(vals[1:], h, strict=True)], axis=1)
 
 
-def _choose(obj: Objective, x: np.ndarray, tolerance: float, note, deadline: float
-            ) -> np.ndarray:
-    """Lower the cost while keeping the target reached: steps along the cost's gradient
+def _descend(obj: Objective, x: np.ndarray, tolerance: float, note, budget: int,
+             stage: str) -> np.ndarray:
+    """Lower a figure of merit while keeping the target reached: steps along its gradient
     projected onto the null space of the residual's Jacobian (and of the margins that are
     active), each followed by :func:`_reach` back onto the target; a step is kept only if
-    the target stays reached and the cost falls. Keeps ``x`` if nothing is better."""
+    the target stays reached and the figure falls. Keeps ``x`` if nothing is better.
+
+    ``stage`` "cost": the chosen cost (an orbit's spectral radius must stay at or below
+    STABLE_RADIUS if it is there, or not grow); "stability": an orbit's spectral radius,
+    until it is at or below STABLE_RADIUS. Stops after MAX_COST_STEPS steps, when no step
+    helps, or once the search has run ``budget`` simulations."""
     lo, hi = obj.bounds
     span = hi - lo
-    before = cost = obj.cost(x)
+    stable = stage == "stability"
+    name = "spectral radius of the cycle map" if stable else f"cost {obj.cost_name}"
+
+    def merit(p: np.ndarray) -> float:
+        return obj.stability(p).spectral_radius if stable else obj.cost(p)
+
+    limit = math.inf
+    if obj.orbit and not stable:
+        limit = max(STABLE_RADIUS, obj.stability(x).spectral_radius)
+    fd = _RHO_FD_STEP if stable else _FD_STEP
+    before = value = merit(x)
     steps = 0
     alpha = 0.05
-    for _ in range(MAX_COST_STEPS):
-        if time.perf_counter() > deadline:
-            note("cost stage stopped: the search's time budget is spent")
+    spent = False
+    for _ in range(MAX_COST_STEPS * (2 if stable else 1)):
+        if stable and value <= STABLE_RADIUS:
+            break
+        if obj.simulations >= budget:
+            spent = True
             break
         J = _jacobian(obj, x, lambda p: obj.evaluate([p])[0].residual)
-        g = _jacobian(obj, x, lambda p: np.array([obj.cost(p)]))[0]
+        g = _jacobian(obj, x, lambda p: np.array([merit(p)]), fd)[0]
         m = obj.margins(x)
         active = m < 0.02
         if active.any():
             J = np.vstack([J, _jacobian(obj, x, obj.margins)[active]])
         # work in scaled coordinates u = x / span so that the step is balanced
         Js, gs = J * span, g * span
-        u, sv, vt = np.linalg.svd(Js, full_matrices=True)
+        _, sv, vt = np.linalg.svd(Js, full_matrices=True)
         rank = int((sv > 1e-8 * sv.max()).sum()) if sv.size else 0
         null = vt[rank:]
         d = -(null.T @ (null @ gs))
@@ -470,41 +632,30 @@ def _choose(obj: Objective, x: np.ndarray, tolerance: float, note, deadline: flo
         improved = False
         while alpha > 1e-3:
             y = _reach(obj, np.clip(x + alpha * d * span, lo, hi), max_nfev=8)
-            c = obj.cost(y)
-            if _relative_error(obj, y) <= tolerance and c < cost:
-                x, improved = y, c < cost * (1 - 1e-3)
-                cost = c
-                steps += 1
-                alpha = min(0.2, 2 * alpha)
-                break
+            if _relative_error(obj, y) <= tolerance:
+                c = merit(y)
+                if c < value and (stable or not obj.orbit
+                                  or obj.stability(y).spectral_radius <= limit):
+                    x, improved = y, c < value * (1 - 1e-3)
+                    value = c
+                    steps += 1
+                    alpha = min(0.2, 2 * alpha)
+                    break
             alpha *= 0.5
         if not improved:
             break
-    if cost < before:
-        note(f"cost {obj.cost_name}: {before:.4g} -> {cost:.4g} in {steps} projected "
-             "step(s) along the gaits that reach the target")
+    why = (f"; then stopped: the search has run {obj.simulations} simulations, its budget "
+           f"is {budget}" if spent else "")
+    if steps:
+        note(f"{name}: {before:.4g} -> {value:.4g} in {steps} projected step(s) along the "
+             f"gaits that reach the target{why}")
+    elif spent:
+        note(f"{name}: {before:.4g}, unchanged: the search had run {obj.simulations} "
+             f"simulations, its budget is {budget}, before a step could be tried")
     else:
-        note(f"cost {obj.cost_name}: {before:.4g}; no step along the gaits that reach the "
-             "target lowers it")
+        note(f"{name}: {before:.4g}; no step along the gaits that reach the target "
+             "lowers it")
     return x
-
-
-def _multiplier(obj: Objective, x: np.ndarray) -> float:
-    """Spectral radius of d xi(T) / d xi0 at an orbit (forward differences in xi0)."""
-    n = obj.family.size
-    T = obj.family.period
-    w = np.array([1.0, 1.0, 1.0 / LENGTH_SCALE]) / T  # the residual's weights, undone
-    pts = [x]
-    for j in range(3):
-        p = x.copy()
-        p[n + j] += 1e-6 * max(1.0, abs(x[n + j]))
-        pts.append(p)
-    evs = obj.evaluate(pts)
-    ends = [e.residual[obj.periodic_rows] * w + obj.start_velocity(p, obj.gait(p))
-            for e, p in zip(evs, pts, strict=True)]
-    M = np.stack([(ends[j + 1] - ends[0]) / (pts[j + 1][n + j] - x[n + j])
-                  for j in range(3)], axis=1)
-    return float(np.abs(np.linalg.eigvals(M)).max())
 
 
 def _result(obj: Objective, x: np.ndarray, source: str, wall0: float,
@@ -519,15 +670,39 @@ def _result(obj: Objective, x: np.ndarray, source: str, wall0: float,
     gait = obj.gait(x, "synthesized", desc)
     achieved = ev.achieved
     err = achieved - target.vector
+    try:
+        st = obj.stability(x) if ev.ok else None
+    except ParameterError:
+        st = None
+    settle, last = (_settling(obj, x) if target.from_rest is None and ev.ok
+                    else (None, None))
     periodicity = (float(np.linalg.norm(ev.residual[obj.periodic_rows])) if target.from_rest is None
                    else math.nan)
     return SynthesisResult(
         gait=gait, target=target, family=fam, x=fam.clip(x[:fam.size]),
         initial_velocity=obj.start_velocity(x, gait) if obj.orbit else None,
-        orbit_multiplier=_multiplier(obj, x) if obj.orbit else None,
+        orbit_multiplier=st.spectral_radius if obj.orbit and st is not None else None,
         achieved=achieved, error=err,
         relative_error=(size(err) / target.size) if ev.ok else math.inf,
         periodicity=periodicity, cost_name=obj.cost_name, cost=obj.cost(x),
         peak_servo_speed=m.peak_speed, servo_travel=m.travel, energy=ev.energy,
         simulations=obj.simulations, wall_time=time.perf_counter() - wall0, seed=source,
-        stages=tuple(stages))
+        stages=tuple(stages), stability=st, settle_cycles=settle, last_cycle=last)
+
+
+def _settling(obj: Objective, x: np.ndarray) -> tuple[int | None, np.ndarray | None]:
+    """A run from rest over SETTLE_CHECK_CYCLES cycles: after how many cycles every later
+    one moves by the target within SETTLE_RTOL (None: not by then), and its last cycle."""
+    from ..simulation.batch import simulate_many
+
+    run = simulate_many(obj.robot, [obj.gait(x)], workers=1, cycles=SETTLE_CHECK_CYCLES,
+                        rate=4.0 / obj.family.period)[0]
+    obj.simulations += 1
+    if not run.success:
+        return None, None
+    disp = run.cycle_displacements()
+    off = [size(d - obj.target.vector) / obj.target.size > SETTLE_RTOL for d in disp]
+    if off[-1]:
+        return None, disp[-1]
+    bad = [k for k, o in enumerate(off) if o]
+    return (bad[-1] + 1 if bad else 0), disp[-1]

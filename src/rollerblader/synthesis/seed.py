@@ -66,7 +66,8 @@ def _estimates(robot: Robot) -> list[tuple[str, SinusoidalLoop, np.ndarray]]:
         for sense, phase in (("+", (0.0, 0.5 * math.pi)), ("-", (0.0, -0.5 * math.pi))):
             loop = SinusoidalLoop(sl, centre, amp, phase)
             est = estimate_loop(robot, loop, n_t=32, n_s=4).total
-            out.append((f"{vary[0]}-{vary[1]} loop {sense}", loop, est))
+            way = "forwards" if sense == "+" else "backwards"
+            out.append((f"the {vary[0]}-{vary[1]} loop run {way}", loop, est))
     return out
 
 
