@@ -150,7 +150,7 @@ _SYSTEM_TREES = ("/proc", "/sys")
 class _Output:
     flag: str
     target: str  # as the user gave it ("-" for standard output)
-    temp: Path
+    temp: Path | None  # None for an output the command writes itself (``direct``)
     resolved: Path | None  # None for standard output
 
 
@@ -170,6 +170,12 @@ class Outputs:
     the folder can be written to). When the block ends normally every temporary file is
     renamed to its real name (standard output: copied there); when it raises, every
     temporary file is deleted, so no output of a failed command remains.
+
+    An output that must exist while the command still runs (the camera calibration of
+    ``servo emulate --world``, which ``servo follow`` reads meanwhile) is added with
+    ``direct=True``: checked like the others, but the command writes it itself, whole
+    (with :func:`write_text_atomic` or the like), and the set never renames anything over
+    it nor deletes it.
     """
 
     def __init__(self) -> None:
@@ -185,7 +191,7 @@ class Outputs:
     # -- building the set -------------------------------------------------------------
     def add(self, flag: str, path: str | Path | None, extensions: Sequence[str] = (), *,
             stdout: bool = False, inputs: Sequence[str | Path] = (),
-            kind: str = "file") -> Path | None:
+            kind: str = "file", direct: bool = False) -> Path | None:
         """Check one output and reserve its temporary file.
 
         Parameters
@@ -203,11 +209,14 @@ class Outputs:
         kind : str
             What the output is, for messages ("video file": "a video file name ending
             in .mp4 or ...").
+        direct : bool
+            The command writes this output itself, atomically, at the real path (which
+            is returned): checked only, never renamed over nor deleted by the set.
 
         Returns
         -------
         Path or None
-            The temporary path to write the output to.
+            The temporary path to write the output to (with ``direct``: the real path).
 
         Raises
         ------
@@ -219,7 +228,7 @@ class Outputs:
         text = str(path)
         exts = tuple(e.lower() for e in extensions)
         if text == STDOUT:
-            if not stdout:
+            if not stdout or direct:
                 raise ParameterError(flag, text, "a file name (standard output, '-', is not "
                                      "possible for this output)")
             if any(o.resolved is None for o in self._items):
@@ -266,14 +275,19 @@ class Outputs:
         except OSError as exc:
             raise ParameterError(flag, text, "a path in a folder that can be written to "
                                  f"({exc.strerror or exc})") from None
+        if direct:  # the check is done: the command writes the real file itself
+            temp.unlink(missing_ok=True)
+            self._items.append(_Output(flag, text, None, resolved))
+            return resolved
         self._items.append(_Output(flag, text, temp, resolved))
         return temp
 
     def path(self, flag: str) -> Path | None:
-        """The temporary path reserved for ``flag`` (None if that output is not wanted)."""
+        """The temporary path reserved for ``flag`` (None if that output is not wanted;
+        the real path for a ``direct`` output)."""
         for o in self._items:
             if o.flag == flag:
-                return o.temp
+                return o.resolved if o.temp is None else o.temp
         return None
 
     def __contains__(self, flag: str) -> bool:
@@ -295,7 +309,8 @@ class Outputs:
         list of (flag, path)
             What was written, in the order the outputs were added.
         """
-        items, self._items = self._items, []
+        items = [o for o in self._items if o.temp is not None]  # ``direct`` ones are written
+        self._items = []
         try:
             for o in items:
                 if o.resolved is None:
@@ -314,9 +329,11 @@ class Outputs:
         return list(self.written)
 
     def discard(self) -> None:
-        """Delete every temporary file; nothing of this set is written."""
+        """Delete every temporary file; nothing of this set is written (a ``direct``
+        output, which the command wrote itself, whole, stays)."""
         for o in self._items:
-            o.temp.unlink(missing_ok=True)
+            if o.temp is not None:
+                o.temp.unlink(missing_ok=True)
         self._items = []
 
     def __enter__(self) -> Outputs:
@@ -332,7 +349,11 @@ class Outputs:
 
     def __exit__(self, exc_type, *_exc_info) -> None:
         if exc_type is None:
-            self.finish()
+            try:
+                self.finish()
+            except BaseException:  # e.g. Ctrl-C before the renames: none of them
+                self.discard()
+                raise
         else:
             self.discard()
             self._later = []

@@ -1,6 +1,7 @@
 """A command's outputs are checked before any work, written all or none, never two on one
 path, never over an input, with the extension the writer makes; '-' is standard output."""
 
+import contextlib
 import io
 import os
 import subprocess
@@ -152,3 +153,24 @@ def test_readme_main_command_writes_a_png(tmp_path):
     png = tmp_path / "symmetric.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
     assert "wrote plot" in proc.stdout and files(tmp_path) == ["symmetric.png"]
+
+
+def test_a_direct_output_is_checked_like_the_others_and_never_renamed_over(tmp_path):
+    """The world's camera calibration is written by the command itself while it runs: the
+    set checks it, and neither its end nor a failure touches the file."""
+    with pytest.raises(ParameterError, match=r"--cal: got '.*c.txt', expected a file name "
+                                             r"ending in \.json"):
+        Outputs().add("--cal", tmp_path / "c.txt", (".json",), direct=True)
+    with pytest.raises(ParameterError, match="standard output"):
+        Outputs().add("--cal", "-", (".json",), stdout=True, direct=True)
+    for fail in (False, True):
+        with pytest.raises(KeyboardInterrupt) if fail else contextlib.nullcontext():
+            with Outputs() as outs:
+                real = outs.add("--cal", tmp_path / "c.json", (".json",), direct=True)
+                assert real == tmp_path / "c.json"  # no temporary file beside it:
+                assert files(tmp_path) == ([] if not fail else ["c.json"])
+                real.write_text('{"kind": "scale"}\n')
+                if fail:
+                    raise KeyboardInterrupt
+        assert files(tmp_path) == ["c.json"]
+        assert (tmp_path / "c.json").read_text() == '{"kind": "scale"}\n'

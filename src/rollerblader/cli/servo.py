@@ -587,7 +587,9 @@ def _world(args: argparse.Namespace, outs, csv_out, plot_out) -> int:
     truth = outs.add("--truth", args.truth, (".csv",))
     cam_out = args.camera_calibration_out
     if cam_out is not None:
-        outs.add("--camera-calibration-out", cam_out, CALIBRATION_EXT)  # checked only
+        # checked with the others, but written by the command itself as soon as the camera
+        # exists (servo follow reads it while the world runs) and left alone at the end
+        outs.add("--camera-calibration-out", cam_out, CALIBRATION_EXT, direct=True)
     robot = Robot.from_toml(args.plant_robot) if args.plant_robot else Robot()
     options = WorldOptions(robot=robot, leg_gain=_pair(args.leg_gain, "--leg-gain"),
                            start=_triple(args.start, "--start"), fps=args.fps,
