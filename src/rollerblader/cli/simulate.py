@@ -116,6 +116,45 @@ def _parse_velocity(text: str) -> tuple[float, float, float]:
 # Samples a run keeps in memory for its plots and animation; the CSV gets every one.
 KEEP_SAMPLES = 50_000
 
+# The columns a run with steerable blades adds after the usual ones (docs/results.md), as
+# SteerResult.trajectory (and so SimResult.to_csv) writes them.
+STEERING_COLUMNS = ("delta1", "delta2", "delta1dot", "delta2dot")
+
+
+class _SteeringCsvSink:
+    """The streamed CSV of a run with steerable blades: the usual columns, then
+    ``delta1, delta2`` [rad] and ``delta1dot, delta2dot`` [rad/s], the gait's steering at
+    each sample's time (the run follows the steering exactly, as the shape)."""
+
+    def __init__(self, fh, gait) -> None:
+        from ..gaits.steering import Steering
+        from ..simulation.samples import EXTRA_COLUMNS
+        from ..trajectory import CSV_HEADER
+
+        self._fh = fh
+        self._steering = gait.steering if gait.steering is not None else Steering()
+        self._period = gait.period
+        fh.write(",".join(CSV_HEADER + EXTRA_COLUMNS + STEERING_COLUMNS) + "\n")
+
+    def write(self, chunk) -> None:
+        """Append the chunk's rows with their steering columns."""
+        import numpy as np
+
+        from ..trajectory import write_csv_rows
+
+        delta, rate = self._steering(chunk.t, self._period)[:2]
+        write_csv_rows(self._fh, np.column_stack([chunk.table(), np.reshape(delta, (-1, 2)),
+                                                  np.reshape(rate, (-1, 2))]))
+
+
+def _csv_sink(fh, robot, gait, plain):
+    """The sink that streams the run's CSV: ``plain`` (the simulator's CsvSink), or the
+    steering one when the run is the steerable-blade model's (a steering gait, or blades
+    with a rotational inertia Ib > 0), whose CSV has four more columns."""
+    if gait.steering is not None or robot.Ib > 0.0:
+        return _SteeringCsvSink(fh, gait)
+    return plain(fh)
+
 
 def cmd_simulate(args) -> int:
     """Run ``rollerblader simulate``: simulate a gait and write its outputs.
@@ -165,7 +204,8 @@ def cmd_simulate(args) -> int:
         with contextlib.ExitStack() as stack:
             # the CSV is written as the run goes, so a run of any length needs memory for
             # the samples the plots use only (at most KEEP_SAMPLES of them)
-            sinks = [CsvSink(stack.enter_context(open(out, "w", newline="")))] if out else []
+            sinks = [_csv_sink(stack.enter_context(open(out, "w", newline="")), robot,
+                               gait, CsvSink)] if out else []
             with user_names(SIMULATE_FLAGS):
                 res = simulate(robot, gait, cycles=args.cycles, formulation=args.formulation,
                                rate=args.rate, initial_velocity=xi0,
