@@ -25,6 +25,7 @@ _FIRST_COMPILED = ("model/_generated.py", "model/kernels.py")
 _PKG = Path(__file__).parent
 KERNEL_MODULES = (
     "model/_generated.py",
+    "model/_steer_generated.py",
     "model/kernels.py",
     "dynamics/common.py",
     "dynamics/reduced.py",

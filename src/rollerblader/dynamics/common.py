@@ -8,7 +8,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..model.kernels import body_terms, fibre_both, fibre_left, fibre_right
+from ..model.kernels import model_body_terms, model_fibre_both, model_fibre_one
 from ..modes import MODE_DOWN, MODES, mode_index  # noqa: F401  (mode_index re-exported)
 
 _jit = njit(cache=True, nogil=True)
@@ -46,34 +46,34 @@ def fibre_dim(mode):
 @_jit
 def raw_basis(mode, r, P, Z, dZ):
     """The model's basis of S_q (see model.symbolic.fibre_basis) into Z (3, 3) and its
-    shape derivative into dZ (3, 3, 4); returns the dimension k (columns used).
+    shape derivative into dZ (3, 3, n); returns the dimension k (columns used).
+
+    The model is the one the shape's length n names (4: fixed blades; 6: steerable,
+    :mod:`rollerblader.model.steer`).
 
     Parameters
     ----------
     mode : int
         Contact mode index.
-    r : numpy.ndarray, shape (4,)
-        Shape [rad, m, rad, m].
-    P : numpy.ndarray, shape (5,)
-        Robot parameters ``[M, Ic, Ip, m, b]``.
+    r : numpy.ndarray, shape (n,)
+        Shape [rad, m, rad, m(, rad, rad)].
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters ``[M, Ic, Ip, m, b(, Ib)]``.
     Z : numpy.ndarray, shape (3, 3)
         Filled with the basis (columns).
-    dZ : numpy.ndarray, shape (3, 3, 4)
+    dZ : numpy.ndarray, shape (3, 3, n)
         Filled with its derivative along each shape variable.
     """
     if mode == 0:
-        fibre_both(r, P, Z[:, 0], dZ[:, 0, :])
+        model_fibre_both(r, P, Z[:, 0], dZ[:, 0, :])
         return 1
-    if mode == 1:
-        fibre_left(r, P, Z[:, :2], dZ[:, :2, :])
-        return 2
-    if mode == 2:
-        fibre_right(r, P, Z[:, :2], dZ[:, :2, :])
+    if mode == 1 or mode == 2:
+        model_fibre_one(mode, r, P, Z[:, :2], dZ[:, :2, :])
         return 2
     for i in range(3):
         for j in range(3):
             Z[i, j] = 1.0 if i == j else 0.0
-            for k in range(4):
+            for k in range(dZ.shape[2]):
                 dZ[i, j, k] = 0.0
     return 3
 
@@ -92,12 +92,12 @@ def normalised_basis(mode, r, rd, P, sgn, Zt, Ztd):
     ----------
     mode : int
         Contact mode index.
-    r : numpy.ndarray, shape (4,)
-        Shape [rad, m, rad, m].
-    rd : numpy.ndarray, shape (4,)
-        Shape rate [rad/s, m/s, rad/s, m/s].
-    P : numpy.ndarray, shape (5,)
-        Robot parameters ``[M, Ic, Ip, m, b]``.
+    r : numpy.ndarray, shape (n,)
+        Shape [rad, m, rad, m(, rad, rad)] (n = 4, or 6 with steering).
+    rd : numpy.ndarray, shape (n,)
+        Shape rate [rad/s, m/s, rad/s, m/s(, rad/s, rad/s)].
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters ``[M, Ic, Ip, m, b(, Ib)]``.
     sgn : float
         +1 or -1, flipped at each singular configuration crossed.
     Zt : numpy.ndarray, shape (3, 3)
@@ -105,13 +105,14 @@ def normalised_basis(mode, r, rd, P, sgn, Zt, Ztd):
     Ztd : numpy.ndarray, shape (3, 3)
         Filled with its time derivative [1/s].
     """
+    ns = r.shape[0]
     Z = np.empty((3, 3))
-    dZ = np.empty((3, 3, 4))
+    dZ = np.empty((3, 3, ns))
     k = raw_basis(mode, r, P, Z, dZ)
     for j in range(k):
         for i in range(3):
             s = 0.0
-            for l in range(4):
+            for l in range(ns):
                 s += dZ[i, j, l] * rd[l]
             Ztd[i, j] = s
             Zt[i, j] = Z[i, j]
@@ -143,41 +144,43 @@ def observe(mode, q, rd, xi, P, obs):
     ----------
     mode : int
         Contact mode index.
-    q : numpy.ndarray, shape (7,)
-        Configuration (x, y, theta, gamma1, d1, gamma2, d2) [m, m, rad, rad, m, rad, m].
-    rd : numpy.ndarray, shape (4,)
-        Shape rate [rad/s, m/s, rad/s, m/s].
+    q : numpy.ndarray, shape (3 + n,)
+        Configuration (x, y, theta, gamma1, d1, gamma2, d2(, delta1, delta2)) [m, m, rad,
+        rad, m, rad, m(, rad, rad)].
+    rd : numpy.ndarray, shape (n,)
+        Shape rate [rad/s, m/s, rad/s, m/s(, rad/s, rad/s)].
     xi : numpy.ndarray, shape (3,)
         Body velocity [m/s, m/s, rad/s].
-    P : numpy.ndarray, shape (5,)
-        Robot parameters ``[M, Ic, Ip, m, b]``.
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters ``[M, Ic, Ip, m, b(, Ib)]``.
     obs : numpy.ndarray, shape (8,)
         Filled with the observed quantities, in the order of OBS_NAMES.
     """
-    r = q[3:7]
-    Mb = np.empty((7, 7))
-    Ab = np.empty((2, 7))
-    body_terms(r, P, Mb, Ab)
+    nq = q.shape[0]
+    r = q[3:]
+    Mb = np.empty((nq, nq))
+    Ab = np.empty((2, nq))
+    model_body_terms(r, P, Mb, Ab)
     c, s = math.cos(q[2]), math.sin(q[2])
     obs[0] = c * xi[0] - s * xi[1]
     obs[1] = s * xi[0] + c * xi[1]
     obs[2] = xi[2]
-    v = np.empty(7)
+    v = np.empty(nq)
     v[:3] = xi
     v[3:] = rd
     # mv = Mb v (the first three entries are the body momentum), energy = v . mv / 2
     mv = np.empty(3)
     energy = 0.0
-    for i in range(7):
+    for i in range(nq):
         acc = 0.0
-        for j in range(7):
+        for j in range(nq):
             acc += Mb[i, j] * v[j]
         energy += acc * v[i]
         if i < 3:
             mv[i] = acc
     obs[6] = 0.5 * energy
     Z = np.empty((3, 3))
-    dZ = np.empty((3, 3, 4))
+    dZ = np.empty((3, 3, nq - 3))
     k = raw_basis(mode, r, P, Z, dZ)
     for j in range(3):
         if j < k:
@@ -189,7 +192,7 @@ def observe(mode, q, rd, xi, P, obs):
     for blade in range(2):
         if (blade == 0 and down1) or (blade == 1 and down2):
             acc = 0.0
-            for j in range(7):
+            for j in range(nq):
                 acc += Ab[blade, j] * v[j]
             res = max(res, abs(acc))
     obs[7] = res
@@ -223,17 +226,21 @@ def kinetic_energy(robot_params: np.ndarray, r: np.ndarray, xi: np.ndarray,
 
     Parameters
     ----------
-    robot_params : numpy.ndarray, shape (5,)
-        The robot's ``[M, Ic, Ip, m, b]`` (:attr:`Robot.params`) [kg, kg m^2, kg m^2, kg, m].
-    r : numpy.ndarray, shape (4,)
-        Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m].
+    robot_params : numpy.ndarray, shape (5,) or (6,)
+        The robot's ``[M, Ic, Ip, m, b]`` (:attr:`Robot.params`) [kg, kg m^2, kg m^2, kg, m],
+        with Ib [kg m^2] after them for the steerable model.
+    r : numpy.ndarray, shape (n,)
+        Shape (gamma1, d1, gamma2, d2) [rad, m, rad, m], with (delta1, delta2) [rad] after
+        it for the steerable model.
     xi : numpy.ndarray, shape (3,)
         Body velocity [m/s, m/s, rad/s].
-    rd : numpy.ndarray, shape (4,)
-        Shape rate [rad/s, m/s, rad/s, m/s].
+    rd : numpy.ndarray, shape (n,)
+        Shape rate [rad/s, m/s, rad/s, m/s(, rad/s, rad/s)].
     """
-    Mb = np.empty((7, 7))
-    Ab = np.empty((2, 7))
-    body_terms(np.asarray(r, float), robot_params, Mb, Ab)
+    r = np.asarray(r, float)
+    n = 3 + len(r)
+    Mb = np.empty((n, n))
+    Ab = np.empty((2, n))
+    model_body_terms(r, np.asarray(robot_params, float), Mb, Ab)
     v = np.concatenate([xi, rd])
     return 0.5 * float(v @ Mb @ v)

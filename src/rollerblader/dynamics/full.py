@@ -28,7 +28,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..model.kernels import world_bias, world_mass
+from ..model.kernels import model_world_bias, model_world_mass
 from .common import mode_blades
 
 _jit = njit(cache=True, nogil=True)
@@ -107,28 +107,32 @@ def _gauss_step(X, Sp, k, v, out):
 
 @_jit
 def full_rhs(mode, q, qd_state, rdd, P, dy, xi):
-    """Time derivative of y = (x, y, theta, xdot, ydot, thetadot); q, qd full (7,).
+    """Time derivative of y = (x, y, theta, xdot, ydot, thetadot); q, qd full (3 + n,),
+    n = 4 shape variables (6 for the steerable model).
 
     Parameters
     ----------
     mode : int
         Contact mode index (into :data:`rollerblader.modes.MODES`).
-    q : numpy.ndarray, shape (7,)
-        Configuration [m, m, rad, rad, m, rad, m], the prescribed shape in q[3:7].
-    qd_state : numpy.ndarray, shape (7,)
-        Velocity, the prescribed shape rate in qd_state[3:7] [m/s, rad/s].
-    rdd : numpy.ndarray, shape (4,)
+    q : numpy.ndarray, shape (3 + n,)
+        Configuration [m, m, rad, rad, m, rad, m(, rad, rad)], the prescribed shape in
+        q[3:].
+    qd_state : numpy.ndarray, shape (3 + n,)
+        Velocity, the prescribed shape rate in qd_state[3:] [m/s, rad/s].
+    rdd : numpy.ndarray, shape (n,)
         Prescribed shape acceleration [rad/s^2, m/s^2].
-    P : numpy.ndarray, shape (5,)
-        Robot parameters ``[M, Ic, Ip, m, b]``.
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters ``[M, Ic, Ip, m, b(, Ib)]``.
     dy : numpy.ndarray, shape (6,)
         Filled with the time derivative of y.
     xi : numpy.ndarray, shape (3,)
         Filled with the body velocity [m/s, m/s, rad/s].
     """
-    M = np.empty((7, 7))
-    Om = np.empty((2, 7))
-    world_mass(q, P, M, Om)
+    nq = q.shape[0]
+    ns = nq - 3
+    M = np.empty((nq, nq))
+    Om = np.empty((2, nq))
+    model_world_mass(q, P, M, Om)
     L = np.empty((3, 3))
     _cholesky3(M, L)
     down1, down2 = mode_blades(mode)
@@ -167,20 +171,20 @@ def full_rhs(mode, q, qd_state, rdd, P, dy, xi):
     for _ in range(2):  # a second pass removes what round-off left
         for i in range(k):
             acc = 0.0
-            for c in range(7):
+            for c in range(nq):
                 acc += Om[rows[i], c] * qd[c]
             viol[i] = acc
         _gauss_step(X, Sp, k, viol, corr)
         for c in range(3):
             qd[c] -= corr[c]
     # 2. Gauss's principle: gddot = a + X S^+ (b - A a)
-    h = np.empty(7)
+    h = np.empty(nq)
     Omd = np.empty(2)
-    world_bias(q, qd, P, h, Omd)
+    model_world_bias(q, qd, P, h, Omd)
     f = np.empty(3)
     for i in range(3):
         acc = -h[i]
-        for l in range(4):
+        for l in range(ns):
             acc -= M[i, 3 + l] * rdd[l]
         f[i] = acc
     a = np.empty(3)
@@ -188,7 +192,7 @@ def full_rhs(mode, q, qd_state, rdd, P, dy, xi):
     res = np.empty(2)
     for i in range(k):
         acc = -Omd[rows[i]]
-        for l in range(4):
+        for l in range(ns):
             acc -= Om[rows[i], 3 + l] * rdd[l]
         for c in range(3):
             acc -= Om[rows[i], c] * a[c]

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..model.kernels import body_terms, solve_small
+from ..model.kernels import model_body_terms, solve_small
 from .common import body_to_world, mode_blades, normalised_basis
 
 _jit = njit(cache=True, nogil=True)
@@ -44,13 +44,13 @@ def connection(mode, r, rd, u, P, sgn, Mb, Ab, Zt, Ztd, xi):
         Shape rate [rad/s, m/s, rad/s, m/s].
     u : numpy.ndarray, shape (3,)
         Momenta in the simulator's basis (k of them used).
-    P : numpy.ndarray, shape (5,)
-        Robot parameters ``[M, Ic, Ip, m, b]``.
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters ``[M, Ic, Ip, m, b(, Ib)]``.
     sgn : float
         Sign of the normalised basis (see ``normalised_basis``).
-    Mb : numpy.ndarray, shape (7, 7)
+    Mb : numpy.ndarray, shape (3 + n, 3 + n)
         Filled with the body-frame mass matrix.
-    Ab : numpy.ndarray, shape (2, 7)
+    Ab : numpy.ndarray, shape (2, 3 + n)
         Filled with the constraint rows.
     Zt : numpy.ndarray, shape (3, 3)
         Filled with the basis.
@@ -59,10 +59,11 @@ def connection(mode, r, rd, u, P, sgn, Mb, Ab, Zt, Ztd, xi):
     xi : numpy.ndarray, shape (3,)
         Filled with the body velocity [m/s, m/s, rad/s].
     """
-    body_terms(r, P, Mb, Ab)
+    model_body_terms(r, P, Mb, Ab)
     k, n = normalised_basis(mode, r, rd, P, sgn, Zt, Ztd)
     if n == 0.0:
         return k, 0.0
+    ns = r.shape[0]
     S = np.empty((3, 3))
     rhs = np.empty(3)
     row = 0
@@ -72,7 +73,7 @@ def connection(mode, r, rd, u, P, sgn, Mb, Ab, Zt, Ztd, xi):
             for c in range(3):
                 S[row, c] = Ab[blade, c]
             acc = 0.0
-            for l in range(4):
+            for l in range(ns):
                 acc += Ab[blade, 3 + l] * rd[l]
             rhs[row] = -acc
             row += 1
@@ -84,7 +85,7 @@ def connection(mode, r, rd, u, P, sgn, Mb, Ab, Zt, Ztd, xi):
             S[row, c] = acc
         acc = 0.0
         for i in range(3):
-            for l in range(4):
+            for l in range(ns):
                 acc += Zt[i, j] * Mb[i, 3 + l] * rd[l]
         rhs[row] = u[j] - acc
         row += 1
@@ -104,7 +105,7 @@ def momentum_rate(k, xi, rd, Mb, Zt, Ztd, udot):
         Body velocity [m/s, m/s, rad/s].
     rd : numpy.ndarray, shape (4,)
         Shape rate [rad/s, m/s, rad/s, m/s].
-    Mb : numpy.ndarray, shape (7, 7)
+    Mb : numpy.ndarray, shape (3 + n, 3 + n)
         Body-frame mass matrix.
     Zt : numpy.ndarray, shape (3, 3)
         The basis.
@@ -118,7 +119,7 @@ def momentum_rate(k, xi, rd, Mb, Zt, Ztd, udot):
         acc = 0.0
         for c in range(3):
             acc += Mb[i, c] * xi[c]
-        for l in range(4):
+        for l in range(rd.shape[0]):
             acc += Mb[i, 3 + l] * rd[l]
         mu[i] = acc
     for j in range(k):
@@ -134,21 +135,23 @@ def momentum_rate(k, xi, rd, Mb, Zt, Ztd, udot):
 def reduced_rhs(mode, q, rd, y, P, sgn, dy, xi):
     """Time derivative of the reduced state y = (x, y, theta, u_1..u_k).
 
-    ``q`` holds the configuration with the prescribed shape in q[3:7]. Writes dy and the
-    body velocity xi; returns the connection's conditioning (0 where it is singular).
+    ``q`` holds the configuration with the prescribed shape in q[3:] (4 variables, or 6
+    for the steerable model). Writes dy and the body velocity xi; returns the
+    connection's conditioning (0 where it is singular).
 
     Parameters
     ----------
     mode : int
         Contact mode index (into :data:`rollerblader.modes.MODES`).
-    q : numpy.ndarray, shape (7,)
-        Configuration [m, m, rad, rad, m, rad, m], the prescribed shape in q[3:7].
-    rd : numpy.ndarray, shape (4,)
-        Prescribed shape rate [rad/s, m/s, rad/s, m/s].
+    q : numpy.ndarray, shape (3 + n,)
+        Configuration [m, m, rad, rad, m, rad, m(, rad, rad)], the prescribed shape in
+        q[3:].
+    rd : numpy.ndarray, shape (n,)
+        Prescribed shape rate [rad/s, m/s, rad/s, m/s(, rad/s, rad/s)].
     y : numpy.ndarray, shape (3 + k,)
         The reduced state (x, y, theta, u_1..u_k).
-    P : numpy.ndarray, shape (5,)
-        Robot parameters ``[M, Ic, Ip, m, b]``.
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters ``[M, Ic, Ip, m, b(, Ib)]``.
     sgn : float
         Sign of the normalised basis (see ``normalised_basis``).
     dy : numpy.ndarray, shape (3 + k,)
@@ -156,11 +159,12 @@ def reduced_rhs(mode, q, rd, y, P, sgn, dy, xi):
     xi : numpy.ndarray, shape (3,)
         Filled with the body velocity [m/s, m/s, rad/s].
     """
-    Mb = np.empty((7, 7))
-    Ab = np.empty((2, 7))
+    nq = q.shape[0]
+    Mb = np.empty((nq, nq))
+    Ab = np.empty((2, nq))
     Zt = np.empty((3, 3))
     Ztd = np.empty((3, 3))
-    r = q[3:7]
+    r = q[3:]
     k, cond = connection(mode, r, rd, y[3:], P, sgn, Mb, Ab, Zt, Ztd, xi)
     if cond == 0.0:
         for i in range(dy.shape[0]):

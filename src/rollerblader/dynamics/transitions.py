@@ -7,11 +7,18 @@ both formulations.
 * Liftoff (a constraint is removed): velocities are continuous; the new momenta are
   evaluated from them.
 
+* A jump of the prescribed shape rate (a join in a gait sequence), with or without a
+  contact change at that instant: the same law as a touchdown, with the constraints of the
+  blades down just after the instant and the shape rates just before and after it
+  (docs/conventions.md; applied once per instant).
+
 A start from rest is a touchdown from a state at rest. The reduced versions work with the
-fibre bases and momenta; the full versions solve the impulse equations over all seven
+fibre bases and momenta; the full versions solve the impulse equations over all
 coordinates, M(q) (qdot+ - qdot-) = Omega^T Lambda + (shape impulses), with
 Omega qdot+ = 0, by least squares (so they survive a loss of rank). They share nothing but
-the generated mass matrix and constraint rows.
+the generated mass matrix and constraint rows. Every function serves both models: the
+fixed blades (shape of 4 variables, parameters ``[M, Ic, Ip, m, b]``) and the steerable
+ones (6 variables, ``[M, Ic, Ip, m, b, Ib]``).
 """
 
 from __future__ import annotations
@@ -19,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..frames import body_from_world, world_from_body
-from ..model.kernels import body_terms, world_terms
+from ..model.kernels import model_body_terms, model_world_mass
 from .common import mode_blades, normalised_basis
 
 
@@ -28,17 +35,19 @@ def body_momentum(r, xi, rd, P) -> np.ndarray:
 
     Parameters
     ----------
-    r : array_like, shape (4,)
-        Shape [rad, m, rad, m].
+    r : array_like, shape (n,)
+        Shape [rad, m, rad, m(, rad, rad)].
     xi : array_like, shape (3,)
         Body velocity [m/s, m/s, rad/s].
-    rd : array_like, shape (4,)
-        Shape rate [rad/s, m/s, rad/s, m/s].
-    P : numpy.ndarray, shape (5,)
-        Robot parameters ``[M, Ic, Ip, m, b]``.
+    rd : array_like, shape (n,)
+        Shape rate [rad/s, m/s, rad/s, m/s(, rad/s, rad/s)].
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters ``[M, Ic, Ip, m, b(, Ib)]``.
     """
-    Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
-    body_terms(np.asarray(r, float), P, Mb, Ab)
+    r = np.asarray(r, float)
+    n = 3 + len(r)
+    Mb, Ab = np.empty((n, n)), np.empty((2, n))
+    model_body_terms(r, P, Mb, Ab)
     return Mb[:3, :3] @ xi + Mb[:3, 3:] @ rd
 
 
@@ -49,14 +58,14 @@ def reduced_momenta(mode: int, r, rd, mu, P, sgn: float) -> np.ndarray:
     ----------
     mode : int
         Contact mode index.
-    r : array_like, shape (4,)
-        Shape [rad, m, rad, m].
-    rd : array_like, shape (4,)
-        Shape rate [rad/s, m/s, rad/s, m/s].
+    r : array_like, shape (n,)
+        Shape [rad, m, rad, m(, rad, rad)].
+    rd : array_like, shape (n,)
+        Shape rate [rad/s, m/s, rad/s, m/s(, rad/s, rad/s)].
     mu : numpy.ndarray, shape (3,)
         Body momentum dl/dxi [kg m/s, kg m/s, kg m^2/s].
-    P : numpy.ndarray, shape (5,)
-        Robot parameters ``[M, Ic, Ip, m, b]``.
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters ``[M, Ic, Ip, m, b(, Ib)]``.
     sgn : float
         Sign of the normalised basis (see ``normalised_basis``).
     """
@@ -67,7 +76,8 @@ def reduced_momenta(mode: int, r, rd, mu, P, sgn: float) -> np.ndarray:
 
 
 def full_impulse(mode: int, q, gd_minus, rd_minus, rd_plus, P) -> np.ndarray:
-    """Group velocity just after a touchdown (or impulsive start) in the full formulation.
+    """Group velocity just after a touchdown, an impulsive start or a jump of the shape
+    rate, in the full formulation.
 
     Solves M_gg gd+ - Omega_g^T Lambda = M_gg gd- + M_gr (rd- - rd+),
     Omega_g gd+ = -Omega_r rd+  (blades down after), in the least-squares sense.
@@ -76,20 +86,19 @@ def full_impulse(mode: int, q, gd_minus, rd_minus, rd_plus, P) -> np.ndarray:
     ----------
     mode : int
         Contact mode index after the event.
-    q : array_like, shape (7,)
-        Configuration at the event [m, m, rad, rad, m, rad, m].
+    q : array_like, shape (3 + n,)
+        Configuration at the event [m, m, rad, rad, m, rad, m(, rad, rad)].
     gd_minus : array_like, shape (3,)
         Group velocity just before [m/s, m/s, rad/s].
-    rd_minus, rd_plus : array_like, shape (4,)
-        Shape rate just before and just after [rad/s, m/s, rad/s, m/s].
-    P : numpy.ndarray, shape (5,)
-        Robot parameters ``[M, Ic, Ip, m, b]``.
+    rd_minus, rd_plus : array_like, shape (n,)
+        Shape rate just before and just after [rad/s, m/s, rad/s, m/s(, rad/s, rad/s)].
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters ``[M, Ic, Ip, m, b(, Ib)]``.
     """
     q = np.asarray(q, float)
-    qd = np.zeros(7)
-    M, h = np.empty((7, 7)), np.empty(7)
-    Om, Omd = np.empty((2, 7)), np.empty(2)
-    world_terms(q, qd, P, M, h, Om, Omd)
+    nq = len(q)
+    M, Om = np.empty((nq, nq)), np.empty((2, nq))
+    model_world_mass(q, P, M, Om)
     down = [i for i, d in enumerate(mode_blades(mode)) if d]
     k = len(down)
     K = np.zeros((3 + k, 3 + k))

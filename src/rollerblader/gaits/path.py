@@ -126,14 +126,16 @@ class ShapePath:
 
     Parameters
     ----------
-    periods : tuple of 4 floats
-        Period of each variable [s]; ``math.inf`` for a path that does not repeat.
-    segments : tuple of 4 tuples of Segment
+    periods : tuple of floats
+        Period of each variable [s]; ``math.inf`` for a path that does not repeat. Four
+        variables (gamma1, d1, gamma2, d2), or six with the blades' steering angles
+        (delta1, delta2) after them.
+    segments : tuple of tuples of Segment
         The pieces of each variable; together they must cover one period. Pieces that
         cover the same times are summed there (layers, e.g. a Fourier series' harmonics).
     """
 
-    periods: tuple[float, float, float, float]
+    periods: tuple[float, ...]
     segments: tuple[tuple[Segment, ...], ...]
 
     def table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -159,7 +161,7 @@ class ShapePath:
         t : float
             Time [s], > 0.
         """
-        out = np.zeros((3, 4))
+        out = np.zeros((3, len(self.periods)))
         for k, (p, segs) in enumerate(zip(self.periods, self.segments, strict=True)):
             tt = t - p * math.floor(t / p) if math.isfinite(p) else t
             if tt == 0.0 and t > 0.0 and math.isfinite(p):
@@ -169,15 +171,17 @@ class ShapePath:
         return ShapeSample(out[0], out[1], out[2])
 
     def __call__(self, t: float | np.ndarray) -> ShapeSample:
-        """Evaluate r, r' and r'' at time(s) ``t`` [s]; arrays have shape (..., 4)."""
+        """Evaluate r, r' and r'' at time(s) ``t`` [s]; arrays have shape (..., n), n the
+        number of shape variables (4; 6 for a path with the blades' steering)."""
         from ..model.kernels import shape_eval_many
 
         rows, first, periods = self.table()
         tt = np.asarray(t, dtype=np.float64)
         flat = np.ascontiguousarray(tt.reshape(-1))
-        out = np.empty((3, flat.size, 4))
+        n = len(self.periods)
+        out = np.empty((3, flat.size, n))
         shape_eval_many(rows, first, periods, flat, out)
-        shape = tt.shape + (4,)
+        shape = tt.shape + (n,)
         return ShapeSample(out[0].reshape(shape), out[1].reshape(shape),
                            out[2].reshape(shape))
 

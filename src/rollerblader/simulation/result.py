@@ -21,15 +21,20 @@ from ..trajectory import Trajectory
 
 @dataclass(frozen=True)
 class ContactChange:
-    """One instantaneous event of a run: the start, a touchdown or a liftoff, or (with
-    friction, docs/slip.md) a blade that starts to slip or sticks again.
+    """One instantaneous event of a run: the start, a touchdown or a liftoff, a join (a
+    jump of the prescribed shape rate, e.g. between the segments of a gait sequence, with
+    no contact change), or (with friction, docs/slip.md) a blade that starts to slip or
+    sticks again. Where several happen at one instant, the law of the instant acts once
+    (docs/conventions.md) and the last of them carries its jump: the others log the state
+    before it on both sides.
 
     Attributes
     ----------
     t : float
         Time [s].
     kind : str
-        ``"start"``, ``"touchdown"``, ``"liftoff"``, ``"slip"`` or ``"stick"``.
+        ``"start"``, ``"touchdown"``, ``"liftoff"``, ``"join"``, ``"slip"`` or
+        ``"stick"``.
     blade : int or None
         0 (left, blade 1) or 1 (right, blade 2); None for the start.
     mode_before, mode_after : str
@@ -92,12 +97,13 @@ class RunStatus(enum.IntEnum):
         return "ok" if self is RunStatus.OK else "failed"
 
 
-_KINDS = ("start", "touchdown", "liftoff", "slip", "stick")  # slip, stick: docs/slip.md
+# slip, stick: docs/slip.md; join: a jump of the prescribed shape rate with no contact change
+_KINDS = ("start", "touchdown", "liftoff", "slip", "stick", "join")
 # Columns of one event in the log: t, a code packing the kind, blade, modes, singular flag
 # and the number of momenta before and after (see _pack), energy before, energy after,
 # qdot before (7), qdot after (7), momenta before (3), momenta after (3).
 _EV_COLS = 4 + 14 + 6
-_CODE_BASES = (5, 3, 4, 4, 2, 4, 4)  # kind, blade + 1, modes, singular, momenta counts
+_CODE_BASES = (6, 3, 4, 4, 2, 4, 4)  # kind, blade + 1, modes, singular, momenta counts
 
 
 def _pack(values) -> float:
@@ -399,9 +405,10 @@ class SimResult:
         out: dict[str, Any] = {
             "gait": self.gait.name,
             "formulation": self.formulation,
+            "plant": self.options.get("plant", "fixed"),
             "cycles": self.cycles,
             "period": self.gait.period,
-            "duration": float(self.t[-1]),
+            "duration": float(self.t[-1] - self.t[0]),
             "robot": self.robot.to_dict(),
             "final_pose": {"x": x, "y": y, "theta": th},
             "displacement_per_cycle": per_cycle,

@@ -47,9 +47,12 @@ class Problem(NamedTuple):
     mode : int
         Contact mode index (0 both blades, 1 left, 2 right, 3 none).
     rows, first, periods : ndarray
-        The shape path's segment table (:meth:`rollerblader.gaits.path.ShapePath.table`).
+        The shape path's segment table (:meth:`rollerblader.gaits.path.ShapePath.table`):
+        four shape variables for the fixed blades, six (the steering angles after the legs)
+        for the steerable model, whose kernels the dynamics then use.
     P : ndarray
-        Robot parameters ``[M, Ic, Ip, m, b]``; for LINEAR, the matrix A row by row.
+        Robot parameters ``[M, Ic, Ip, m, b]`` (``[M, Ic, Ip, m, b, Ib]`` for the steerable
+        model); for LINEAR, the matrix A row by row.
     sing : ndarray
         Singular instants of the piece [s], sorted.
     signs : ndarray
@@ -132,20 +135,21 @@ def evaluate_at(pb, t, y, sgn, dy, obs):
         for i in range(min(n, obs.shape[0])):  # the observation of a test system: y
             obs[i] = y[i]
         return
-    S = np.empty((3, 4))
+    ns = pb.periods.shape[0]  # 4 shape variables, or 6 with the blades' steering
+    S = np.empty((3, ns))
     shape_eval(pb.rows, pb.first, pb.periods, t, S)
-    q = np.empty(7)
+    q = np.empty(3 + ns)
     q[0], q[1], q[2] = y[0], y[1], y[2]
-    for i in range(4):
+    for i in range(ns):
         q[3 + i] = S[0, i]
     rd = S[1].copy()
     xi = np.empty(3)
     if pb.kind == REDUCED:
         cond = reduced_rhs(pb.mode, q, rd, y, pb.P, sgn, dy, xi)
     else:
-        qd = np.empty(7)
+        qd = np.empty(3 + ns)
         qd[0], qd[1], qd[2] = y[3], y[4], y[5]
-        for i in range(4):
+        for i in range(ns):
             qd[3 + i] = rd[i]
         cond = full_rhs(pb.mode, q, qd, S[2].copy(), pb.P, dy, xi)
     if obs.shape[0] != N_OBS:

@@ -27,15 +27,12 @@ from ..gaits.gait import Gait
 from ..gaits.path import ContactEvent, ShapePath
 from ..model.kernels import shape_eval_many
 from ..model.robot import Robot
-from . import dop853, rhs, singular
+from . import dop853, rhs
 from .result import ContactChange, EventLog, RunStatus, SimResult
 from .samples import Keeper, SampleChunk, SampleSink
 from .singular import SingularConfigurationError, SingularInstants
 
 FORMULATIONS = ("reduced", "full")
-# Largest sideways slip [m/s] (per unit of the largest velocity component) tolerated in a
-# user's initial velocity: what nine typed digits can reach, far below any physical slip.
-VELOCITY_TOL = 1e-7
 # Fastest shape rates a gait may ask for [rad/s, m/s]: over ten times what hobby servos of
 # the prototype's class reach (the HS-805BB: about 7.5 rad/s at 6 V). Faster gaits are
 # refused: no robot follows them, and their impulses are numerically meaningless.
@@ -118,24 +115,92 @@ class _SampleClock:
         return t[sel]
 
 
+@dataclass(frozen=True)
+class Start:
+    """The state a run starts from.
+
+    Parameters
+    ----------
+    t : float
+        Time [s] of the start: the result's clock (samples, events, cycle boundaries)
+        reads ``t`` at the gait's t = 0.
+    pose : (float, float, float)
+        (x [m], y [m], theta [rad]) in the world frame.
+    velocity : (float, float, float) or None
+        Body velocity just before the start (xi_x [m/s], xi_y [m/s], xi_theta [rad/s]),
+        body frame at O; None: from rest (zero momentum along S_q, MODEL.md §5).
+    law : {"exact", "touchdown"}
+        ``"exact"``: ``velocity`` must already satisfy the constraints of the blades down
+        at t = 0 with the gait's shape rate (else an error says by how much it would
+        slide, and the nearest velocity that does not). ``"touchdown"``: the blades take
+        the touchdown impulse of MODEL.md §5 from ``velocity`` (the momentum along every
+        direction of S_q after the start is conserved), e.g. a cycle that starts where
+        another gait ended.
+    shape_rate : sequence of floats, optional
+        With ``law="touchdown"``: the shape rate just before the start (the previous
+        gait's at its end) [rad/s, m/s]; default: the gait's own at t = 0 (no jump).
+    """
+
+    t: float = 0.0
+    pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    velocity: tuple[float, float, float] | None = None
+    law: str = "exact"
+    shape_rate: tuple[float, ...] | None = None
+
+    def __post_init__(self):
+        finite("start.t", self.t, low=-1e9, high=1e9)
+        pose = _three("start.pose", self.pose, ("x", "y", "theta"))
+        object.__setattr__(self, "pose", pose)
+        if self.velocity is not None:
+            object.__setattr__(self, "velocity", _three("start.velocity", self.velocity,
+                                                        ("xi_x", "xi_y", "xi_theta")))
+        if self.law not in START_LAWS:
+            raise ParameterError("start.law", self.law, f"one of {list(START_LAWS)}")
+        if self.shape_rate is not None:
+            if self.law != "touchdown":
+                raise ParameterError("start.shape_rate", self.shape_rate,
+                                     "None unless law='touchdown' (an exact start takes "
+                                     "the gait's shape rate)")
+            rd = tuple(finite(f"start.shape_rate[{i}]", v)
+                       for i, v in enumerate(np.asarray(self.shape_rate, float).ravel()))
+            object.__setattr__(self, "shape_rate", rd)
+
+
+START_LAWS = ("exact", "touchdown")
+
+
+def _three(name: str, value, parts) -> tuple[float, float, float]:
+    try:
+        v = None if isinstance(value, str) else list(np.asarray(value, float).reshape(-1))
+    except (TypeError, ValueError):
+        v = None
+    if v is None or len(v) != 3:
+        raise ParameterError(name, value, f"three numbers {', '.join(parts)}")
+    return tuple(finite(f"{name}.{p}", c) for p, c in zip(parts, v, strict=True))
+
+
 class _HybridRun:
     """The state of one simulation while it runs, and the steps that advance it.
 
     The run goes window by window (one gait cycle each), so its cost is linear in the
     number of cycles and its memory bounded by one window: within a window it is cut into
     pieces at every contact change and every knot of the shape path; on each piece the
-    contact mode is fixed and the compiled integrator advances the chosen formulation.
+    contact mode is fixed and the compiled integrator advances the chosen formulation of
+    the plant's model. At a cut the law of MODEL.md §5 acts once for everything that
+    happens there (contact changes and a jump of the shape rate together).
     """
 
-    def __init__(self, robot: Robot, gait: Gait, formulation: str, options: SolverOptions,
-                 cycles: float, rate: float, initial_velocity: np.ndarray | None):
-        self.robot = robot
-        self.gait = gait
-        self.initial_velocity = initial_velocity
+    def __init__(self, plant, formulation: str, options: SolverOptions, cycles: float,
+                 rate: float, start: Start):
+        self.plant = plant
+        self.robot = plant.robot
+        self.gait = gait = plant.gait
+        self.start_state = start
+        self.t0 = float(start.t)
         self.kind = rhs.REDUCED if formulation == "reduced" else rhs.FULL
         self.opt = options
-        self.P = robot.params
-        self.path = gait.path
+        self.P = plant.P
+        self.path = plant.path
         self.table = self.path.table()
         self.t_end = t_end = cycles * gait.period
         self.whole_cycles = abs(cycles - round(cycles)) < 1e-9
@@ -178,9 +243,15 @@ class _HybridRun:
         return obs
 
     def velocities(self, t: float):
-        """(qdot (7,), obs) of the current state at ``t`` on the last piece."""
+        """(qdot, obs) of the current state at ``t`` on the last piece."""
         obs = self.observe(t)
         return np.concatenate([obs[:3], self.path(t).rdot]), obs
+
+    def velocities_before(self, t: float):
+        """(qdot, obs) of the current state just before ``t`` (the end of the last piece):
+        the shape rate is its left limit there, and so is the group velocity it implies."""
+        obs = self.observe(float(np.nextafter(t, -np.inf)))
+        return np.concatenate([obs[:3], self.path.before(t).rdot]), obs
 
     def right_limit(self, fn, t: float):
         """lim_{s -> t+} fn(s) by cubic extrapolation from t + w, ..., t + 4w."""
@@ -199,11 +270,10 @@ class _HybridRun:
         T = self.gait.period
         whole = abs((w1 - w0) - T) <= 1e-12 * T
         if not (self.repeats and whole):
-            self.sing_times, self.sing_flips = singular.scan(self.path, w0, w1, self.P,
-                                                             self.opt.window)
+            self.sing_times, self.sing_flips = self.plant.scan(w0, w1, self.opt.window)
             return (self.gait.contact_events(w0, w1), _knots(self.path, w0, w1))
         if self._cycle_plan is None:
-            times, flips = singular.scan(self.path, 0.0, T, self.P, self.opt.window)
+            times, flips = self.plant.scan(0.0, T, self.opt.window)
             self._cycle_plan = (times, flips, self.gait.contact_events(0.0, T),
                                 _knots(self.path, 0.0, T))
         times, flips, events, knots = self._cycle_plan
@@ -220,7 +290,7 @@ class _HybridRun:
         times, flips = self.sing_times[sel], self.sing_flips[sel]
         key = (round((ta % self.gait.period) * 1e9), round((tb - ta) * 1e9))
         if not (self.repeats and key in self._checked):
-            singular.check_piece(self.path, ta, tb, times, self.P, self.gait.name)
+            self.plant.check_piece(ta, tb, times)
             self._checked.add(key)
         signs = [self.sign]
         for ts, fl in zip(times, flips, strict=True):
@@ -230,8 +300,10 @@ class _HybridRun:
     # -- states ------------------------------------------------------------------------
     def state_after(self, mode: int, t: float, g: np.ndarray, gd_minus: np.ndarray,
                     rd_minus: np.ndarray, impulsive: bool, singular_start: bool) -> np.ndarray:
-        """The integration state just after an impulsive change (start or touchdown) or a
-        liftoff (``impulsive`` False: velocities continuous) into ``mode`` at time t."""
+        """The integration state just after an impulsive change at time t into ``mode``
+        (a start, a touchdown, a jump of the shape rate: MODEL.md §5's law, from the group
+        velocity ``gd_minus`` and shape rate ``rd_minus`` just before), or after a liftoff
+        with a continuous shape rate (``impulsive`` False: velocities continuous)."""
         theta = float(g[2])
         if self.kind == rhs.FULL:
             def fn(s):
@@ -256,59 +328,92 @@ class _HybridRun:
         """Set the state at t = 0+ (the first piece ending at ``tb``): from rest, or from
         the given body velocity (both are a touchdown onto the constraints from the state
         before)."""
-        robot, initial_velocity = self.robot, self.initial_velocity
-        sample0 = self.gait.shape(0.0)
+        st = self.start_state
+        sample0 = self.path(0.0)
         self.sing = self.singular(self.mode, 0.0, tb)
         singular_start = bool(len(self.sing.times) and self.sing.times[0] == 0.0)
-        if initial_velocity is None:
-            gd0, rd_before, e_before = np.zeros(3), np.zeros(4), 0.0
+        pose = np.array(st.pose, float)
+        if st.velocity is None:
+            gd0, rd_before, e_before = np.zeros(3), np.zeros(len(sample0.rdot)), 0.0
         else:
-            _check_initial_velocity(robot, sample0, self.contacts, initial_velocity)
-            gd0 = tr.world_velocity(0.0, initial_velocity)
-            rd_before = sample0.rdot
-            e_before = kinetic_energy(robot.params, sample0.r, initial_velocity,
-                                      sample0.rdot)
-        self.y = self.state_after(self.mode, 0.0, np.zeros(3), gd0, rd_before, True,
+            xi0 = np.array(st.velocity, float)
+            if st.law == "exact":
+                self.plant.check_velocity(sample0, self.contacts, xi0)
+                rd_before = sample0.rdot
+            elif st.shape_rate is None:
+                rd_before = sample0.rdot
+            else:
+                rd_before = np.asarray(st.shape_rate, float)
+                if rd_before.shape != sample0.rdot.shape:
+                    raise ParameterError(
+                        "start.shape_rate", st.shape_rate,
+                        f"{len(sample0.rdot)} shape rates (this plant's shape variables)")
+            gd0 = tr.world_velocity(float(pose[2]), xi0)
+            e_before = kinetic_energy(self.P, sample0.r, xi0, rd_before)
+        self.y = self.state_after(self.mode, 0.0, pose, gd0, rd_before, True,
                                   singular_start)
         self.prev = (0.0, tb)
         qd_after, obs_after = self.velocities(0.0)
         self.log.append(ContactChange(
-            0.0, "start", None, MODE_NAMES[self.mode], MODE_NAMES[self.mode], e_before,
-            float(obs_after[6]), tuple(np.concatenate([gd0, rd_before])), tuple(qd_after),
+            self.t0, "start", None, MODE_NAMES[self.mode], MODE_NAMES[self.mode], e_before,
+            float(obs_after[6]), _q7(np.concatenate([gd0, rd_before])), _q7(qd_after),
             (), _momenta(obs_after, self.mode), singular_start))
 
-    def apply_events(self, ta: float, tb: float):
-        """Apply the scheduled contact changes due at ta (liftoffs first); the next piece is
-        [ta, tb]. Returns the observation after the last one (or None)."""
-        obs_a = None
+    def jump(self, ta: float, tb: float):
+        """At the cut ``ta`` (the next piece is [ta, tb]): apply the scheduled contact
+        changes due there and any jump of the prescribed shape rate, by the one law of
+        MODEL.md §5, once (liftoffs first, then touchdowns; the constraints are those of
+        the blades down after the instant). Returns the observation after it (None when
+        nothing happens at ta)."""
+        events = []
         while self.pending and self.pending[0].t <= ta + 1e-12:
-            ev = self.pending.popleft()
-            new_contacts = list(self.contacts)
-            new_contacts[ev.blade] = ev.kind == "touchdown"
-            new_mode = mode_index(tuple(new_contacts))
-            qd_b, obs_b = self.velocities(ta)
-            rd_minus = self.path.before(ta).rdot
-            if ev.kind == "touchdown":
-                qd_b[3:] = rd_minus
+            events.append(self.pending.popleft())
+        rd_minus = self.path.before(ta).rdot if ta > 0.0 else self.path(ta).rdot
+        rd_plus = self.path(ta).rdot
+        scale = max(1.0, float(np.abs(rd_plus).max()), float(np.abs(rd_minus).max()))
+        rate_jump = float(np.abs(rd_plus - rd_minus).max()) > 1e-12 * scale
+        if not events and not rate_jump:
+            return None
+        qd_b, obs_b = self.velocities_before(ta)
+        old_mode = self.mode
+        contacts = list(self.contacts)
+        steps = []  # (event, mode before, mode after)
+        for ev in events:
+            before = mode_index(tuple(contacts))
+            contacts[ev.blade] = ev.kind == "touchdown"
+            steps.append((ev, before, mode_index(tuple(contacts))))
+        new_mode = mode_index(tuple(contacts))
+        if new_mode != old_mode:
             self.sign = 1.0
-            self.sing = self.singular(new_mode, ta, tb)
-            sstart = bool(len(self.sing.times) and self.sing.times[0] == ta)
-            old_mode = self.mode
+        self.sing = self.singular(new_mode, ta, tb)
+        sstart = bool(len(self.sing.times) and self.sing.times[0] == ta)
+        impulsive = rate_jump or any(ev.kind == "touchdown" for ev in events)
+        if events or self.kind == rhs.FULL:
             self.y = self.state_after(new_mode, ta, self.y[:3].copy(), qd_b[:3], rd_minus,
-                                      ev.kind == "touchdown", sstart)
-            self.mode, self.contacts = new_mode, tuple(new_contacts)
-            self.prev = (ta, tb)
-            qd_a, obs_a = self.velocities(ta)
+                                      impulsive, sstart)
+        # else: a jump of the shape rate alone conserves the momenta along S_q, which are
+        # the reduced state itself: it stays as it is (exactly the law)
+        self.mode, self.contacts = new_mode, tuple(contacts)
+        self.prev = (ta, tb)
+        qd_a, obs_a = self.velocities(ta)
+        e_b, e_a = float(obs_b[6]), float(obs_a[6])
+        if not steps:
+            steps = [(ContactEvent(ta, None, "join"), old_mode, old_mode)]
+        t_log = ta + self.t0
+        for k, (ev, mb, ma) in enumerate(steps):
+            last = k == len(steps) - 1
+            # the last change at the instant carries its jump; the others see none
             self.log.append(ContactChange(
-                ta, ev.kind, ev.blade, MODE_NAMES[old_mode], MODE_NAMES[new_mode],
-                float(obs_b[6]), float(obs_a[6]), tuple(qd_b), tuple(qd_a),
-                _momenta(obs_b, old_mode), _momenta(obs_a, new_mode), sstart))
+                t_log, ev.kind, ev.blade, MODE_NAMES[mb], MODE_NAMES[ma], e_b,
+                e_a if last else e_b, _q7(qd_b), _q7(qd_a if last else qd_b),
+                _momenta(obs_b, old_mode) if k == 0 else (),
+                _momenta(obs_a, new_mode) if last else (), sstart and last))
         return obs_a
 
     def record_boundary(self, t: float, pose: np.ndarray, obs: np.ndarray) -> None:
         """Keep the pose and the body velocity (from the observation ``obs``) at the cycle
         boundary ``t``, after its events."""
-        self.cycle_t.append(t)
+        self.cycle_t.append(t + self.t0)
         self.cycle_q.extend((float(pose[0]), float(pose[1]), float(pose[2])))
         self.cycle_gd.extend((float(obs[0]), float(obs[1]), float(obs[2])))
 
@@ -329,9 +434,9 @@ class _HybridRun:
             cause = ("the connection is singular there" if sol.status ==
                      dop853.STATUS_NOT_FINITE else sol.message)
             raise SimulationError(
-                f"{self.gait.name}: integration stopped at t = {sol.t:.6g} s in mode "
-                f"{MODE_NAMES[self.mode]} at shape gamma1 = {r[0]:.4g}, d1 = {r[1]:.4g}, "
-                f"gamma2 = {r[2]:.4g}, d2 = {r[3]:.4g}: {cause}")
+                f"{self.gait.name}: integration stopped at t = {sol.t + self.t0:.6g} s in "
+                f"mode {MODE_NAMES[self.mode]} at shape gamma1 = {r[0]:.4g}, d1 = "
+                f"{r[1]:.4g}, gamma2 = {r[2]:.4g}, d2 = {r[3]:.4g}: {cause}")
         self.y = sol.y
         self.prev = (ta, tb)
         if len(self.sing.signs):
@@ -357,8 +462,7 @@ class _HybridRun:
             n_before = len(self.log)
             if first and ia == 0:
                 self.start(tb)
-            else:
-                self.apply_events(ta, tb)
+            elif self.jump(ta, tb) is None:
                 self.sing = self.singular(self.mode, ta, tb)
             same_mode = not (first and ia == 0) and len(self.log) == n_before
             end_piece = last and ia == len(cuts) - 2
@@ -381,7 +485,7 @@ class _HybridRun:
             CON[idx] = self.contacts
         if last:
             # contact changes at the final instant act on the last sample (right-continuous)
-            obs_end = self.apply_events(self.t_end, self.t_end)
+            obs_end = self.jump_at_end()
             if obs_end is not None and n and abs(t_w[-1] - self.t_end) < 1e-12:
                 QD[-1, :3] = obs_end[:3]
                 OBS[-1] = obs_end
@@ -393,20 +497,51 @@ class _HybridRun:
         if bad.any():
             k = int(np.argmax(bad.any(axis=1)))
             raise SimulationError(f"{self.gait.name}: velocities are not finite at t = "
-                                  f"{t_w[k]:.6g} s (a singular configuration the "
-                                  "simulator did not detect)")
-        shape = np.empty((3, n, 4))
+                                  f"{t_w[k] + self.t0:.6g} s (a singular configuration "
+                                  "the simulator did not detect)")
+        shape = np.empty((3, n, len(self.path.periods)))
         shape_eval_many(*self.table, t_w, shape)
-        Q[:, 3:] = shape[0]
-        QD[:, 3:] = shape[1]
-        return SampleChunk(t_w, Q, QD, OBS[:, 3:6], OBS[:, 6], OBS[:, 7], CON)
+        Q[:, 3:] = shape[0][:, :4]
+        QD[:, 3:] = shape[1][:, :4]
+        return SampleChunk(t_w + self.t0, Q, QD, OBS[:, 3:6], OBS[:, 6], OBS[:, 7], CON)
+
+    def jump_at_end(self):
+        """The contact changes scheduled at the run's final instant (the shape rate there
+        is the last piece's: the run ends before any later jump)."""
+        if not (self.pending and self.pending[0].t <= self.t_end + 1e-12):
+            return None
+        end = self.t_end
+        saved = self.path
+        try:
+            # at the end only the contact changes act: the shape rate stays the left limit
+            self.path = _LeftLimit(saved, end)
+            return self.jump(end, end)
+        finally:
+            self.path = saved
 
 
-def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str = "reduced",
-             rate: float = 100.0, initial_velocity=None, options: SolverOptions | None = None,
-             progress: bool | None = False, output: SampleSink | Sequence[SampleSink] = (),
-             max_samples: int | None = None, **tolerances) -> SimResult:
-    """Simulate ``gait`` on ``robot`` for ``cycles`` cycles, starting at the origin.
+class _LeftLimit:
+    """A shape path seen as its left limit at ``t_end`` (the run's last instant)."""
+
+    def __init__(self, path, t_end: float):
+        self._path, self._t = path, t_end
+        self.periods = path.periods
+
+    def __call__(self, t):
+        return self._path.before(self._t) if t == self._t else self._path(t)
+
+    def before(self, t):
+        return self._path.before(t)
+
+
+def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0,
+             formulation: str | None = None, rate: float = 100.0, initial_velocity=None,
+             options: SolverOptions | None = None, progress: bool | None = False,
+             output: SampleSink | Sequence[SampleSink] = (), max_samples: int | None = None,
+             plant: str | None = None, start: Start | None = None,
+             **tolerances) -> SimResult:
+    """Simulate ``gait`` on ``robot`` for ``cycles`` cycles, from rest at the origin or from
+    ``start``.
 
     Parameters
     ----------
@@ -417,15 +552,18 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     cycles : float
         Duration in gait cycles (> 0, at most 1e5); the run lasts ``cycles * gait.period``
         seconds.
-    formulation : {"reduced", "full"}
+    formulation : {"reduced", "full"}, optional
         Lagrangian reduction (momenta on S_q, the paper's way) or the full
-        Lagrange-d'Alembert equations with multipliers.
+        Lagrange-d'Alembert equations with multipliers. Default: ``"reduced"``, or
+        ``"full"`` for the slip plant (which extends the full formulation and has no
+        reduced one: asking for it there is an error).
     rate : float
         Output sampling rate [Hz]: samples at t = 0, 1/rate, ... and the final time.
     initial_velocity : sequence of 3 floats, optional
-        Body velocity xi0 = (xi_x [m/s], xi_y [m/s], xi_theta [rad/s]) at t = 0, body
-        frame at O. It must satisfy the constraints of the blades down at t = 0 with the
-        gait's shape rate. Default: start from rest (zero momentum along S_q).
+        Shorthand for ``start=Start(velocity=...)``: the body velocity xi0 = (xi_x [m/s],
+        xi_y [m/s], xi_theta [rad/s]) at t = 0, body frame at O, which must satisfy the
+        constraints of the blades down at t = 0 with the gait's shape rate. Default: start
+        from rest (zero momentum along S_q).
     options : SolverOptions, optional
         Integrator settings; ``rtol=...``, ``atol=...`` etc. may be given directly.
     progress : bool or None
@@ -439,18 +577,31 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     max_samples : int, optional
         Keep at most about this many samples in the result (every k-th, and the last);
         default: keep all. The summary's extremes and the cycle states are exact either way.
+    plant : {"fixed", "steering", "slip"}, optional
+        Which model runs (:mod:`rollerblader.simulation.plants`): the fixed ideal blades,
+        the steerable blades, or blades that slip (finite friction, losses). Default: the
+        rule of :func:`~rollerblader.simulation.plants.choose_plant` (steering when the
+        gait steers or ``robot.Ib > 0``, slip when the robot is not ideal). The result's
+        summary records it (``plant``).
+    start : Start, optional
+        Time, pose and body velocity to start from, and the law that takes the velocity
+        onto the blades (:class:`Start`). Default: from rest at the origin at t = 0.
 
     Returns
     -------
     SimResult
+        A :class:`~rollerblader.simulation.steering.SteerResult` for the steering plant,
+        a :class:`~rollerblader.simulation.slipping.SlipResult` for the slip plant.
     """
+    from .plants import PLANTS, choose_plant, make_plant
+
     if not isinstance(robot, Robot):
         raise ParameterError("robot", robot, "a rollerblader.Robot")
     if not isinstance(gait, Gait):
         raise ParameterError("gait", gait, "a rollerblader.Gait")
     cycles = finite("cycles", cycles, low=0.0, low_open=True, high=1e5)
     rate = finite("rate", rate, low=0.0, low_open=True, high=1e5)
-    if formulation not in FORMULATIONS:
+    if formulation is not None and formulation not in FORMULATIONS:
         raise ParameterError("formulation", formulation, f"one of {list(FORMULATIONS)}")
     if max_samples is not None:
         max_samples = int(finite("max_samples", max_samples, low=2))
@@ -458,27 +609,52 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
         options = SolverOptions(**tolerances)
     elif tolerances:
         options = SolverOptions(**{**asdict(options), **tolerances})
+    if start is not None and not isinstance(start, Start):
+        raise ParameterError("start", start, "a rollerblader.simulation.Start")
     if initial_velocity is not None:
-        initial_velocity = _as_velocity(initial_velocity)
+        if start is not None:
+            raise ParameterError("initial_velocity", initial_velocity,
+                                 "None when start is given (give start.velocity)")
+        start = Start(velocity=tuple(_as_velocity(initial_velocity)))
+    start = start or Start()
     sinks = [output] if hasattr(output, "write") else list(output)
     check_shape_rates(gait)
+    if plant is None:
+        plant = choose_plant(robot, gait)
+    elif plant not in PLANTS:
+        raise ParameterError("plant", plant, f"one of {list(PLANTS)}")
 
-    if gait.steering is not None or robot.Ib > 0.0:  # steerable blades (docs/steering.md)
-        from .steering import simulate_steering
-
-        return simulate_steering(robot, gait, cycles=cycles, formulation=formulation,
-                                 rate=rate, initial_velocity=initial_velocity,
-                                 options=options, progress=progress, sinks=sinks,
-                                 max_samples=max_samples)
-    if not robot.ideal:  # finite friction or losses: the slip plant (docs/slip.md)
+    if plant == "slip":  # finite friction or losses: the slip plant (docs/slip.md)
+        if formulation == "reduced":
+            raise ParameterError("formulation", formulation,
+                                 "'full' (or none) for the slip plant: a slipping blade "
+                                 "has no constraint to reduce by, so the plant extends "
+                                 "the full formulation only")
+        if gait.steering is not None and not gait.steering.zero or robot.Ib > 0.0:
+            raise ParameterError("plant", plant, "'steering' with ideal blades: the slip "
+                                 "plant has fixed blades without inertia (steered slip "
+                                 "is not built yet)")
+        if start.t != 0.0 or any(start.pose) or start.law != "exact":
+            raise ParameterError("start", start, "a velocity only (Start(velocity=...)) "
+                                 "for the slip plant")
         from .slipping import simulate_slip
 
-        return simulate_slip(robot, gait, cycles=cycles, rate=rate,
-                             initial_velocity=initial_velocity, options=options,
-                             progress=progress, sinks=sinks, max_samples=max_samples)
+        iv = None if start.velocity is None else np.array(start.velocity)
+        return simulate_slip(robot, gait, cycles=cycles, rate=rate, initial_velocity=iv,
+                             options=options, progress=progress, sinks=sinks,
+                             max_samples=max_samples)
+    formulation = formulation or "reduced"
+    if plant == "steering":
+        from .steering import check_steering_rates
+
+        check_steering_rates(gait)
+        if not robot.ideal:
+            raise ParameterError("robot.mu", robot.mu, "inf and no losses with steerable "
+                                 "blades or Ib > 0 (steered slip is not built yet)")
+    model = make_plant(plant, robot, gait)
     T = gait.period
     t_end = cycles * T
-    run = _HybridRun(robot, gait, formulation, options, cycles, rate, initial_velocity)
+    run = _HybridRun(model, formulation, options, cycles, rate, start)
     keeper = Keeper(run.clock.total, max_samples)
     sinks.insert(0, keeper)
     n_windows = max(1, math.ceil(cycles - 1e-9))
@@ -504,7 +680,7 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
     kept = keeper.kept()
     run.log.trim()
     cycle_q = np.array(run.cycle_q).reshape(-1, 3)
-    return SimResult(
+    fields = dict(
         t=kept.t, q=kept.q, qdot=kept.qdot, momenta=kept.momenta, energy=kept.energy,
         residual=kept.residual, contacts=kept.contacts, event_log=run.log,
         cycle_t=np.array(run.cycle_t), cycle_q=cycle_q,
@@ -515,7 +691,15 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0, formulation: str 
         n_samples=keeper.total,
         extremes={"energy_min": keeper.energy_min, "energy_max": keeper.energy_max,
                   "residual_max": keeper.residual_max},
-        options={"solver": asdict(options), "rate": rate, "wall_time": wall})
+        options={"solver": asdict(options), "rate": rate, "wall_time": wall,
+                 "plant": plant})
+    if plant == "steering":
+        from .steering import SteerResult
+
+        steer = model.path(kept.t - run.t0)
+        return SteerResult(**fields, steering=steer.r[:, 4:].reshape(-1, 2),
+                           steering_rate=steer.rdot[:, 4:].reshape(-1, 2))
+    return SimResult(**fields)
 
 
 def _announce(gait: Gait, n_windows: int, cycle_wall: float) -> None:
@@ -579,30 +763,10 @@ def _momenta(obs: np.ndarray, mode: int) -> tuple[float, ...]:
     return tuple(float(v) for v in obs[3:3 + fibre_dim(mode)])
 
 
-def _check_initial_velocity(robot: Robot, sample, contacts, xi) -> None:
-    from ..model.kernels import body_terms
-
-    Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
-    body_terms(sample.r, robot.params, Mb, Ab)
-    v = np.concatenate([xi, sample.rdot])
-    rows = [b for b in (0, 1) if contacts[b]]
-    if not rows:
-        return
-    A = Ab[rows]
-    # nearest velocity the blades accept (least squares), to tell the user
-    nearest = xi - np.linalg.pinv(A[:, :3]) @ (A @ v)
-    for blade in rows:
-        slip = float(Ab[blade] @ v)
-        if abs(slip) > VELOCITY_TOL * max(1.0, float(np.abs(v).max())):
-            name = ("left", "right")[blade]
-            raise ParameterError(
-                "initial_velocity", tuple(float(a) for a in xi),
-                f"a body velocity the {name} blade can roll with (it would slide "
-                f"sideways at {slip:+.4g} m/s; the constraint is "
-                f"{Ab[blade, 0] + 0.0:+.4g} xi_x {Ab[blade, 1] + 0.0:+.4g} xi_y "
-                f"{Ab[blade, 2] + 0.0:+.4g} xi_theta + d{blade + 1}dot = 0; the nearest "
-                f"velocity it accepts is {','.join(f'{c:.9g}' for c in nearest)})")
+def _q7(qd) -> tuple[float, ...]:
+    """The seven velocities of the fixed-blade coordinates (the event log's layout)."""
+    return tuple(float(v) for v in qd[:7])
 
 
-__all__ = ["FORMULATIONS", "SimulationError", "SingularConfigurationError", "SolverOptions",
-           "check_shape_rates", "simulate"]
+__all__ = ["FORMULATIONS", "START_LAWS", "SimulationError", "SingularConfigurationError",
+           "SolverOptions", "Start", "check_shape_rates", "simulate"]

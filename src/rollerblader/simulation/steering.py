@@ -1,48 +1,40 @@
-"""The hybrid run of the robot with steerable blades (docs/steering.md).
+"""The steerable blades' own pieces of the hybrid run (docs/steering.md): their result,
+their singular scan and their limits.
 
-:func:`~rollerblader.simulation.simulate` runs this when the gait steers its blades
-(``gait.steering`` is not None) or the blades have a rotational inertia (``robot.Ib > 0``).
-It is the exact simulator's run with the steerable model's mechanics
-(:mod:`rollerblader.dynamics.steered`): the run is cut into pieces at every contact change,
-shape-path knot and cycle boundary; on each piece the contact mode is fixed and SciPy's
-DOP853 (``solve_ivp``) advances the chosen formulation; at a contact change the same laws
-act as in the fixed-blade simulator (docs/conventions.md, Contact transitions): a
-touchdown conserves the momentum along the new S_q (paper Eq. 16), a liftoff keeps the
-velocities, liftoffs before touchdowns, a start from rest is a touchdown from rest.
+The gait steers its blades (``gait.steering`` is not None) or the blades have a rotational
+inertia (``robot.Ib > 0``): :func:`~rollerblader.simulation.simulate` then runs the one
+hybrid run of :mod:`rollerblader.simulation.simulate` on the steering plant
+(:class:`~rollerblader.simulation.plants.SteeredBlades`): the shape path carries the
+steering angles as two more variables, and the compiled formulations use the steerable
+model's generated kernels (:mod:`rollerblader.model.kernels`). The contact changes obey
+the same laws as with fixed blades (docs/conventions.md, Contact transitions).
 
 Singular configurations: with both blades down the two-blade basis of S_q (the cross
 product of the constraint rows' group parts) vanishes where the two steered axle lines
-coincide. The instants where the path reaches one are found before each window, the shape
-velocities there are checked against what the constraints can accept (else a
-:class:`~rollerblader.simulation.singular.SingularConfigurationError` with time and
-cause: the gait would need an infinite velocity), and within ``options.window`` of each the
-right-hand side is interpolated in t from four points outside the window, as the
-fixed-blade simulator does (:mod:`rollerblader.simulation.rhs`).
+coincide. :func:`scan` finds the instants where the path reaches one;
+:func:`check_piece` checks the shape velocities there against what the constraints can
+accept (else a :class:`~rollerblader.simulation.singular.SingularConfigurationError` with
+time and cause: the gait would need an infinite velocity), and within ``options.window``
+of each the right-hand side is interpolated in t from four points outside the window, as
+for the fixed blades (:mod:`rollerblader.simulation.rhs`).
 """
 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
-from .._progress import progress_bar
 from .._validation import ParameterError
 from ..dynamics import steered as D
-from ..dynamics.common import MODE_NAMES, N_OBS, fibre_dim, mode_index
-from ..frames import body_from_world, world_from_body
 from ..gaits.gait import Gait
 from ..gaits.path import ShapeSample
 from ..gaits.steering import Steering
-from ..model.robot import Robot
 from ..trajectory import Trajectory
-from .result import ContactChange, EventLog, RunStatus, SimResult
-from .samples import Keeper, SampleChunk
+from .result import SimResult
 from .singular import COMPATIBILITY_TOL, SINGULAR_SIN, SingularConfigurationError
 
 # Largest steering rate a gait may ask for [rad/s] (the leg joints' limit, MAX_JOINT_RATE).
@@ -268,298 +260,6 @@ def check_piece(path: SteerPath, ta: float, tb: float, times, P, name: str) -> N
                 "or avoid the configuration with both blades down")
 
 
-# -- the run ------------------------------------------------------------------------------
-
-class _SteerRun:
-    """One run of the steerable robot: its state and the steps that advance it."""
-
-    def __init__(self, robot: Robot, gait: Gait, formulation: str, options, cycles: float,
-                 rate: float, initial_velocity):
-        from .simulate import _SampleClock
-
-        self.robot, self.gait, self.opt = robot, gait, options
-        self.full = formulation == "full"
-        self.P = D.steer_params(robot)
-        self.path = SteerPath(gait)
-        self.t_end = cycles * gait.period
-        self.whole_cycles = abs(cycles - round(cycles)) < 1e-9
-        self.clock = _SampleClock(self.t_end, rate)
-        self.initial_velocity = initial_velocity
-        self.log = EventLog()
-        self.contacts = tuple(gait.contacts(0.0))
-        self.mode = mode_index(self.contacts)
-        self.y = np.zeros(3)
-        self.sign = 1.0
-        self.sing_times, self.sing_flips = np.empty(0), np.empty(0)
-        self.sing, self.signs = np.empty(0), np.ones(1)
-        self.piece = (0.0, 0.0)
-        self.pending: list = []
-        self.nfev = self.nsteps = 0
-        self.cycle_t: list[float] = []
-        self.cycle_q: list[np.ndarray] = []
-        self.cycle_gd: list[np.ndarray] = []
-
-    # -- evaluation ------------------------------------------------------------------------
-    def shape(self, t: float) -> ShapeSample:
-        """The shape at t within the current piece (its left limit at the piece's end)."""
-        ta, tb = self.piece
-        if tb > ta and t >= tb:
-            return self.path.before(tb)
-        return self.path(t)
-
-    def eval_at(self, t: float, y: np.ndarray, sgn: float, obs: bool):
-        s = self.shape(t)
-        q = np.concatenate([y[:3], s.r])
-        if self.full:
-            qd = np.concatenate([y[3:6], s.rdot])
-            dy, xi = D.full_rhs(self.mode, q, qd, s.rddot, self.P)
-        else:
-            dy, xi = D.reduced_rhs(self.mode, q, s.rdot, y, self.P, sgn)
-        return dy, (D.observe(self.mode, q, s.rdot, xi, self.P) if obs else None)
-
-    def evaluate(self, t: float, y: np.ndarray, obs: bool = False):
-        """(dy, obs) at (t, y), interpolated within the window of a singular instant."""
-        sing, signs, w = self.sing, self.signs, self.opt.window
-        idx, near = 0, -1
-        for k, ts in enumerate(sing):
-            if t >= ts:
-                idx = k + 1
-            if abs(t - ts) < w:
-                near = k
-        if near < 0:
-            return self.eval_at(t, y, signs[idx], obs)
-        ts = sing[near]
-        ta, tb = self.piece
-        if ts - 2 * w >= ta and ts + 2 * w <= tb:
-            nodes = ts + w * np.array([-2.0, -1.0, 1.0, 2.0])
-        elif ts + 4 * w <= tb:
-            nodes = ts + w * np.arange(1.0, 5.0)
-        else:
-            nodes = ts - w * np.arange(4.0, 0.0, -1.0)
-        wts = _lagrange(nodes, t)
-        dy, ob = 0.0, 0.0
-        for wt, s in zip(wts, nodes, strict=True):
-            f, o = self.eval_at(s, y, signs[near] if s < ts else signs[near + 1], obs)
-            dy = dy + wt * f
-            if obs:
-                ob = ob + wt * o
-        return dy, (ob if obs else None)
-
-    def observe(self, t: float) -> np.ndarray:
-        return self.evaluate(t, self.y, obs=True)[1]
-
-    def velocities(self, t: float):
-        """(qdot (9,), obs) of the current state at t."""
-        obs = self.observe(t)
-        return np.concatenate([obs[:3], self.shape(t).rdot]), obs
-
-    def right_limit(self, fn, t: float):
-        nodes = t + self.opt.window * np.arange(1.0, 5.0)
-        return _lagrange(nodes, t) @ np.array([fn(s) for s in nodes])
-
-    # -- planning --------------------------------------------------------------------------
-    def plan(self, w0: float, w1: float):
-        from .simulate import _knots
-
-        self.sing_times, self.sing_flips = scan(self.path, w0, w1, self.P, self.opt.window)
-        return self.gait.contact_events(w0, w1), _knots(self.path.legs, w0, w1)
-
-    def set_piece(self, ta: float, tb: float) -> None:
-        """The piece [ta, tb] in the current mode: its singular instants and signs."""
-        self.piece = (ta, tb)
-        if self.mode != 0:
-            self.sing, self.signs = np.empty(0), np.array([self.sign])
-            return
-        sel = (self.sing_times >= ta - 1e-12) & (self.sing_times <= tb + 1e-12)
-        times, flips = self.sing_times[sel], self.sing_flips[sel]
-        check_piece(self.path, ta, tb, times, self.P, self.gait.name)
-        signs = [self.sign]
-        for ts, fl in zip(times, flips, strict=True):
-            signs.append(signs[-1] * (fl if ts > ta + 1e-12 else 1.0))
-        self.sing, self.signs = times, np.array(signs)
-
-    # -- transitions -----------------------------------------------------------------------
-    def state_after(self, mode, t, g, gd_minus, rd_minus, impulsive, singular_start):
-        if self.full:
-            def fn(s):
-                r = self.path(s)
-                if not impulsive:
-                    return gd_minus
-                return D.full_impulse(mode, np.concatenate([g, r.r]), gd_minus, rd_minus,
-                                      r.rdot, self.P)
-            gd = self.right_limit(fn, t) if singular_start else fn(t)
-            return np.concatenate([g, gd])
-        xi_minus = body_from_world(float(g[2]), gd_minus)
-
-        def fn_u(s):
-            r = self.path(s)
-            rd_m = rd_minus if impulsive else r.rdot
-            mu = D.body_momentum(r.r, xi_minus, rd_m, self.P)
-            return D.reduced_momenta(mode, r.r, r.rdot, mu, self.P, self.sign)
-        u = self.right_limit(fn_u, t) if singular_start else fn_u(t)
-        return np.concatenate([g, u])
-
-    def start(self, tb: float) -> None:
-        s0 = self.path(0.0)
-        self.sign = 1.0
-        self.set_piece(0.0, tb)
-        singular_start = bool(len(self.sing) and self.sing[0] == 0.0)
-        if self.initial_velocity is None:
-            gd0, rd_before, e_before = np.zeros(3), np.zeros(6), 0.0
-        else:
-            xi0 = np.asarray(self.initial_velocity, float)
-            _check_initial_velocity(self.P, s0, self.contacts, xi0)
-            gd0 = world_from_body(0.0, xi0)
-            rd_before = s0.rdot
-            e_before = D.kinetic_energy(self.P, s0.r, xi0, s0.rdot)
-        self.y = self.state_after(self.mode, 0.0, np.zeros(3), gd0, rd_before, True,
-                                  singular_start)
-        qd_a, obs_a = self.velocities(0.0)
-        self.log.append(ContactChange(
-            0.0, "start", None, MODE_NAMES[self.mode], MODE_NAMES[self.mode], e_before,
-            float(obs_a[6]), tuple(np.concatenate([gd0, rd_before[:4]])), _q7(qd_a), (),
-            _momenta(obs_a, self.mode), singular_start))
-
-    def apply_events(self, ta: float, tb: float):
-        """The scheduled contact changes due at ta (liftoffs first); the next piece is
-        [ta, tb]. Returns the observation after the last one (or None)."""
-        obs_a = None
-        while self.pending and self.pending[0].t <= ta + 1e-12:
-            ev = self.pending.pop(0)
-            new = list(self.contacts)
-            new[ev.blade] = ev.kind == "touchdown"
-            new_mode = mode_index(tuple(new))
-            qd_b, obs_b = self.velocities(ta)
-            rd_minus = self.path.before(ta).rdot if ta > 0 else self.path(ta).rdot
-            if ev.kind == "touchdown":
-                qd_b[3:] = rd_minus
-            old_mode = self.mode
-            self.mode, self.contacts = new_mode, tuple(new)
-            self.sign = 1.0
-            self.set_piece(ta, tb)
-            sstart = bool(len(self.sing) and self.sing[0] == ta)
-            self.y = self.state_after(new_mode, ta, self.y[:3].copy(), qd_b[:3], rd_minus,
-                                      ev.kind == "touchdown", sstart)
-            qd_a, obs_a = self.velocities(ta)
-            self.log.append(ContactChange(
-                ta, ev.kind, ev.blade, MODE_NAMES[old_mode], MODE_NAMES[new_mode],
-                float(obs_b[6]), float(obs_a[6]), _q7(qd_b), _q7(qd_a),
-                _momenta(obs_b, old_mode), _momenta(obs_a, new_mode), sstart))
-        return obs_a
-
-    def integrate(self, ta: float, tb: float, t_out: np.ndarray):
-        """Advance over the piece; the observations at ``t_out``."""
-        sol = solve_ivp(lambda t, y: self.evaluate(t, y)[0], (ta, tb), self.y,
-                        method="DOP853", rtol=self.opt.rtol, atol=self.opt.atol,
-                        max_step=self.opt.max_step, dense_output=True)
-        self.nfev += sol.nfev
-        self.nsteps += len(sol.t) - 1
-        if sol.status < 0:
-            from .simulate import SimulationError
-
-            r = self.path(float(sol.t[-1])).r
-            raise SimulationError(
-                f"{self.gait.name}: integration stopped at t = {sol.t[-1]:.6g} s in mode "
-                f"{MODE_NAMES[self.mode]} at shape {np.round(r, 4).tolist()}: {sol.message}")
-        ys = [sol.sol(t) if t < tb else sol.y[:, -1] for t in t_out]
-        obs = []
-        for t, yk in zip(t_out, ys, strict=True):
-            obs.append(self.evaluate(float(t), yk, obs=True)[1])
-        self.y = sol.y[:, -1].copy()
-        if len(self.signs):
-            self.sign = float(self.signs[-1])
-        return np.array(ys).reshape(len(t_out), -1), np.array(obs).reshape(len(t_out), N_OBS)
-
-    def record_boundary(self, t: float, pose, obs) -> None:
-        self.cycle_t.append(t)
-        self.cycle_q.append(np.array(pose[:3], float))
-        self.cycle_gd.append(np.array(obs[:3], float))
-
-    def window(self, w0: float, w1: float, last: bool, first: bool) -> SampleChunk:
-        """Advance through [w0, w1] and return its samples."""
-        events, knots = self.plan(w0, w1)
-        self.pending.extend(events)
-        cuts = sorted({w0, w1, *(e.t for e in events), *knots})
-        cuts = [c for i, c in enumerate(cuts) if i == 0 or c - cuts[i - 1] > 1e-12]
-        if cuts[-1] != w1 and len(cuts) > 1:
-            cuts[-1] = w1
-        t_w = self.clock.between(w0, w1, last)
-        n = len(t_w)
-        Q, QD = np.zeros((n, 7)), np.zeros((n, 7))
-        OBS = np.zeros((n, N_OBS))
-        CON = np.zeros((n, 2), dtype=bool)
-        for ia in range(len(cuts) - 1):
-            ta, tb = cuts[ia], cuts[ia + 1]
-            if first and ia == 0:
-                self.start(tb)
-            else:
-                self.apply_events(ta, tb)
-                self.set_piece(ta, tb)
-            end_piece = last and ia == len(cuts) - 2
-            sel = (t_w >= ta - 1e-12) & ((t_w < tb - 1e-12) | end_piece)
-            idx = np.nonzero(sel)[0]
-            t_out = np.clip(t_w[idx], ta, tb)
-            extra = ia == 0 and not (len(t_out) and t_out[0] == ta)
-            if extra:
-                t_out = np.concatenate([[ta], t_out])
-            y0 = self.y[:3].copy()
-            out_y, out_obs = self.integrate(ta, tb, t_out)
-            if ia == 0:
-                self.record_boundary(ta, y0, out_obs[0])
-            if extra:
-                out_y, out_obs = out_y[1:], out_obs[1:]
-            Q[idx, :3] = out_y[:, :3]
-            QD[idx, :3] = out_obs[:, :3]
-            OBS[idx] = out_obs
-            CON[idx] = self.contacts
-        if last:
-            obs_end = self.apply_events(self.t_end, self.t_end)
-            if obs_end is not None and n and abs(t_w[-1] - self.t_end) < 1e-12:
-                QD[-1, :3] = obs_end[:3]
-                OBS[-1] = obs_end
-                CON[-1] = self.contacts
-            if self.whole_cycles:
-                obs = obs_end if obs_end is not None else self.observe(self.t_end)
-                self.record_boundary(self.t_end, self.y[:3], obs)
-        shape = self.gait.path(t_w)
-        Q[:, 3:] = shape.r
-        QD[:, 3:] = shape.rdot
-        return SampleChunk(t_w, Q, QD, OBS[:, 3:6], OBS[:, 6], OBS[:, 7], CON)
-
-
-def _lagrange(nodes: np.ndarray, t: float) -> np.ndarray:
-    out = np.ones(4)
-    for i in range(4):
-        for j in range(4):
-            if j != i:
-                out[i] *= (t - nodes[j]) / (nodes[i] - nodes[j])
-    return out
-
-
-def _q7(qd9) -> tuple[float, ...]:
-    return tuple(float(v) for v in qd9[:7])
-
-
-def _momenta(obs: np.ndarray, mode: int) -> tuple[float, ...]:
-    return tuple(float(v) for v in obs[3:3 + fibre_dim(mode)])
-
-
-def _check_initial_velocity(P, sample, contacts, xi) -> None:
-    from .simulate import VELOCITY_TOL
-
-    _, Ab = D.body_terms(sample.r, P)
-    v = np.concatenate([xi, sample.rdot])
-    for blade in (0, 1):
-        if not contacts[blade]:
-            continue
-        slip = float(Ab[blade] @ v)
-        if abs(slip) > VELOCITY_TOL * max(1.0, float(np.abs(v).max())):
-            raise ParameterError(
-                "initial_velocity", tuple(float(a) for a in xi),
-                f"a body velocity the {('left', 'right')[blade]} blade can roll with (it "
-                f"would slide along its steered axle at {slip:+.4g} m/s)")
-
-
 def check_steering_rates(gait: Gait) -> None:
     """Refuse steering rates no servo could follow (above ``MAX_STEER_RATE``).
 
@@ -578,88 +278,3 @@ def check_steering_rates(gait: Gait) -> None:
                 f"gait.steering.{name}.amplitude", blade.amplitude,
                 f"a steering rate a servo can follow: it needs {rate:.3g} rad/s at period "
                 f"{gait.period:g} s, above {MAX_STEER_RATE:g} rad/s")
-
-
-def simulate_steering(robot: Robot, gait: Gait, *, cycles: float, formulation: str,
-                      rate: float, initial_velocity, options, progress, sinks,
-                      max_samples) -> SteerResult:
-    """Run the steerable robot (called by :func:`~rollerblader.simulation.simulate`, which
-    has checked the arguments).
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot (ideal blades: the slip plant does not steer).
-    gait : Gait
-        The gait, with or without ``steering``.
-    cycles : float
-        Duration in gait cycles.
-    formulation : {"reduced", "full"}
-        The formulation.
-    rate : float
-        Output sampling rate [Hz].
-    initial_velocity : numpy.ndarray or None
-        Body velocity at t = 0 [m/s, m/s, rad/s], or None (from rest).
-    options : SolverOptions
-        Tolerances (SciPy's DOP853: ``rtol``, ``atol``, ``max_step``) and the singular
-        window [s].
-    progress : bool or None
-        Whether to show a progress bar.
-    sinks : list of SampleSink
-        Where every sample goes as it is made.
-    max_samples : int or None
-        Keep at most about this many samples.
-
-    Returns
-    -------
-    SteerResult
-    """
-    if not robot.ideal:
-        raise ParameterError("robot.mu", robot.mu, "inf and no losses with steerable "
-                             "blades or Ib > 0 (the slip plant has fixed blades)")
-    check_steering_rates(gait)
-    run = _SteerRun(robot, gait, formulation, options, cycles, rate, initial_velocity)
-    T = gait.period
-    keeper = Keeper(run.clock.total, max_samples)
-    sinks = [keeper, *sinks]
-    n_windows = max(1, math.ceil(cycles - 1e-9))
-    wall0 = time.perf_counter()
-    bar = progress_bar(run.t_end, f"simulate {gait.name}", "s", show=progress, seconds=True)
-    try:
-        for k in range(n_windows):
-            last = k == n_windows - 1
-            w0, w1 = k * T, (run.t_end if last else (k + 1) * T)
-            chunk = run.window(w0, w1, last, k == 0)
-            if not np.all(np.isfinite(chunk.qdot)):
-                from .simulate import SimulationError
-
-                bad = int(np.argmax(~np.isfinite(chunk.qdot).all(axis=1)))
-                raise SimulationError(f"{gait.name}: velocities are not finite at t = "
-                                      f"{chunk.t[bad]:.6g} s (a singular configuration "
-                                      "the simulator did not detect)")
-            for s in sinks:
-                s.write(chunk)
-            bar.update(w1 - w0)
-    finally:
-        bar.close()
-    wall = time.perf_counter() - wall0
-    kept = keeper.kept()
-    run.log.trim()
-    cycle_q = np.array(run.cycle_q).reshape(-1, 3)
-    steer = run.path.steering(kept.t, T)
-    return SteerResult(
-        t=kept.t, q=kept.q, qdot=kept.qdot, momenta=kept.momenta, energy=kept.energy,
-        residual=kept.residual, contacts=kept.contacts, event_log=run.log,
-        cycle_t=np.array(run.cycle_t),
-        cycle_q=cycle_q, cycle_xi=body_from_world(cycle_q[:, 2],
-                                                  np.array(run.cycle_gd).reshape(-1, 3)),
-        robot=robot, gait=gait, formulation=formulation, cycles=cycles,
-        status=RunStatus.OK, message="ok", nfev=run.nfev, nsteps=run.nsteps, nrejected=0,
-        sample_stride=keeper.stride, n_samples=keeper.total,
-        extremes={"energy_min": keeper.energy_min, "energy_max": keeper.energy_max,
-                  "residual_max": keeper.residual_max},
-        options={"solver": {"rtol": options.rtol, "atol": options.atol,
-                            "max_step": options.max_step, "window": options.window,
-                            "integrator": "scipy DOP853"},
-                 "rate": rate, "wall_time": wall},
-        steering=steer[0].reshape(-1, 2), steering_rate=steer[1].reshape(-1, 2))
