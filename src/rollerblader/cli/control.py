@@ -314,6 +314,10 @@ def _teleop(args) -> int:
         inputs = [p for p in (args.script, args.plant_robot) if p]
         out = outs.add("--out", args.out, CSV_EXT, stdout=True, inputs=inputs)
         jsn = outs.add("--json", args.json, JSON_EXT, stdout=True, inputs=inputs)
+        if not args.script:  # the keyboard drives: refused at once without a terminal
+            from .keyboard import require_terminal
+
+            require_terminal()
         fam = load_family(args.family)
         chooser = GaitChooser(fam)
         plant = _plant(args)

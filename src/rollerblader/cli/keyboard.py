@@ -104,6 +104,34 @@ def _draw(screen, trail, pose, cmd, achieved, cycle) -> None:
     screen.refresh()
 
 
+def require_terminal() -> None:
+    """Check that the keyboard can drive: standard input and output are a terminal that
+    curses knows (``TERM``).
+
+    Raises
+    ------
+    RollerbladerError
+        One line saying what is missing and what to give instead (``--script``).
+    """
+    import sys
+
+    from .._validation import RollerbladerError
+
+    streams = [name for name, stream in (("input", sys.stdin), ("output", sys.stdout))
+               if stream is None or not stream.isatty()]
+    if streams:
+        raise RollerbladerError(
+            f"teleop at the keyboard needs a terminal (standard {' and '.join(streams)} "
+            f"{'is' if len(streams) == 1 else 'are'} not one); give --script COMMANDS.csv "
+            "to drive from a script")
+    try:
+        curses.setupterm(fd=sys.stdout.fileno())
+    except curses.error as exc:
+        raise RollerbladerError(f"teleop at the keyboard needs a terminal curses can draw "
+                                f"on ({exc}; is TERM set?); give --script COMMANDS.csv to "
+                                "drive from a script") from None
+
+
 def drive_with_keyboard(chooser, plant, duration: float | None):
     """Drive ``plant`` from the keyboard until q (or ``duration`` seconds of robot time).
 
