@@ -156,11 +156,16 @@ def _workers_ignore_ctrl_c() -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
+# the modules the forkserver imports before it forks any worker (by name: this module
+# imports neither; the second loads the simulator's compiled kernels, see its docstring)
+FORKSERVER_PRELOAD = ("distributed", "rollerblader.sweep._warm")
+
+
 @contextmanager
 def _warm_forkserver() -> Iterator[None]:
     """While the block runs, Dask forks its local worker processes (also those a nanny
     restarts) from a forkserver that has imported ``distributed`` and loaded the
-    simulator's kernels once (``rollerblader.sweep._warm``), instead of spawning fresh
+    simulator's kernels once (:data:`FORKSERVER_PRELOAD`), instead of spawning fresh
     interpreters that each import and load everything: the workers start warm, and in
     parallel with the scheduler (about a second saved on two cores, and a faster
     shut-down). Linux only; elsewhere Dask's default (spawn) stays. The forkserver is
@@ -169,9 +174,6 @@ def _warm_forkserver() -> Iterator[None]:
     if not sys.platform.startswith("linux"):
         yield
         return
-    import multiprocessing
-    from multiprocessing import forkserver
-
     import dask
 
     try:
@@ -181,10 +183,24 @@ def _warm_forkserver() -> Iterator[None]:
         return
     with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
         get_mp_context()  # Dask sets its own preload list once; ours replaces it
-        multiprocessing.set_forkserver_preload(["distributed", "rollerblader.sweep._warm"])
-        with _workers_ignore_ctrl_c(), _forkserver_environment():
-            forkserver.ensure_running()  # starts loading now, while the scheduler starts
+        start_forkserver()
         yield
+
+
+def start_forkserver() -> None:
+    """Start (or restart, if it has died) the forkserver that local workers are forked
+    from, with :data:`FORKSERVER_PRELOAD`, SIGINT ignored and Dask's worker environment;
+    it starts loading at once, so a caller may start it early (while it reads its input)
+    and the cluster's workers then start warm sooner. Linux only; elsewhere it does
+    nothing."""
+    if not sys.platform.startswith("linux"):
+        return
+    import multiprocessing
+    from multiprocessing import forkserver
+
+    multiprocessing.set_forkserver_preload(list(FORKSERVER_PRELOAD))
+    with _workers_ignore_ctrl_c(), _forkserver_environment():
+        forkserver.ensure_running()
 
 
 @contextmanager
@@ -229,6 +245,9 @@ def connect(options: EngineOptions = EngineOptions()) -> Iterator[Any]:
     ------
     RollerbladerError
         If the scheduler does not answer within 10 s.
+    ClusterError
+        If a LocalCluster cannot be started, also from a restarted forkserver and from
+        spawned workers.
     """
     if options.client is not None:
         yield options.client
@@ -260,16 +279,53 @@ def connect(options: EngineOptions = EngineOptions()) -> Iterator[Any]:
             yield from _local_cluster(workers)
 
 
+class ClusterError(RollerbladerError):
+    """The local Dask cluster could not be started (after every fallback)."""
+
+
+# how a LocalCluster is tried: its workers forked from the warm forkserver, again from a
+# restarted forkserver (the one before may have been killed), then spawned as fresh
+# interpreters (no forkserver to lose)
+_START_METHODS = ("forkserver", "forkserver", "spawn")
+
+
+def _start_local_cluster(workers: int):
+    """A started ``LocalCluster`` of ``workers`` processes, tried as in
+    :data:`_START_METHODS` (on Linux; elsewhere once, Dask's default), or
+    :class:`ClusterError` naming the last failure."""
+    import dask
+    from distributed import LocalCluster
+
+    methods = _START_METHODS if sys.platform.startswith("linux") else (None,)
+    last: BaseException | None = None
+    for i, method in enumerate(methods):
+        cfg = {} if method is None else {"distributed.worker.multiprocessing-method": method}
+        try:
+            with dask.config.set(cfg):
+                if method == "forkserver" and i > 0:
+                    start_forkserver()
+                # ":0" also without bokeh: the scheduler's HTTP server then takes a free
+                # port instead of warning that 8787 is in use
+                with _workers_ignore_ctrl_c():
+                    return LocalCluster(n_workers=workers, threads_per_worker=1,
+                                        processes=True, dashboard_address=":0",
+                                        silence_logs=logging.CRITICAL)
+        except Exception as exc:  # noqa: BLE001 - every start failure is tried again
+            last = exc
+    text = str(last).strip() or type(last).__name__
+    cause = last.__cause__
+    if cause is not None and str(cause).strip():
+        text = f"{text} {str(cause).strip()}"
+    raise ClusterError(f"the local Dask cluster of {workers} worker(s) failed to start "
+                       f"({len(methods)} attempts; the last: {text})")
+
+
 def _local_cluster(workers: int) -> Iterator[Any]:
     """The body of :func:`connect` for a LocalCluster started here."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     dash = _dashboard_available()
-    # ":0" also without bokeh: the scheduler's HTTP server then takes a free port
-    # instead of warning that 8787 is in use
-    with _workers_ignore_ctrl_c():
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+    cluster = _start_local_cluster(workers)
     try:
         client = Client(cluster, set_as_default=False)
         if dash:

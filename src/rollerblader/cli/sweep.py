@@ -110,7 +110,7 @@ def cmd_sweep(args) -> int:
         The parsed options.
     """
     _check_extra()
-    from ..sweep.engine import EngineOptions
+    from ..parallel import ClusterError, EngineOptions
     from ..sweep.run import run_sweep
     from ..sweep.spec import load_spec
     from ..sweep.store import SweepStore
@@ -134,6 +134,9 @@ def cmd_sweep(args) -> int:
         print(f"rollerblader sweep: interrupted; {where} are in {args.out}; continue with "
               "--resume", file=sys.stderr)
         return 130
+    except ClusterError as exc:  # one line, as a lost link: exit 1
+        print(f"rollerblader sweep: {exc}", file=sys.stderr)
+        return 1
     if not args.quiet:
         skipped = f", {report.skipped} already in {args.out}" if report.skipped else ""
         print(f"sweep: {report.runs} runs ({report.ok} ok, {report.failed} failed"

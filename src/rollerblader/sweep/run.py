@@ -250,13 +250,16 @@ def run_sweep(spec, out, *, options=None, resume: bool = False,
     ------
     RollerbladerError
         If the output folder cannot be used (before any run starts).
+    ClusterError
+        If the local cluster cannot be started (the message says how many runs are in
+        ``out`` and to resume).
     KeyboardInterrupt
         On Ctrl-C; the folder then holds every chunk finished so far and can be resumed.
     """
     from functools import partial
 
     from .._validation import RollerbladerError
-    from .engine import EngineOptions, map_chunks
+    from ..parallel import ClusterError, EngineOptions, map_chunks
     from .store import SweepStore
 
     t0 = time.perf_counter()
@@ -275,8 +278,14 @@ def run_sweep(spec, out, *, options=None, resume: bool = False,
     done = store.done_keys() if resume else set()
     todo = [i for i, k in enumerate(keys) if k not in done]
     writer = _ChunkWriter(store, todo, ctx)
-    map_chunks(partial(run_one, ctx), [(keys[i], runs[i]) for i in todo], options=options,
-               on_chunk=writer, failed=is_failed, desc="sweep", keep=False)
+    try:
+        map_chunks(partial(run_one, ctx), [(keys[i], runs[i]) for i in todo],
+                   options=options, on_chunk=writer, failed=is_failed, desc="sweep",
+                   keep=False)
+    except ClusterError as exc:
+        have = len(runs) - len(todo) + writer.ok + writer.failed
+        raise ClusterError(f"{exc}; {have} of {len(runs)} runs are in {str(out)!r}; "
+                           "continue with --resume") from None
     return SweepReport(str(out), len(runs), len(runs) - len(todo), writer.ok, writer.failed,
                        time.perf_counter() - t0, writer.simulated_s)
 
