@@ -37,7 +37,7 @@ from .._validation import ParameterError, RollerbladerError, finite
 from ..gaits import Gait, Sinusoid, SinusoidalLeg, gait_from_dict
 from ..model.robot import Robot
 from ..simulation import SolverOptions, simulate
-from ..simulation.singular import scan
+from ..simulation.plants import singular_instants
 
 MAX_CYCLES = 50.0
 MAX_SAMPLES = 2000          # samples sent to the page per run (decimated beyond)
@@ -119,7 +119,8 @@ def run_gait(gait: Gait, cycles: float = 5.0, robot: Robot | None = None) -> dic
     res = simulate(robot, gait, cycles=cycles, rate=RATE)
     stride = max(1, math.ceil(len(res.t) / MAX_SAMPLES))
     t_end = float(res.t[-1])
-    times, _ = scan(gait.path, 0.0, t_end, robot.params, SolverOptions().window)
+    # the scan of the plant that ran (the steering plant's for a steering gait)
+    times = singular_instants(robot, gait, 0.0, t_end, SolverOptions().window)
     both = [float(t) for t in times if all(gait.contacts(float(t)))]  # both blades down
     s = res.summary()
     x, y, th = (float(v) for v in res.q[-1, :3])
