@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from rollerblader import ParameterError
 from rollerblader.cli.main import main
 from rollerblader.control import (
     Circle,
@@ -19,7 +20,6 @@ from rollerblader.control import (
 )
 from rollerblader.control.defaults import default_family
 from rollerblader.control.plan import plan_motion, relative
-from rollerblader.control.plant import touchdown
 from rollerblader.control.teleop import Command, teleoperate
 from rollerblader.gaits import load_gait
 from rollerblader.model.robot import Robot
@@ -91,18 +91,32 @@ def test_following_keeps_to_a_circle_with_a_mismatched_plant(chooser):
 
 
 def test_the_plant_starts_a_cycle_with_the_touchdown_law():
+    """A velocity the blades do not allow is refused as it is, and taken onto them by
+    MODEL.md §5's touchdown law when asked by name: the impulse acts along the
+    constraints only (energy does not grow), the velocity after it is admissible, and the
+    law leaves an admissible velocity unchanged."""
+    from rollerblader.model.kernels import body_terms
+    from rollerblader.simulation import Start
+
     gait = FAMILY.family.gait(FAMILY.members[7].x)
     xi = np.array([0.3, 0.1, 0.5])  # a velocity the blades do not allow
-    after = touchdown(Robot(), gait, xi)
-    run = simulate(Robot(), gait, cycles=1, initial_velocity=after)  # now admissible
+    with pytest.raises(ParameterError, match="initial_velocity"):
+        simulate(Robot(), gait, cycles=1, start=Start(velocity=xi))
+    run = simulate(Robot(), gait, cycles=1, start=Start(velocity=xi, law="touchdown"))
     assert run.success
-    # the impulse acts along the constraints only: energy does not grow
-    from rollerblader.model.kernels import body_terms
+    after = np.array(run.cycle_xi[0])
     Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
-    body_terms(np.asarray(gait.shape(0.0).r), Robot().params, Mb, Ab)
+    s0 = gait.shape(0.0)
+    body_terms(np.asarray(s0.r), Robot().params, Mb, Ab)
+    rows = [b for b, down in enumerate(gait.contacts(0.0)) if down]
+    assert rows
+    assert np.abs(Ab[rows] @ np.concatenate([after, s0.rdot])).max() < 1e-9
     M = Mb[:3, :3]
     assert after @ M @ after <= xi @ M @ xi + 1e-12
-    assert np.allclose(touchdown(Robot(), gait, after), after, atol=1e-12)
+    again = simulate(Robot(), gait, cycles=1, start=Start(velocity=after, law="touchdown"))
+    np.testing.assert_allclose(again.cycle_xi[0], after, atol=1e-9)
+    exact = simulate(Robot(), gait, cycles=1, start=Start(velocity=after))
+    np.testing.assert_allclose(exact.q[-1], again.q[-1], atol=1e-9)
 
 
 def test_teleop_follows_a_step_in_the_command(chooser):

@@ -43,36 +43,6 @@ class PlantState:
     velocity: np.ndarray | None = None
 
 
-def touchdown(robot: Robot, gait: Gait, xi: np.ndarray) -> np.ndarray:
-    """The body velocity just after ``gait`` starts from body velocity ``xi``: the blades
-    down at its t = 0 take the touchdown impulse of the model (along their constraints
-    only, with the prescribed shape rate: the velocity's projection in the kinetic-energy
-    metric onto what they allow). A velocity they already allow is returned unchanged.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot.
-    gait : Gait
-        The gait about to start.
-    xi : numpy.ndarray
-        Body velocity before (xi_x [m/s], xi_y [m/s], xi_theta [rad/s]).
-    """
-    from ..model.kernels import body_terms
-
-    sample = gait.shape(0.0)
-    rows = [b for b, down in enumerate(gait.contacts(0.0)) if down]
-    xi = np.asarray(xi, dtype=float)
-    if not rows:
-        return xi
-    Mb, Ab = np.empty((7, 7)), np.empty((2, 7))
-    body_terms(np.asarray(sample.r), robot.params, Mb, Ab)
-    A, Ar = Ab[rows, :3], Ab[rows, 3:]
-    gap = A @ xi + Ar @ np.asarray(sample.rdot)
-    Minv_At = np.linalg.solve(Mb[:3, :3], A.T)
-    return xi - Minv_At @ np.linalg.solve(A @ Minv_At, gap)
-
-
 @dataclass(eq=False)
 class SimulatedPlant:
     """The robot in simulation, advanced one gait cycle at a time.
@@ -115,16 +85,23 @@ class SimulatedPlant:
         gait : Gait
             The gait for this cycle (its shape must start where the last cycle's ended).
         """
-        from ..simulation import simulate
+        from ..simulation import Start, simulate
 
         about = self.about if self.about is not None else gait.shape(0.0).r
         played = weaken(gait, self.leg_gain, np.asarray(about))
         xi = self.state.velocity
-        if xi is not None and np.any(xi):
-            xi = touchdown(self.robot, played, xi)
-        run = simulate(self.robot, played, cycles=1, rate=self.rate,
-                       initial_velocity=None if xi is None or not np.any(xi) else xi)
-        traj = place(run.trajectory, self.state.pose, self.state.t)
+        moving = xi is not None and bool(np.any(xi))
+        # the blades down at the cycle's start take the model's touchdown impulse
+        # (MODEL.md §5); the slip plant runs from the origin and is placed
+        vel = tuple(xi) if moving else None
+        if self.robot.ideal:
+            start = Start(self.state.t, tuple(self.state.pose), vel, law="touchdown")
+        else:
+            start = Start(velocity=vel, law="touchdown")
+        run = simulate(self.robot, played, cycles=1, rate=self.rate, start=start)
+        traj = run.trajectory
+        if not self.robot.ideal:
+            traj = place(traj, self.state.pose, self.state.t)
         end = traj.q[-1, :3].copy()
         self.state = PlantState(self.state.t + gait.period, end, run.cycle_xi[-1].copy())
         return traj

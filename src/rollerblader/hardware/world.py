@@ -583,11 +583,9 @@ class HilWorld:
             self._simulate(pieces)
 
     def _simulate(self, pieces) -> None:
-        from ..control.plant import touchdown
         from ..gaits import Gait
         from ..gaits.path import Segment
-        from ..simulation import simulate
-        from ..trajectory import place
+        from ..simulation import Start, simulate
         from .servo_model import FollowedLeg
 
         t_a = pieces[0][0]
@@ -624,16 +622,15 @@ class HilWorld:
         robot = self.options.robot
         try:
             gait = Gait("hil-piece", legs[0], legs[1], 2 * W)
-            xi = self.xi
-            if np.any(xi):
-                xi = touchdown(robot, gait, xi)
+            # the blades down at the piece's start take the model's touchdown impulse
+            xi = self.xi if np.any(self.xi) else None
             run = simulate(robot, gait, cycles=0.5, rate=50.0,
-                           initial_velocity=xi if np.any(xi) else None)
+                           start=Start(t_a, tuple(self.pose), xi, law="touchdown"))
         except (RollerbladerError, np.linalg.LinAlgError, ValueError) as exc:
             self.faults.append(f"t={t_a - self.t0:.3f} s: {exc}")
             self._set(pieces[-1][1], end_r, pieces[-1][6], np.zeros(3))
             return
-        tr = place(run.trajectory, self.pose, t_a)
+        tr = run.trajectory
         qd, th = tr.qdot[-1], tr.q[-1, 2]
         c, s = math.cos(th), math.sin(th)
         xi = np.array([c * qd[0] + s * qd[1], -s * qd[0] + c * qd[1], qd[2]])

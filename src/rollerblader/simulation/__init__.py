@@ -10,12 +10,12 @@ from .mujoco_engine import (
 )
 from .result import ContactChange, EventLog, RunStatus, SimResult
 from .samples import CsvSink, SampleChunk, SampleSink
-from .simulate import FORMULATIONS, SimulationError, SolverOptions, simulate
+from .simulate import FORMULATIONS, SimulationError, SolverOptions, Start, simulate
 from .singular import SingularConfigurationError
 from .steering import SteerResult
 
 __all__ = ["FORMULATIONS", "BatchResult", "ContactChange", "CsvSink", "EngineComparison",
            "EventLog", "FailedRun", "MujocoOptions", "MujocoResult", "RunStatus",
            "SampleChunk", "SampleSink", "SimResult", "SimulationError",
-           "SingularConfigurationError", "SolverOptions", "SteerResult", "compare_engines",
-           "simulate", "simulate_many", "simulate_mujoco"]
+           "SingularConfigurationError", "SolverOptions", "Start", "SteerResult",
+           "compare_engines", "simulate", "simulate_many", "simulate_mujoco"]

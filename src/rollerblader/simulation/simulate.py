@@ -634,13 +634,13 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0,
             raise ParameterError("plant", plant, "'steering' with ideal blades: the slip "
                                  "plant has fixed blades without inertia (steered slip "
                                  "is not built yet)")
-        if start.t != 0.0 or any(start.pose) or start.law != "exact":
-            raise ParameterError("start", start, "a velocity only (Start(velocity=...)) "
-                                 "for the slip plant")
+        if start.t != 0.0 or any(start.pose):
+            raise ParameterError("start", start, "a velocity and its law only "
+                                 "(Start(velocity=..., law=...)) for the slip plant: it "
+                                 "starts at t = 0 at the origin")
         from .slipping import simulate_slip
 
-        iv = None if start.velocity is None else np.array(start.velocity)
-        return simulate_slip(robot, gait, cycles=cycles, rate=rate, initial_velocity=iv,
+        return simulate_slip(robot, gait, cycles=cycles, rate=rate, initial_velocity=start,
                              options=options, progress=progress, sinks=sinks,
                              max_samples=max_samples)
     formulation = formulation or "reduced"

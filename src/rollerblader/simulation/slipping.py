@@ -327,15 +327,18 @@ class _SlipRun:
     # -- start and scheduled events --------------------------------------------------------
     def start(self, tb: float) -> None:
         """The state at t = 0+: the exact model's start with the blades that can hold."""
-        from .simulate import _HybridRun
+        from .plants import FixedBlades
+        from .simulate import Start, _HybridRun
 
         self.piece = (0.0, tb)
         holding = tuple(c and self.holds(i) and not self.smooth
                         for i, c in enumerate(self.contacts))
-        exact = _HybridRun(Robot(**{k: getattr(self.robot, k) for k in
-                                    ("M", "Ic", "Ip", "m", "b")}),
-                           self.gait, "full", self.opt, self.cycles, self.clock.rate,
-                           self.initial_velocity)
+        start = self.initial_velocity
+        if not isinstance(start, Start):
+            start = Start(velocity=None if start is None else tuple(start))
+        ideal = Robot(**{k: getattr(self.robot, k) for k in ("M", "Ic", "Ip", "m", "b")})
+        exact = _HybridRun(FixedBlades(ideal, self.gait), "full", self.opt, self.cycles,
+                           self.clock.rate, start)
         exact.contacts, exact.mode = holding, mode_index(holding)
         exact.plan(0.0, min(self.gait.period, self.t_end))
         exact.start(tb)
@@ -523,8 +526,10 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
         Duration in gait cycles.
     rate : float
         Output sampling rate [Hz].
-    initial_velocity : numpy.ndarray or None
-        Body velocity at t = 0 [m/s, m/s, rad/s], or None (from rest).
+    initial_velocity : numpy.ndarray, Start or None
+        Body velocity at t = 0 [m/s, m/s, rad/s], or the
+        :class:`~rollerblader.simulation.simulate.Start` (its velocity and law; time and
+        pose at zero), or None (from rest).
     options : SolverOptions
         Tolerances (SciPy's DOP853 takes ``rtol``, ``atol``, ``max_step``) and the
         singular window [s].
