@@ -56,9 +56,6 @@ KNOWN: dict[tuple[str, str], str] = {
         "lead (simulation/*)",
     ("rollerblader.simulation.mujoco_engine", "rollerblader.analysis.plots"):
         "lead (simulation/*)",
-    # touchdown goes with the transitions (the touchdown law, in simulate): the
-    # lead replaces control.plant.touchdown (issue 18 items 1 and 7)
-    ("rollerblader.hardware.world", "rollerblader.control.plant"): "lead (touchdown)",
 }
 
 
@@ -127,6 +124,10 @@ def imports_of(path: Path, root: Path):
             if target.split(".")[0] != root.name:
                 continue
             folder = root.parent.joinpath(*target.split("."))
+            if all(not ((folder / a.name).is_dir() or (folder / f"{a.name}.py").is_file())
+                   for a in node.names) and target != root.name:
+                yield node.lineno, target          # from module import names: once
+                continue
             for a in node.names:
                 if (folder / a.name).is_dir() or (folder / f"{a.name}.py").is_file():
                     yield node.lineno, f"{target}.{a.name}"     # from . import module
