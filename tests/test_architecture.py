@@ -204,6 +204,17 @@ def test_every_folder_and_top_module_has_a_layer():
     assert placed - {SRC.name} <= units, f"LAYERS names what is gone: {placed - units}"
 
 
+def test_the_doc_draws_every_layer_with_its_folders():
+    doc = (SRC.parents[1] / "docs" / "architecture.md").read_text()
+    diagram = doc.split("```")[1]
+    rows = {line.split()[0]: line for line in diagram.splitlines() if line.strip()}
+    for name, units in LAYERS:
+        row = rows.get(name.split()[0])
+        assert row is not None, f"docs/architecture.md's diagram lacks the layer {name!r}"
+        for u in units - {SRC.name}:
+            assert f"{u}/" in row or f"{u}.py" in row, f"{u} not drawn in the {name!r} row"
+
+
 # -- the package ---------------------------------------------------------------------------
 def test_no_module_imports_from_a_layer_above_its_own():
     new = [msg for m, t, msg in violations() if (m, t) not in KNOWN]
