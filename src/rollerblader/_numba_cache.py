@@ -8,17 +8,23 @@ every kernel module and, when the hash differs from the one recorded beside the 
 deletes the cached files of those modules before any kernel is loaded.
 
 It also says, on standard error, when the kernels are about to be compiled (no cache yet,
-or a dropped one): the first run is otherwise silent for about half a minute.
+or a dropped one): the first run is otherwise silent for half a minute or more (minutes on
+a loaded machine). It does not promise a duration: once the compilations have stopped for
+:data:`QUIET` seconds (or at exit, if sooner), it says how long they took.
 """
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
 import sys
+import threading
+import time
 from pathlib import Path
 
-COMPILING = "compiling the numerical kernels (first run only, about 30 s)..."
+COMPILING = "compiling the numerical kernels (first run only; cached after that)..."
+QUIET = 1.0  # s without a compilation: the kernels are compiled, say how long it took
 # Modules every simulation compiles first: no cached index of theirs means a compilation.
 _FIRST_COMPILED = ("model/_generated.py", "model/kernels.py")
 
@@ -81,3 +87,90 @@ def ensure_consistent(root: Path = _PKG, announce: bool = True) -> None:
         pass
     if announce and not kernels_cached(root):
         print(COMPILING, file=sys.stderr, flush=True)
+        _CompileTimer().install()
+
+
+def compiled_message(waited: float, compiling: float) -> str:
+    """The line said once the kernels are compiled.
+
+    Parameters
+    ----------
+    waited : float
+        Wall time from the notice to the end of the last compilation [s].
+    compiling : float
+        Wall time spent inside Numba's compilations [s].
+    """
+    return (f"compiled the numerical kernels in {waited:.0f} s ({compiling:.0f} s of it "
+            "compiling); later runs load them from the cache")
+
+
+class _CompileTimer:
+    """Times Numba's compilations after the notice (its ``numba:compile`` events, the
+    outermost of nested ones) and says how long they took once none has started for
+    :data:`QUIET` seconds, or at exit if that comes first; then stops listening."""
+
+    def __init__(self) -> None:
+        self.t0 = time.perf_counter()
+        self.depth = 0
+        self.started = 0.0
+        self.compiling = 0.0
+        self.last_end: float | None = None
+        self._timer: threading.Timer | None = None
+        self._lock = threading.Lock()
+        self._done = False
+        self._listener = None
+
+    def install(self) -> None:
+        """Listen to Numba's compile events, and report at exit at the latest."""
+        from numba.core import event
+
+        timer = self
+
+        class _Listener(event.Listener):
+            def on_start(self, ev) -> None:
+                timer.start()
+
+            def on_end(self, ev) -> None:
+                timer.end()
+
+        self._listener = _Listener()
+        event.register("numba:compile", self._listener)
+        atexit.register(self.report)
+
+    def start(self) -> None:
+        """A compilation starts (cancels a pending report)."""
+        with self._lock:
+            if self._timer is not None:
+                self._timer.cancel()
+                self._timer = None
+            self.depth += 1
+            if self.depth == 1:
+                self.started = time.perf_counter()
+
+    def end(self) -> None:
+        """A compilation ends; the outermost one schedules the report."""
+        with self._lock:
+            self.depth = max(0, self.depth - 1)
+            if self.depth:
+                return
+            self.last_end = time.perf_counter()
+            self.compiling += self.last_end - self.started
+            if not self._done:
+                self._timer = threading.Timer(QUIET, self.report)
+                self._timer.daemon = True
+                self._timer.start()
+
+    def report(self) -> None:
+        """Say how long the compilations took (once; nothing if none ran)."""
+        with self._lock:
+            if self._done or self.last_end is None or self.depth:
+                return
+            self._done = True
+            if self._timer is not None:
+                self._timer.cancel()
+        print(compiled_message(self.last_end - self.t0, self.compiling), file=sys.stderr,
+              flush=True)
+        if self._listener is not None:
+            from numba.core import event
+
+            event.unregister("numba:compile", self._listener)

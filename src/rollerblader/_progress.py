@@ -1,17 +1,21 @@
 """One progress bar for every long job of the package (simulations, batches, videos).
 
-The bar is tqdm's, on standard error, and appears only once the job has run for
-``delay`` seconds, so short jobs print nothing. It is disabled automatically when
-standard error is not a terminal unless ``show=True`` is asked for explicitly.
+On a terminal the bar is tqdm's, on standard error, and appears only once the job has run
+for ``delay`` seconds, so short jobs print nothing. When standard error is not a terminal
+(a log file, a pipe) and the bar was asked for only on a terminal (``show=None``, what the
+commands ask for), it becomes plain lines instead, never a ``\r``: one every
+:data:`LINE_EVERY` seconds of a job that runs that long, and one when it ends.
 """
 
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterable
+import time
+from collections.abc import Iterable, Iterator
 from typing import Any
 
 DELAY = 0.5  # seconds before a bar appears
+LINE_EVERY = 10.0  # seconds between two plain progress lines (standard error not a terminal)
 
 
 class _NoBar:
@@ -35,6 +39,54 @@ class _NoBar:
         self.close()
 
 
+class _LineBar(_NoBar):
+    """Progress as plain lines on standard error (no ``\r``), for logs and pipes: a line
+    ``desc: n/total unit, t s`` at most every ``every`` seconds once the job has run that
+    long, and a last one when it ends if any was printed."""
+
+    def __init__(self, total: float | None, desc: str, unit: str, every: float,
+                 iterable: Iterable | None = None, seconds: bool = False):
+        self.total, self.desc, self.unit, self.every = total, desc, unit, every
+        self.iterable, self.seconds = iterable, seconds
+        self.n = 0
+        self.postfix = ""
+        self.t0 = self.last = time.monotonic()
+        self.lines = 0
+
+    def _line(self, now: float, done: bool = False) -> None:
+        fmt = "{:.2f}" if self.seconds else "{:g}"
+        count = fmt.format(self.n) + ("" if self.total is None else
+                                      "/" + fmt.format(self.total))
+        print(f"{self.desc}: {'done, ' if done else ''}{count} {self.unit}, "
+              f"{now - self.t0:.0f} s" + (f" ({self.postfix})" if self.postfix else ""),
+              file=sys.stderr, flush=True)
+        self.last = now
+        self.lines += 1
+
+    def update(self, n: float = 1) -> None:
+        """Count ``n`` more units done; print a line if one is due."""
+        self.n += n
+        now = time.monotonic()
+        if now - self.last >= self.every:
+            self._line(now)
+
+    def set_postfix_str(self, text: str = "", *args: Any, **kwargs: Any) -> None:
+        """Text shown after the count on the next line."""
+        self.postfix = str(text)
+
+    def close(self) -> None:
+        """The last line (only if the job was long enough to print one before)."""
+        if self.lines:
+            self._line(time.monotonic(), done=True)
+            self.lines = 0
+
+    def __iter__(self) -> Iterator:
+        for item in self.iterable or ():
+            yield item
+            self.update(1)
+        self.close()
+
+
 def progress_bar(total: float | None, desc: str, unit: str = "it", *,
                  show: bool | None = True, seconds: bool = False,
                  iterable: Iterable | None = None, delay: float = DELAY) -> Any:
@@ -50,7 +102,8 @@ def progress_bar(total: float | None, desc: str, unit: str = "it", *,
         Unit of ``total`` and of :meth:`update` ("s", "frame", "run", ...).
     show : bool or None
         False: never show a bar. True: show it (after :data:`DELAY` seconds) even when
-        standard error is not a terminal. None: show it only on a terminal.
+        standard error is not a terminal. None: show it on a terminal, and plain lines
+        (every :data:`LINE_EVERY` seconds, no ``\r``) when it is not one.
     seconds : bool
         Format the counts with two decimals (for ``unit="s"`` of simulated time).
     iterable : iterable, optional
@@ -64,8 +117,10 @@ def progress_bar(total: float | None, desc: str, unit: str = "it", *,
         An object with ``update(n)``, ``close()``, ``set_postfix_str(text)`` and use as a
         context manager; iterable when ``iterable`` was given.
     """
-    if show is False or (show is None and not sys.stderr.isatty()):
+    if show is False:
         return iterable if iterable is not None else _NoBar()
+    if show is None and not sys.stderr.isatty():
+        return _LineBar(total, desc, unit, LINE_EVERY, iterable, seconds)
     from tqdm import tqdm
 
     fmt = ("{l_bar}{bar}| {n:.2f}/{total:.2f} " + unit + " [{elapsed}<{remaining}]"

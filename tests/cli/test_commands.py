@@ -13,6 +13,7 @@ import pytest
 from cli_helpers import files
 
 import rollerblader
+from rollerblader import _numba_cache
 from rollerblader._numba_cache import _FIRST_COMPILED, COMPILING, KERNEL_MODULES, ensure_consistent
 from rollerblader.cli import main as cli_main
 from rollerblader.model import equations
@@ -21,18 +22,51 @@ from rollerblader.model import equations
 # -- first run -----------------------------------------------------------------------------
 def test_a_cold_kernel_cache_is_announced_and_a_warm_one_is_not(tmp_path, capsys,
                                                                  monkeypatch):
+    timers = []  # the compile timer is started with the notice (not installed here)
+    monkeypatch.setattr(_numba_cache._CompileTimer, "install", lambda self: timers.append(self))
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     pkg = Path(rollerblader.__file__).parent
     for rel in KERNEL_MODULES:
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(pkg / rel, tmp_path / rel)
     ensure_consistent(tmp_path)
-    assert capsys.readouterr().err.strip() == COMPILING
-    assert "first run only" in COMPILING and "30 s" in COMPILING
+    assert capsys.readouterr().err.strip() == COMPILING and len(timers) == 1
+    assert "first run only" in COMPILING and " s" not in COMPILING  # no promised duration
     for rel in _FIRST_COMPILED:  # what Numba leaves once it has compiled them
         src = tmp_path / rel
         (src.parent / "__pycache__" / f"{src.stem}.body_terms-11.py311.nbi").write_bytes(b"x")
     ensure_consistent(tmp_path)
+    assert capsys.readouterr().err == "" and len(timers) == 1
+
+
+def test_the_compile_time_is_measured_and_said_once_the_compilations_stop(capsys,
+                                                                          monkeypatch):
+    """After the notice, the time the compilations took (Numba's own compile events) is
+    said once they have stopped for QUIET seconds: measured, not promised."""
+    import numba
+    from numba.core import event
+
+    monkeypatch.setattr(_numba_cache, "QUIET", 0.2)
+    monkeypatch.setattr(_numba_cache.atexit, "register", lambda f: None)
+    timer = _numba_cache._CompileTimer()
+    timer.install()
+    try:
+        @numba.njit(cache=False)
+        def _twice(x):
+            return 2 * x
+
+        assert _twice(21) == 42  # compiled now: one compile event, nested ones inside
+        deadline = time.monotonic() + 60
+        while not timer._done and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        if not timer._done:
+            event.unregister("numba:compile", timer._listener)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("compiled the numerical kernels in "), err
+    assert 0.0 < timer.compiling <= timer.last_end - timer.t0
+    assert timer._listener not in event._registered["numba:compile"]  # it stopped listening
+    timer.report()  # said once only
     assert capsys.readouterr().err == ""
 
 

@@ -167,9 +167,18 @@ def cmd_plan(args) -> int:
         plot = outs.add("--plot", args.plot, PLOT_EXT)
         fam = load_family(args.family)
         goal, start = _triple(args.to, "--to"), _triple(args.start, "--from")
+        # the solve has no steps to count (and can take minutes the first time): say so
+        # before it, and how long it took after
+        import time
+
+        print(f"plan: solving a sequence of the family's gaits to ({goal[0]:g} m, "
+              f"{goal[1]:g} m, {goal[2]:g} rad)...", file=sys.stderr, flush=True)
+        wall = time.monotonic()
         plan = plan_motion(goal, fam, start)
         gait = plan.sequence()
         run = simulate(fam.robot, gait, cycles=1, rate=50.0)
+        print(f"plan: solved and simulated in {time.monotonic() - wall:.1f} s",
+              file=sys.stderr, flush=True)
         want = relative(np.array(start), np.array(goal))
         gap = run.q[-1, :3] - want
         plan.save(out)
@@ -265,7 +274,9 @@ def _play_on_servos(res, port: str, baud: int, msg) -> int:
 
 def _keyboard_live(chooser, plant, fam, args):
     """The keyboard drives the simulation and, cycle by cycle as each gait is chosen, the
-    servos; returns the run (raises Stopped or LinkError after ramping out)."""
+    servos; returns the run and the streamer's own counts of the frames it sent and
+    skipped (late on a loaded machine), ramps included (raises Stopped or LinkError after
+    ramping out)."""
     from ..control.prototype import MirroredPlant, ServoStream
     from ..hardware.minissc import SerialLink, check_baud, check_link, default_rate
     from ..hardware.playback import Rig
@@ -280,9 +291,10 @@ def _keyboard_live(chooser, plant, fam, args):
         servos = ServoStream(SerialLink(args.port, baud), Rig(), rate, stop)
         mirrored = MirroredPlant(plant, servos, fam.join.shape)
         try:
-            return drive_with_keyboard(chooser, mirrored, args.duration)
+            res = drive_with_keyboard(chooser, mirrored, args.duration)
         finally:
             mirrored.close()
+    return res, {"frames_sent": servos.frames_sent(), "frames_skipped": servos.skipped}
 
 
 def cmd_teleop(args) -> int:
@@ -321,25 +333,36 @@ def _teleop(args) -> int:
         fam = load_family(args.family)
         chooser = GaitChooser(fam)
         plant = _plant(args)
+        streamed = None  # the servos' frame counts, when the keyboard drove them live
         if args.script:
             script = read_script(args.script)
             duration = args.duration if args.duration is not None else \
                 script[-1].t + 3 * chooser.period
-            with user_names({"duration": "--duration"}):
-                res = teleoperate(script, chooser, plant, duration=duration)
+            import math
+
+            from .._progress import progress_bar
+
+            total = max(1, math.ceil(duration / chooser.period - 1e-9))
+            with user_names({"duration": "--duration"}), \
+                    progress_bar(total, "teleop", "cycle", show=None) as bar:
+                res = teleoperate(script, chooser, plant, duration=duration,
+                                  on_cycle=lambda *_: bar.update(1))
         elif args.port:
-            res = _keyboard_live(chooser, plant, fam, args)
+            res, streamed = _keyboard_live(chooser, plant, fam, args)
         else:
             from .keyboard import drive_with_keyboard
 
             res = drive_with_keyboard(chooser, plant, args.duration)
         if out:
             res.trajectory.to_csv(out)
+        summary = res.summary()
+        if streamed is not None:
+            summary["servos"] = streamed
         if jsn:
             with open(jsn, "w") as f:
-                json.dump(res.summary(), f, indent=1)
+                json.dump(summary, f, indent=1)
     msg = sys.stderr if outs.uses_stdout else sys.stdout
-    s = res.summary()
+    s = summary
     fp = s["final_pose"]
     print(f"teleop: {s['cycles']} cycles, ends at ({fp['x']:+.3f} m, {fp['y']:+.3f} m, "
           f"{fp['theta']:+.3f} rad)", file=msg)

@@ -773,12 +773,23 @@ def _follow(args: argparse.Namespace, outs) -> int:
 
 def _run_follow(args, chooser, plant, path, law, brake_above, msg):
     """Warm the family's gaits, ramp in, follow."""
+    from .._progress import progress_bar
     from ..control import follow_path
 
-    n = chooser.warm(chooser.clip(law.step, 0.0)[0], lambda i, k: print(
-        f"\rmaking the family's gaits for forward {law.step:g} m: {i}/{k}", end="",
-        file=sys.stderr, flush=True))
-    print(f"\rmade {n} gaits (turns every {args.turn_step:g} rad up to {args.max_turn:g}) "
+    bars = []  # made at the first gait, when their number is known
+
+    def made(i: int, k: int) -> None:
+        if not bars:
+            bars.append(progress_bar(k, f"making the family's gaits for forward "
+                                        f"{law.step:g} m", "gait", show=None, delay=0.0))
+        bars[0].update(1)
+
+    try:
+        n = chooser.warm(chooser.clip(law.step, 0.0)[0], made)
+    finally:
+        for bar in bars:
+            bar.close()
+    print(f"made {n} gaits (turns every {args.turn_step:g} rad up to {args.max_turn:g}) "
           "before the robot moves", file=sys.stderr, flush=True)
     print(f"streaming to {args.port} at {plant.servos.rate:g} Hz, camera {args.camera}; "
           "ramping "
