@@ -92,7 +92,7 @@ def test_following_keeps_to_a_circle_with_a_mismatched_plant(chooser):
 
 def test_the_plant_starts_a_cycle_with_the_touchdown_law():
     """A velocity the blades do not allow is refused as it is, and taken onto them by
-    MODEL.md §5's touchdown law when asked by name: the impulse acts along the
+    the touchdown law of docs/conventions.md when asked by name: the impulse acts along the
     constraints only (energy does not grow), the velocity after it is admissible, and the
     law leaves an admissible velocity unchanged."""
     from rollerblader.model.kernels import body_terms

@@ -1,4 +1,4 @@
-"""Exact at every join (MODEL.md §5): where the prescribed shape rate jumps while blades
+"""Exact at every join (docs/conventions.md, Contact transitions): where the prescribed shape rate jumps while blades
 land or lift, both formulations follow the one law (impulses along the constraints of the
 blades down just after the instant and the shape directions, applied once per instant),
 and agree with an independent computation; the energy logged at every event is the
@@ -61,7 +61,7 @@ def independent_run(gait, t_end, xi0=None):
     contacts = gait.contacts(0.0)
     mode = mode_index(contacts)
     r, rd, _ = _r6(gait.path(0.0))
-    if xi0 is None:  # from rest: a touchdown from a state at rest (MODEL.md §5)
+    if xi0 is None:  # from rest: a touchdown from a state at rest (docs/conventions.md, Contact transitions)
         gd = D.full_impulse(mode, np.concatenate([np.zeros(3), r]), np.zeros(3),
                             np.zeros(6), rd, P6)
     else:

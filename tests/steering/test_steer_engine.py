@@ -1,6 +1,6 @@
 """The steerable blades on the one compiled engine: its right-hand sides agree with the
 independent NumPy formulation of the steerable model, the steered blades never slide
-along their axles as MODEL.md §9's convention draws them (with steering large enough that
+along their axles as docs/steering.md's convention draws them (with steering large enough that
 a sign error in one blade's rotation shows by metres per second), and the blades' spin
 inertia Ib acts through the steering rate as angular momentum says it must."""
 
@@ -106,3 +106,24 @@ def test_a_steered_blade_spinning_in_the_air_turns_the_platform_back(formulation
     np.testing.assert_allclose(res.q[:, 2], expected, atol=1e-9)
     assert np.abs(expected).max() > 1e-3  # the check is not empty
     np.testing.assert_allclose(res.q[:, :2], 0.0, atol=1e-9)  # the centre of mass stays
+
+
+def test_a_sequence_of_steering_gaits_runs_each_member_as_alone(tmp_path):
+    """steer-sideways x2 then its mirror image x1 (which starts with the same legs and
+    the mirrored steering: a jump of delta at the join, refused), and steer-sideways x1
+    then steer-sideways x1: the sequence moves as its members do, each from where the
+    last ended, and both formulations agree."""
+    from rollerblader import ParameterError
+    from rollerblader.gaits import gait_sequence
+
+    g = get_gait("steer-sideways")
+    seq = gait_sequence([(g, 2), (g, 1)], name="sideways-3")
+    assert seq.steers
+    a = simulate(Robot(), seq, cycles=1, rate=50, **TOL)
+    b = simulate(Robot(), g, cycles=3, rate=50, **TOL)
+    np.testing.assert_allclose(a.q[-1], b.q[-1], atol=1e-9)
+    np.testing.assert_allclose(a.steering, b.steering, atol=1e-12)
+    full = simulate(Robot(), seq, cycles=1, rate=50, formulation="full", **TOL)
+    np.testing.assert_allclose(full.q[-1], a.q[-1], atol=1e-8)
+    with pytest.raises(ParameterError, match="delta1 would jump"):
+        gait_sequence([(g, 1), (g.mirrored(), 1)], name="bad")

@@ -128,15 +128,15 @@ def test_steer_sideways_mirrored_moves_left():
 
 
 def test_layers_that_cannot_steer_refuse_a_steering_gait_or_keep_its_steering():
-    """Sequences and the servo model would drop the steering paths: they refuse them,
-    naming the field; scaling the strokes keeps them."""
+    """The servo model would drop the steering paths: it refuses them, naming the field;
+    sequences and scaling the strokes keep them."""
     from rollerblader.gaits import gait_sequence
     from rollerblader.gaits.scaling import scale_strokes
     from rollerblader.hardware.servo_model import ServoDynamics, follow
 
     g = get_gait("steer-sideways")
-    with pytest.raises(ParameterError, match=r"segment\[0\]\.gait.*do not steer"):
-        gait_sequence([(g, 1)])
+    seq = gait_sequence([(g, 1)])
+    assert seq.steers and seq.steering_segments() == g.steering_segments()
     with pytest.raises(ParameterError, match=r"gait\.steering.*steering servos"):
         follow(g, ServoDynamics(tau=0.02))
     assert follow(g, ServoDynamics()).gait.steering == g.steering

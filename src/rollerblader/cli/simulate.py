@@ -127,13 +127,12 @@ class _SteeringCsvSink:
     each sample's time (the run follows the steering exactly, as the shape)."""
 
     def __init__(self, fh, gait) -> None:
-        from ..gaits.steering import Steering
+        from ..simulation.plants import steered_path
         from ..simulation.samples import EXTRA_COLUMNS
         from ..trajectory import CSV_HEADER
 
         self._fh = fh
-        self._steering = gait.steering if gait.steering is not None else Steering()
-        self._period = gait.period
+        self._path = steered_path(gait)  # a sequence's members' steering laid end to end
         fh.write(",".join(CSV_HEADER + EXTRA_COLUMNS + STEERING_COLUMNS) + "\n")
 
     def write(self, chunk) -> None:
@@ -142,16 +141,17 @@ class _SteeringCsvSink:
 
         from ..trajectory import write_csv_rows
 
-        delta, rate = self._steering(chunk.t, self._period)[:2]
-        write_csv_rows(self._fh, np.column_stack([chunk.table(), np.reshape(delta, (-1, 2)),
-                                                  np.reshape(rate, (-1, 2))]))
+        s = self._path(chunk.t)
+        write_csv_rows(self._fh, np.column_stack([chunk.table(),
+                                                  np.reshape(s.r[..., 4:], (-1, 2)),
+                                                  np.reshape(s.rdot[..., 4:], (-1, 2))]))
 
 
 def _csv_sink(fh, robot, gait, plain):
     """The sink that streams the run's CSV: ``plain`` (the simulator's CsvSink), or the
     steering one when the run is the steerable-blade model's (a steering gait, or blades
     with a rotational inertia Ib > 0), whose CSV has four more columns."""
-    if gait.steering is not None or robot.Ib > 0.0:
+    if gait.steers or robot.Ib > 0.0:
         return _SteeringCsvSink(fh, gait)
     return plain(fh)
 

@@ -92,7 +92,7 @@ class SimulatedPlant:
         xi = self.state.velocity
         moving = xi is not None and bool(np.any(xi))
         # the blades down at the cycle's start take the model's touchdown impulse
-        # (MODEL.md §5); the slip plant runs from the origin and is placed
+        # (docs/conventions.md); the slip plant runs from the origin and is placed
         vel = tuple(xi) if moving else None
         if self.robot.ideal:
             start = Start(self.state.t, tuple(self.state.pose), vel, law="touchdown")

@@ -13,6 +13,7 @@ Everything downstream (simulator, plots, hardware) reads a gait only through
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -158,6 +159,35 @@ class Gait:
         down1, sw1 = self.left.switches(self.period)
         down2, sw2 = self.right.switches(self.period)
         return ContactSchedule(self.period, (down1, down2), (tuple(sw1), tuple(sw2)))
+
+    @property
+    def steers(self) -> bool:
+        """Whether the gait carries a steering path (even one held at zero): it then runs
+        on the steerable model (docs/steering.md)."""
+        return self.steering is not None
+
+    def steering_segments(self) -> tuple[tuple[Segment, ...], tuple[Segment, ...]]:
+        """The blades' steering angles delta1(t), delta2(t) [rad] as segments of period T
+        (each one sinusoid, ``delta = offset + amplitude sin(2 pi harmonic t / T +
+        phase)``; zero for a gait without steering), the two shape variables the
+        steerable model adds after the legs'."""
+        st = self.steering if self.steering is not None else Steering()
+        out = []
+        for blade in (st.left, st.right):
+            w = 2.0 * math.pi * blade.harmonic / self.period
+            out.append((Segment(0.0, self.period, 0.0,
+                                poly=(float(blade.offset), 0.0, 0.0, 0.0),
+                                amplitude=float(blade.amplitude), omega=w,
+                                phase=float(blade.phase)),))
+        return out[0], out[1]
+
+    @cached_property
+    def peak_steering_rates(self) -> tuple[float, float]:
+        """The largest |delta_i dot| [rad/s] of each blade (0 without steering)."""
+        st = self.steering
+        if st is None:
+            return 0.0, 0.0
+        return st.left.peak_rate(self.period), st.right.peak_rate(self.period)
 
     # -- what the rest of the package reads ------------------------------------------------
     @cached_property

@@ -254,10 +254,36 @@ class SequenceGait(Gait):
     parts : tuple of Part
         The segments, in order.
     steering : None
-        Sequences do not steer (their members have fixed blades).
+        Not used: a sequence's steering is its members' (:meth:`steering_segments`,
+        :attr:`steers`).
     """
 
     parts: tuple[Part, ...] = ()
+
+    @property
+    def steers(self) -> bool:
+        """Whether any member carries a steering path: the sequence then runs on the
+        steerable model, the members without one holding delta = 0."""
+        return any(p.gait.steers for p in self.parts)
+
+    def steering_segments(self) -> tuple[tuple[Segment, ...], tuple[Segment, ...]]:
+        """The members' steering angles laid end to end: per blade one segment per member,
+        its sinusoid in the member's own time (period = the whole sequence)."""
+        out: list[list[Segment]] = [[], []]
+        for p in self.parts:
+            own = p.gait.steering_segments()
+            for blade in (0, 1):
+                seg = own[blade][0]
+                out[blade].append(Segment(p.start, p.end, p.start, poly=seg.poly,
+                                          amplitude=seg.amplitude, omega=seg.omega,
+                                          phase=seg.phase))
+        return tuple(out[0]), tuple(out[1])
+
+    @cached_property
+    def peak_steering_rates(self) -> tuple[float, float]:
+        """The members' largest |delta_i dot| [rad/s]."""
+        rates = [p.gait.peak_steering_rates for p in self.parts]
+        return max(r[0] for r in rates), max(r[1] for r in rates)
 
     @cached_property
     def peak_shape_rates(self) -> tuple[float, float]:
@@ -326,6 +352,17 @@ def _check_join(prev: Part, nxt: Part, where: str, t: float) -> None:
             f"a gait that starts where the segment before it ({prev.gait.name}) ends at "
             f"t = {t:.6g} s, {_shape_text(r0)}: {SHAPE_NAMES[k]} would jump by "
             f"{r1[k] - r0[k]:+.6g} {SHAPE_UNITS[k]}, an infinite shape velocity")
+    if prev.gait.steers or nxt.gait.steers:
+        d0 = _steering_at(prev.gait, prev.duration, before=True)
+        d1 = _steering_at(nxt.gait, 0.0)
+        for b, name in enumerate(("delta1", "delta2")):
+            if abs(d1[b] - d0[b]) > JOIN_TOL * (1.0 + abs(d0[b])):
+                raise ParameterError(
+                    where, f"{nxt.gait.name} starting at {name} = {d1[b]:.6g} rad",
+                    f"a gait whose steering starts where the segment before it "
+                    f"({prev.gait.name}) ends at t = {t:.6g} s, {name} = {d0[b]:.6g} rad: "
+                    f"{name} would jump by {d1[b] - d0[b]:+.6g} rad, an infinite steering "
+                    "rate")
     down_before = _state_before(prev.gait, prev.duration)
     down_after = nxt.gait.schedule.state(0.0)
     staying = [b for b in (0, 1) if down_before[b] and down_after[b]]
@@ -344,6 +381,16 @@ def _check_join(prev: Part, nxt: Part, where: str, t: float) -> None:
             f"{blades} blade{'s' if len(staying) > 1 else ''} stay{'' if len(staying) > 1 else 's'} "
             "down: a jump in shape rate there needs an impulse across the blade (it would "
             "be dragged sideways); lift the blade at the join or make the rates meet")
+
+
+def _steering_at(gait: Gait, t: float, before: bool = False) -> tuple[float, float]:
+    """(delta1, delta2) [rad] of ``gait`` at ``t`` (its left limit with ``before``)."""
+    out = []
+    for segs in gait.steering_segments():
+        hold = [s for s in segs if (s.start < t <= s.end if before else
+                                    s.start <= t < s.end)] or [segs[-1 if before else 0]]
+        out.append(float(hold[0].evaluate(t)[0]))
+    return out[0], out[1]
 
 
 @dataclass(frozen=True)
@@ -421,9 +468,6 @@ def compile_sequence(segments: Sequence, *, name: str = "sequence",
                                  f"1..{MAX_CYCLES} (fractions would end a gait mid-stroke)")
         if not isinstance(g, (Adaptive, Gait)):
             raise ParameterError(where + ".gait", g, "a Gait or a built-in gait's name")
-        if isinstance(g, Gait) and g.steering is not None:
-            raise ParameterError(where + ".gait", g.name, "a gait with fixed blades: "
-                                 "sequences do not steer (docs/steering.md)")
         resolved.append((g, int(n)))
     parts: list[Part] = []
     t = 0.0

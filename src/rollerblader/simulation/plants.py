@@ -25,8 +25,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validation import ParameterError
+from ..dynamics.steered import steer_params
 from ..gaits.gait import Gait
-from ..gaits.path import Segment, ShapePath
+from ..gaits.path import ShapePath
 from ..model.kernels import model_body_terms
 from ..model.robot import Robot
 from . import singular, steering
@@ -40,8 +41,9 @@ VELOCITY_TOL = 1e-7
 
 def steered_path(gait: Gait) -> ShapePath:
     """The gait's shape path with the blades' steering angles as two more variables:
-    r = (gamma1, d1, gamma2, d2, delta1, delta2), each delta one sinusoidal segment of
-    period T (``gait.steering`` None: delta = 0).
+    r = (gamma1, d1, gamma2, d2, delta1, delta2), the steering from
+    :meth:`~rollerblader.gaits.gait.Gait.steering_segments` (period T; delta = 0 for a
+    gait, or a sequence's member, without steering).
 
     Parameters
     ----------
@@ -50,19 +52,18 @@ def steered_path(gait: Gait) -> ShapePath:
     """
     legs = gait.path
     T = gait.period
-    st = gait.steering if gait.steering is not None else steering.Steering()
-    segs = []
-    for blade in (st.left, st.right):
-        w = 2.0 * np.pi * blade.harmonic / T
-        segs.append((Segment(0.0, T, 0.0, poly=(float(blade.offset), 0.0, 0.0, 0.0),
-                             amplitude=float(blade.amplitude), omega=w,
-                             phase=float(blade.phase)),))
-    return ShapePath(tuple(legs.periods) + (T, T), tuple(legs.segments) + tuple(segs))
+    return ShapePath(tuple(legs.periods) + (T, T),
+                     tuple(legs.segments) + tuple(gait.steering_segments()))
+
+
+def _steering_is_zero(gait: Gait) -> bool:
+    return all(s.amplitude == 0.0 and s.poly[0] == 0.0
+               for segs in gait.steering_segments() for s in segs)
 
 
 @dataclass(eq=False)
 class FixedBlades:
-    """The robot of MODEL.md §§1-7: blades fixed across their legs, ideal constraints.
+    """The robot of docs/conventions.md: blades fixed across their legs, ideal constraints.
 
     Parameters
     ----------
@@ -122,7 +123,7 @@ class FixedBlades:
 
 @dataclass(eq=False)
 class SteeredBlades(FixedBlades):
-    """The robot with steerable blades (MODEL.md §9, docs/steering.md): each blade turned
+    """The robot with steerable blades (docs/steering.md): each blade turned
     by a prescribed delta_i about the vertical, with rotational inertia Ib.
 
     Parameters
@@ -136,18 +137,45 @@ class SteeredBlades(FixedBlades):
     name: str = field(default="steering", init=False)
 
     def __post_init__(self) -> None:
-        r = self.robot
-        self.P = np.array([r.M, r.Ic, r.Ip, r.m, r.b, r.Ib], dtype=float)
+        self.P = steer_params(self.robot)
         self.path = steered_path(self.gait)
-        self._scan_path = steering.SteerPath(self.gait)
 
-    def scan(self, t0: float, t1: float, window: float):  # noqa: D102 (as FixedBlades)
-        return steering.scan(self._scan_path, t0, t1, self.P, window)
+    def scan(self, t0: float, t1: float, window: float):
+        """As :meth:`FixedBlades.scan`, where the steered axle lines coincide.
 
-    def check_piece(self, ta: float, tb: float, times) -> None:  # noqa: D102
-        steering.check_piece(self._scan_path, ta, tb, times, self.P, self.gait.name)
+        Parameters
+        ----------
+        t0, t1 : float
+            The interval [s].
+        window : float
+            Half-width [s] of the interpolation window.
+        """
+        return steering.scan(self.path, t0, t1, self.P, window)
 
-    def check_velocity(self, sample, contacts, xi) -> None:  # noqa: D102
+    def check_piece(self, ta: float, tb: float, times) -> None:
+        """As :meth:`FixedBlades.check_piece`, for the steered axles.
+
+        Parameters
+        ----------
+        ta, tb : float
+            The piece [s].
+        times : numpy.ndarray
+            Its singular instants [s].
+        """
+        steering.check_piece(self.path, ta, tb, times, self.P, self.gait.name)
+
+    def check_velocity(self, sample, contacts, xi) -> None:
+        """As :meth:`FixedBlades.check_velocity`, against the steered axles.
+
+        Parameters
+        ----------
+        sample : ShapeSample
+            The shape (six variables) and its rate at the start.
+        contacts : (bool, bool)
+            Which blades are down.
+        xi : numpy.ndarray
+            Body velocity [m/s, m/s, rad/s].
+        """
         _check_velocity(self.P, sample, contacts, xi, " steered")
 
 
@@ -190,7 +218,7 @@ def choose_plant(robot: Robot, gait: Gait) -> str:
     gait : Gait
         The gait.
     """
-    if gait.steering is not None or robot.Ib > 0.0:
+    if gait.steers or robot.Ib > 0.0:
         return "steering"
     if not robot.ideal:
         return "slip"
@@ -210,7 +238,7 @@ def make_plant(name: str, robot: Robot, gait: Gait) -> FixedBlades:
         The gait.
     """
     if name == "fixed":
-        if gait.steering is not None and not gait.steering.zero:
+        if gait.steers and not _steering_is_zero(gait):
             raise ParameterError("plant", name, "'steering' for a gait that steers its "
                                  "blades (the fixed plant cannot turn them)")
         if robot.Ib > 0.0:

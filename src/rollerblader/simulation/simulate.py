@@ -128,12 +128,12 @@ class Start:
         (x [m], y [m], theta [rad]) in the world frame.
     velocity : (float, float, float) or None
         Body velocity just before the start (xi_x [m/s], xi_y [m/s], xi_theta [rad/s]),
-        body frame at O; None: from rest (zero momentum along S_q, MODEL.md §5).
+        body frame at O; None: from rest (zero momentum along S_q, docs/conventions.md).
     law : {"exact", "touchdown"}
         ``"exact"``: ``velocity`` must already satisfy the constraints of the blades down
         at t = 0 with the gait's shape rate (else an error says by how much it would
         slide, and the nearest velocity that does not). ``"touchdown"``: the blades take
-        the touchdown impulse of MODEL.md §5 from ``velocity`` (the momentum along every
+        the touchdown impulse of docs/conventions.md (Contact transitions) from ``velocity`` (the momentum along every
         direction of S_q after the start is conserved), e.g. a cycle that starts where
         another gait ended.
     shape_rate : sequence of floats, optional
@@ -186,7 +186,7 @@ class _HybridRun:
     number of cycles and its memory bounded by one window: within a window it is cut into
     pieces at every contact change and every knot of the shape path; on each piece the
     contact mode is fixed and the compiled integrator advances the chosen formulation of
-    the plant's model. At a cut the law of MODEL.md §5 acts once for everything that
+    the plant's model. At a cut the law of docs/conventions.md (Contact transitions) acts once for everything that
     happens there (contact changes and a jump of the shape rate together).
     """
 
@@ -301,7 +301,7 @@ class _HybridRun:
     def state_after(self, mode: int, t: float, g: np.ndarray, gd_minus: np.ndarray,
                     rd_minus: np.ndarray, impulsive: bool, singular_start: bool) -> np.ndarray:
         """The integration state just after an impulsive change at time t into ``mode``
-        (a start, a touchdown, a jump of the shape rate: MODEL.md §5's law, from the group
+        (a start, a touchdown, a jump of the shape rate: the law of docs/conventions.md, from the group
         velocity ``gd_minus`` and shape rate ``rd_minus`` just before), or after a liftoff
         with a continuous shape rate (``impulsive`` False: velocities continuous)."""
         theta = float(g[2])
@@ -362,7 +362,7 @@ class _HybridRun:
     def jump(self, ta: float, tb: float):
         """At the cut ``ta`` (the next piece is [ta, tb]): apply the scheduled contact
         changes due there and any jump of the prescribed shape rate, by the one law of
-        MODEL.md §5, once (liftoffs first, then touchdowns; the constraints are those of
+        docs/conventions.md, once (liftoffs first, then touchdowns; the constraints are those of
         the blades down after the instant). Returns the observation after it (None when
         nothing happens at ta)."""
         events = []
@@ -630,7 +630,7 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0,
                                  "'full' (or none) for the slip plant: a slipping blade "
                                  "has no constraint to reduce by, so the plant extends "
                                  "the full formulation only")
-        if gait.steering is not None and not gait.steering.zero or robot.Ib > 0.0:
+        if gait.steers or robot.Ib > 0.0:
             raise ParameterError("plant", plant, "'steering' with ideal blades: the slip "
                                  "plant has fixed blades without inertia (steered slip "
                                  "is not built yet)")

@@ -31,8 +31,7 @@ from scipy.optimize import brentq, minimize_scalar
 from .._validation import ParameterError
 from ..dynamics import steered as D
 from ..gaits.gait import Gait
-from ..gaits.path import ShapeSample
-from ..gaits.steering import Steering
+from ..gaits.path import ShapePath
 from ..trajectory import Trajectory
 from .result import SimResult
 from .singular import COMPATIBILITY_TOL, SINGULAR_SIN, SingularConfigurationError
@@ -91,86 +90,46 @@ sample_stride, n_samples, extremes, options
         return out
 
 
-class SteerPath:
-    """The shape path r(t) = (gamma1, d1, gamma2, d2, delta1, delta2): the gait's legs
-    and its steering.
-
-    Parameters
-    ----------
-    gait : Gait
-        The gait (``steering`` None: delta = 0).
-    """
-
-    def __init__(self, gait: Gait):
-        self.legs = gait.path
-        self.steering = gait.steering if gait.steering is not None else Steering()
-        self.period = gait.period
-
-    def _join(self, base: ShapeSample, t) -> ShapeSample:
-        d = self.steering(t, self.period)
-        return ShapeSample(*(np.concatenate([b, s], axis=-1) for b, s in
-                             zip(base, d, strict=True)))
-
-    def __call__(self, t) -> ShapeSample:
-        """r, r', r'' at ``t`` [rad, m, per s, per s^2], arrays (..., 6).
-
-        Parameters
-        ----------
-        t : float or numpy.ndarray
-            Time [s].
-        """
-        return self._join(self.legs(t), t)
-
-    def before(self, t: float) -> ShapeSample:
-        """The left limit at ``t`` (the steering is smooth).
-
-        Parameters
-        ----------
-        t : float
-            Time [s], > 0.
-        """
-        return self._join(self.legs.before(t), t)
-
-
 # -- singular configurations --------------------------------------------------------------
 
 def _weights(P):
     return np.array([1.0 / P[4] ** 2, 1.0 / P[4] ** 2, 1.0])
 
 
-def _zw(path: SteerPath, t: float, P) -> np.ndarray:
+def _zw(path: ShapePath, t: float, P) -> np.ndarray:
     """The two-blade basis at t, scaled to be dimensionless (linear parts / b)."""
     Z, _ = D.raw_basis(0, path(t).r, P)
     return Z[:, 0] * np.sqrt(_weights(P))
 
 
-def _f(path: SteerPath, t: float, P) -> float:
+def _f(path: ShapePath, t: float, P) -> float:
     z = _zw(path, t, P)
     return float(z @ z)
 
 
-def _time_scale(legs) -> float | None:
-    """The time [s] over which the scan takes 512 samples: the shortest of the legs'
+def _time_scale(path) -> float | None:
+    """The time [s] over which the scan takes 512 samples: the shortest of the shape
     variables' periods (per piece) and of their sinusoids' own periods (with steering
     the reaches matter too: an axle line can meet the other off gamma = 0)."""
     scales = []
-    for k in range(4):
-        period, segs = legs.periods[k], legs.segments[k]
+    for k in range(len(path.periods)):
+        period, segs = path.periods[k], path.segments[k]
         if math.isfinite(period):
             scales.append(period / max(1, len({s.start for s in segs})))
         scales += [2 * math.pi / abs(s.omega) for s in segs if s.amplitude and s.omega]
     return min(scales) if scales else None
 
 
-def scan(path: SteerPath, t0: float, t1: float, P, window: float):
+def scan(path: ShapePath, t0: float, t1: float, P, window: float):
     """The instants in [t0, t1] where both steered axle lines coincide (the two-blade
     basis of S_q vanishes), and the factor (+1 or -1) by which the basis direction flips
     across each.
 
     Parameters
     ----------
-    path : SteerPath
-        The shape path.
+    path : ShapePath
+        The shape path with the steering angles as two more variables
+        (:func:`rollerblader.simulation.plants.steered_path`).
     t0, t1 : float
         The interval [s].
     P : numpy.ndarray, shape (6,)
@@ -178,11 +137,8 @@ def scan(path: SteerPath, t0: float, t1: float, P, window: float):
     window : float
         Distance either side of an instant at which the basis is compared [s].
     """
-    scales = [_time_scale(path.legs) or (t1 - t0)]
-    for blade in (path.steering.left, path.steering.right):
-        if blade.amplitude:
-            scales.append(path.period / blade.harmonic)
-    n = max(16, int(math.ceil(512 * (t1 - t0) / min(scales))) + 1)
+    scale = _time_scale(path) or (t1 - t0)
+    n = max(16, int(math.ceil(512 * (t1 - t0) / scale)) + 1)
     grid = np.linspace(t0, t1, n)
     f = np.array([_f(path, t, P) for t in grid])
     thr = 4.0 * SINGULAR_SIN**2
@@ -218,15 +174,16 @@ def scan(path: SteerPath, t0: float, t1: float, P, window: float):
     return times, flips
 
 
-def check_piece(path: SteerPath, ta: float, tb: float, times, P, name: str) -> None:
+def check_piece(path: ShapePath, ta: float, tb: float, times, P, name: str) -> None:
     """Raise :class:`SingularConfigurationError` if a two-blade piece stays singular
     throughout, or reaches a singular configuration with shape velocities the
     constraints cannot accept there (the platform would need an infinite velocity).
 
     Parameters
     ----------
-    path : SteerPath
-        The shape path.
+    path : ShapePath
+        The shape path with the steering angles as two more variables
+        (:func:`rollerblader.simulation.plants.steered_path`).
     ta, tb : float
         The piece [s].
     times : numpy.ndarray
@@ -266,15 +223,11 @@ def check_steering_rates(gait: Gait) -> None:
     Parameters
     ----------
     gait : Gait
-        The gait.
+        The gait (a sequence: its members' rates).
     """
-    st = gait.steering
-    if st is None:
-        return
-    for name, blade in (("left", st.left), ("right", st.right)):
-        rate = blade.peak_rate(gait.period)
+    for name, rate in zip(("left", "right"), gait.peak_steering_rates, strict=True):
         if rate > MAX_STEER_RATE:
             raise ParameterError(
-                f"gait.steering.{name}.amplitude", blade.amplitude,
+                f"gait.steering.{name}.amplitude", rate,
                 f"a steering rate a servo can follow: it needs {rate:.3g} rad/s at period "
                 f"{gait.period:g} s, above {MAX_STEER_RATE:g} rad/s")
