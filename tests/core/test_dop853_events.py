@@ -188,5 +188,7 @@ def test_bad_events_are_refused_naming_the_field():
         dop853.make_events([-1])
     with pytest.raises(ValueError, match="events.scale"):
         dop853.make_events([0, 1], scale=[1.0])
-    with pytest.raises(ValueError, match="events.index"):
+    with pytest.raises(ValueError, match="events.n_obs"):
+        dop853.make_events([0, 3], n_obs=3)
+    with pytest.raises(ValueError, match="events.n_obs"):  # past the observation's length
         _ours(HARMONIC, np.array([1.0, 0.0]), 0.0, 1.0, dop853.make_events([2]))

@@ -171,6 +171,10 @@ class Events(NamedTuple):
     direction : numpy.ndarray, shape (k,)
         +1: only rising crossings (g from <= 0 to >= 0) fire, -1: only falling ones,
         0: both.
+    n_obs : int
+        Length of the observation the functions read: ``evaluate`` is asked for this
+        leading part of the output observation at every step's end (a problem may
+        observe less there than at an output time).
     """
 
     index: np.ndarray
@@ -178,11 +182,13 @@ class Events(NamedTuple):
     offset: np.ndarray
     use_abs: np.ndarray
     direction: np.ndarray
+    n_obs: int
 
 
-def make_events(index=(), scale=None, offset=None, use_abs=None, direction=None) -> Events:
+def make_events(index=(), scale=None, offset=None, use_abs=None, direction=None,
+                n_obs: int | None = None) -> Events:
     """An :class:`Events` from sequences, checked (defaults: scale 1, offset 0, no abs,
-    both directions).
+    both directions, the observation read up to the largest index).
 
     Parameters
     ----------
@@ -194,6 +200,8 @@ def make_events(index=(), scale=None, offset=None, use_abs=None, direction=None)
         Whether each function reads an absolute value.
     direction : sequence of float, optional
         -1, 0 or +1 per function.
+    n_obs : int, optional
+        Length of the observation the functions read (> every index).
     """
     idx = np.ascontiguousarray(index, dtype=np.int64).reshape(-1)
     k = idx.shape[0]
@@ -217,7 +225,12 @@ def make_events(index=(), scale=None, offset=None, use_abs=None, direction=None)
     if ab.shape[0] != k:
         raise ValueError(f"events.use_abs: {ab.shape[0]} entries for {k} functions "
                          f"(allowed: one per function)")
-    return Events(idx, vec(scale, 1.0, "scale"), vec(offset, 0.0, "offset"), ab, d)
+    need = int(idx.max()) + 1 if k else 0
+    n = need if n_obs is None else n_obs
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < need:
+        raise ValueError(f"events.n_obs: {n!r} (allowed: an integer >= {need}, past every "
+                         f"index)")
+    return Events(idx, vec(scale, 1.0, "scale"), vec(offset, 0.0, "offset"), ab, d, int(n))
 
 
 NO_EVENTS = make_events()
@@ -312,18 +325,18 @@ def _g_dense(pb, ev, j, t, t0, hh, y, F, yi, dy, obs, stats):
 
 
 @_jit
-def _event_root(pb, ev, j, t0, t1, hh, y, F, yi, dy, obs, stats):
+def _event_root(pb, ev, j, t0, t1, g0, g1, hh, y, F, yi, dy, obs, stats):
     """Root of event j in [t0, t1] on the step's dense output, by Brent's method
-    (bisection safeguarding inverse quadratic interpolation, as ``scipy.optimize.brentq``).
-    The step's end is returned if round-off hides the bracket."""
+    (bisection safeguarding inverse quadratic interpolation, as ``scipy.optimize.brentq``),
+    from its values g0, g1 at the step's ends (the dense output passes through both
+    ends: at t0 exactly, at t1 to round-off)."""
     xpre, xcur = t0, t1
-    fpre = _g_dense(pb, ev, j, xpre, t0, hh, y, F, yi, dy, obs, stats)
-    fcur = _g_dense(pb, ev, j, xcur, t0, hh, y, F, yi, dy, obs, stats)
+    fpre, fcur = g0, g1
     if fpre == 0.0:
         return xpre
     if fcur == 0.0:
         return xcur
-    if (fpre < 0.0) == (fcur < 0.0):
+    if (fpre < 0.0) == (fcur < 0.0):  # not reached: the caller saw a sign change
         return t1
     xblk = fblk = spre = scur = 0.0
     for _ in range(EVENT_MAXITER):
@@ -373,7 +386,7 @@ def _run(pb, y0, t_out, ctl, tab, ev, out_y, out_obs, stats, fired):
     obs = np.empty(out_obs.shape[1])
     no_obs = np.empty(0)
     # the observation at each step's end, for the event functions (none without events)
-    obs_end = np.empty(out_obs.shape[1]) if nev > 0 else no_obs
+    obs_end = np.empty(ev.n_obs) if nev > 0 else no_obs
     g_old = np.empty(nev)
     g_new = np.empty(nev)
     roots = np.empty(nev)
@@ -404,7 +417,7 @@ def _run(pb, y0, t_out, ctl, tab, ev, out_y, out_obs, stats, fired):
     F = np.empty((7, n))
     yi = np.empty(n)
     dg = np.empty(n)
-    obs_g = np.empty(out_obs.shape[1])
+    obs_g = np.empty(ev.n_obs)
     A, B, C, E3, E5 = tab.A, tab.B, tab.C, tab.E3, tab.E5
     while t < tb:
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
@@ -482,7 +495,8 @@ def _run(pb, y0, t_out, ctl, tab, ev, out_y, out_obs, stats, fired):
                 if not have_dense:
                     _dense_coefficients(pb, t, y, y_new, f_new, hh, K, tab, ys, F, stats)
                     have_dense = True
-                roots[j] = _event_root(pb, ev, j, t, t_new, hh, y, F, yi, dg, obs_g, stats)
+                roots[j] = _event_root(pb, ev, j, t, t_new, g_old[j], g_new[j], hh, y, F,
+                                       yi, dg, obs_g, stats)
                 t_ev = min(t_ev, roots[j])
             g_old[j] = g_new[j]
         t_fill = t_new if t_ev == math.inf else t_ev
@@ -546,7 +560,7 @@ def integrate(pb, y0, t_out, ctl, tab, out_y, out_obs, stats):
         Counters, accumulated (see above).
     """
     ev = Events(np.empty(0, dtype=np.int64), np.empty(0), np.empty(0),
-                np.empty(0, dtype=np.bool_), np.empty(0))
+                np.empty(0, dtype=np.bool_), np.empty(0), 0)
     status, t, y, _ = _run(pb, y0, t_out, ctl, tab, ev, out_y, out_obs, stats,
                            np.empty(0, dtype=np.bool_))
     return status, t, y
@@ -576,12 +590,12 @@ def integrate_events(pb, y0, t_out, ctl, tab, ev, out_y, out_obs, stats, fired):
     tab : Tableau
         The Runge-Kutta tableau (DOP853).
     ev : Events
-        The event functions (their indices must be within the observation's length).
+        The event functions (``ev.n_obs`` at most the output observation's length).
     out_y : numpy.ndarray, shape (m, n)
         Filled with the states at ``t_out``.
     out_obs : numpy.ndarray, shape (m, n_obs)
-        Filled with the observations at ``t_out``; n_obs is also the length of the
-        observation the event functions read.
+        Filled with the observations at ``t_out``; the event functions read its first
+        ``ev.n_obs`` entries.
     stats : numpy.ndarray, shape (N_STATS,)
         Counters, accumulated.
     fired : numpy.ndarray of bool, shape (k,)
@@ -650,7 +664,7 @@ def solve(pb: Problem, y0, t_out, control: StepControl, n_obs: int = 0,
         Tolerances and step limits.
     n_obs : int
         Length of the observation the problem writes per output time (0 for none); the
-        event functions read this observation.
+        event functions read its leading ``events.n_obs`` entries.
     events : Events, optional
         Terminal events (see :class:`Events`); None or empty: none.
     """
@@ -660,9 +674,9 @@ def solve(pb: Problem, y0, t_out, control: StepControl, n_obs: int = 0,
     out_obs = np.zeros((len(t_out), n_obs))
     stats = np.zeros(N_STATS)
     events = NO_EVENTS if events is None else events
-    if len(events.index) and int(np.max(events.index)) >= n_obs:
-        raise ValueError(f"events.index: {events.index.tolist()} (allowed: 0 to "
-                         f"n_obs - 1 = {n_obs - 1}, the observation's length)")
+    if events.n_obs > n_obs:
+        raise ValueError(f"events.n_obs: {events.n_obs} (allowed: at most n_obs = {n_obs}, "
+                         f"the observation's length; indices {events.index.tolist()})")
     fired = np.zeros(len(events.index), dtype=np.bool_)
     status, t, y, n_out = integrate_events(pb, y0, t_out, control, DOP853, events, out_y,
                                            out_obs, stats, fired)

@@ -23,7 +23,7 @@ from numba import njit
 from ..dynamics.common import N_OBS, observe
 from ..dynamics.full import full_rhs
 from ..dynamics.reduced import reduced_rhs
-from ..dynamics.slip import N_AUX, plant
+from ..dynamics.slip import N_AUX, STICK, plant
 from ..model.kernels import shape_eval
 
 _jit = njit(cache=True, nogil=True)
@@ -35,6 +35,12 @@ _NO_F = np.zeros(8)
 _NO_ST = np.zeros(2, dtype=np.int64)
 _NO_SGN = np.ones(2)
 _NO_PIECE = np.zeros(2)
+# SLIP's full observation: the plant's auxiliary outputs (AUX_NAMES), then qdot (7,)
+# (group velocity projected onto the sticking constraints, shape rate), then the
+# observation (OBS_NAMES) of the contact mode, its residual over the sticking blades.
+SLIP_QDOT = N_AUX
+SLIP_OBS = N_AUX + 7
+SLIP_N_OBS = N_AUX + 7 + N_OBS
 
 
 class Problem(NamedTuple):
@@ -260,12 +266,90 @@ def evaluate_slip(pb, t, y, dy, obs):
     dy : numpy.ndarray, shape (10,)
         Filled with dy/dt.
     obs : numpy.ndarray
-        Filled with the auxiliary outputs if it has N_AUX entries.
+        Filled with the auxiliary outputs if it has N_AUX entries; with SLIP_N_OBS
+        entries, with the whole observation (see SLIP_QDOT, SLIP_OBS), ``pb.mode`` the
+        contact mode.
+    """
+    slip_at(pb, pb.st, pb.sgn, t, y, dy, obs)
+
+
+@_jit
+def slip_observe_states(pb, t, y, sts, sgns, out):
+    """The SLIP observation (SLIP_N_OBS) at (t, y) for several blade states at once (one
+    call from Python where the slip run weighs its choices).
+
+    Parameters
+    ----------
+    pb : Problem
+        A SLIP problem (its ``st`` and ``sgn`` are not read).
+    t : float
+        Time [s].
+    y : numpy.ndarray, shape (10,)
+        The plant's state.
+    sts : numpy.ndarray of int64, shape (m, 2)
+        Blade states, one row per choice.
+    sgns : numpy.ndarray, shape (m, 2)
+        Slip directions, one row per choice.
+    out : numpy.ndarray, shape (m, SLIP_N_OBS)
+        Filled with the observation of each choice.
+    """
+    dy = np.empty(y.shape[0])
+    for k in range(sts.shape[0]):
+        slip_at(pb, sts[k], sgns[k], t, y, dy, out[k])
+
+
+@_jit
+def slip_at(pb, st, sgn, t, y, dy, obs):
+    """:func:`evaluate_slip` with the blade states ``st`` and directions ``sgn``.
+
+    Parameters
+    ----------
+    pb : Problem
+        A SLIP problem.
+    st : numpy.ndarray of int64, shape (2,)
+        Blade states.
+    sgn : numpy.ndarray, shape (2,)
+        Slip directions.
+    t : float
+        Time [s].
+    y : numpy.ndarray, shape (10,)
+        The plant's state.
+    dy : numpy.ndarray, shape (10,)
+        Filled with dy/dt.
+    obs : numpy.ndarray
+        As in :func:`evaluate_slip`.
     """
     pa, pe = pb.piece[0], pb.piece[1]
     tt = t
     if pe > pa:
         tt = min(t, np.nextafter(pe, -np.inf))
-    aux = obs if obs.shape[0] == N_AUX else np.empty(N_AUX)
-    plant(tt, y, pb.rows, pb.first, pb.periods, pb.P, pb.F, pb.st, pb.sgn, pb.sing,
-          pb.window, pa, pe, dy, aux)
+    aux = obs if obs.shape[0] >= N_AUX else np.empty(N_AUX)
+    plant(tt, y, pb.rows, pb.first, pb.periods, pb.P, pb.F, st, sgn, pb.sing, pb.window,
+          pa, pe, dy, aux)
+    if obs.shape[0] != SLIP_N_OBS:
+        return
+    S = np.empty((3, 4))
+    shape_eval(pb.rows, pb.first, pb.periods, tt, S)
+    q = np.empty(7)
+    q[0], q[1], q[2] = y[0], y[1], y[2]
+    for i in range(4):
+        q[3 + i] = S[0, i]
+        obs[SLIP_QDOT + 3 + i] = S[1, i]
+    c, s = np.cos(y[2]), np.sin(y[2])
+    gd0, gd1, gd2 = obs[8], obs[9], obs[10]  # the projected group velocity
+    obs[SLIP_QDOT], obs[SLIP_QDOT + 1], obs[SLIP_QDOT + 2] = gd0, gd1, gd2
+    xi = np.empty(3)
+    xi[0], xi[1], xi[2] = c * gd0 + s * gd1, -s * gd0 + c * gd1, gd2
+    rd = S[1].copy()
+    o = np.empty(N_OBS)
+    observe(pb.mode, q, rd, xi, pb.P, o)
+    s0, s1 = st[0] == STICK, st[1] == STICK
+    stick_mode = 0 if (s0 and s1) else (1 if s0 else (2 if s1 else 3))
+    res = o[7]
+    if stick_mode != pb.mode:
+        o2 = np.empty(N_OBS)
+        observe(stick_mode, q, rd, xi, pb.P, o2)
+        res = o2[7]
+    for i in range(N_OBS):
+        obs[SLIP_OBS + i] = o[i]
+    obs[SLIP_OBS + 7] = res

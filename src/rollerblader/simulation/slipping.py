@@ -4,9 +4,10 @@
 :func:`~rollerblader.simulation.simulate` runs this when the robot has a finite friction
 coefficient or any loss (``not robot.ideal``). The run is cut into pieces at every
 scheduled contact change, shape-path knot and cycle boundary, as the exact simulator's;
-within a piece SciPy's DOP853 (``solve_ivp``) integrates the compiled right-hand side of
-:mod:`rollerblader.dynamics.slip`, and its event functions locate, by root finding on the
-dense output, each instant where
+within a piece the project's compiled DOP853 (:mod:`rollerblader.simulation.dop853`)
+integrates the compiled right-hand side of :mod:`rollerblader.dynamics.slip` (the problem
+kind ``rhs.SLIP``), and its compiled event functions locate, by root finding on the dense
+output, each instant where
 
 * a sticking blade's lateral force |lambda_i| reaches mu N_i (it starts to slip, in the
   direction the force can no longer prevent), or
@@ -34,16 +35,15 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .._progress import progress_bar
 from ..dynamics import slip as sp
 from ..dynamics import transitions as tr
-from ..dynamics.common import MODE_NAMES, N_OBS, fibre_dim, mode_index, observe
+from ..dynamics.common import MODE_NAMES, fibre_dim, mode_index
 from ..frames import body_from_world
 from ..gaits.gait import Gait
 from ..model.robot import Robot
-from . import singular
+from . import dop853, rhs, singular
 from .result import ContactChange, EventLog, RunStatus, SimResult
 from .samples import Keeper, SampleChunk
 
@@ -176,6 +176,9 @@ class _SlipRun:
         self.cycle_t: list[float] = []
         self.cycle_q: list[np.ndarray] = []
         self.cycle_gd: list[np.ndarray] = []
+        self._eval_problem: tuple[Any, rhs.Problem | None] = (None, None)
+        self._static: tuple[Any, tuple, np.ndarray | None] = (None, (), None)
+        self._event_cache: dict[tuple, tuple[dop853.Events, list[tuple[int, str]]]] = {}
 
     # -- evaluation ------------------------------------------------------------------------
     def holds(self, blade: int) -> bool:
@@ -212,23 +215,6 @@ class _SlipRun:
     def contact_mode(self) -> int:
         return mode_index(self.contacts)
 
-    def observe(self, t: float, y: np.ndarray, aux: np.ndarray):
-        """(qdot (7,), obs (N_OBS,)) at t: momenta along S_q of the contact mode, residual
-        over the sticking blades."""
-        shape = self.path(t)
-        ta, tb = self.piece
-        if tb > ta and t >= tb:
-            shape = self.path.before(t)
-        gd = aux[8:11].copy()
-        q = np.concatenate([y[:3], shape.r])
-        xi = body_from_world(float(y[2]), gd)
-        obs = np.empty(N_OBS)
-        observe(self.contact_mode(), q, shape.rdot, xi, self.P, obs)
-        o2 = np.empty(N_OBS)
-        observe(self.stick_mode(), q, shape.rdot, xi, self.P, o2)
-        obs[7] = o2[7]
-        return np.concatenate([gd, shape.rdot]), obs
-
     def commit_velocity(self, t: float) -> None:
         """Make the state's group velocity the one projected onto the sticking
         constraints (as the exact simulator does at every event), so that dropping a
@@ -236,13 +222,27 @@ class _SlipRun:
         _, aux = self.evaluate(t, self.y)
         self.y[3:6] = aux[8:11]
 
+    def observe_states(self, t: float, sts: np.ndarray, sgns: np.ndarray) -> np.ndarray:
+        """The observation rows (m, ``rhs.SLIP_N_OBS``) at (t, y) in the current piece
+        for the blade states ``sts`` (m, 2) and directions ``sgns`` (m, 2)."""
+        out = np.empty((len(sts), rhs.SLIP_N_OBS))
+        key = (self.piece, self.contact_mode(), id(self.sing))
+        if self._eval_problem[0] != key:  # the bounds t0, t1 are not read here
+            self._eval_problem = (key, self.problem(self.piece[0], self.piece[1]))
+        rhs.slip_observe_states(self._eval_problem[1], t, self.y, sts.astype(np.int64),
+                                sgns.astype(np.float64), out)
+        return out
+
     def snapshot(self, t: float):
-        _, aux = self.evaluate(t, self.y)
-        qd, obs = self.observe(t, self.y, aux)
-        return qd, obs, aux
+        """(qdot (7,), obs (N_OBS,), aux (N_AUX,)) at t in the current blade states (as
+        the samples: momenta along S_q of the contact mode, residual over
+        the sticking blades; one compiled call)."""
+        row = self.observe_states(t, self.st[None], self.sgn[None])[0]
+        return (row[rhs.SLIP_QDOT:rhs.SLIP_QDOT + 7].copy(), row[rhs.SLIP_OBS:].copy(),
+                row[:sp.N_AUX].copy())
 
     # -- blade states ----------------------------------------------------------------------
-    def settle(self, t: float, rising=(), stopped=()) -> list[tuple[int, str]]:
+    def settle(self, t: float, rising=(), stopped=(), aux=None) -> list[tuple[int, str]]:
         """Choose consistent blade states at t; returns the changes (blade, "slip" or
         "stick"). The blades at zero lateral velocity (sticking, or sliding ones that
         have stopped) may each stick or slide either way; a choice is consistent when
@@ -251,41 +251,48 @@ class _SlipRun:
         The consistent choice with the most sticking blades, then the fewest changes,
         wins. The ``rising`` blades are at their limit with the force rising (their
         stick event fired): they cannot stay stuck; the ``stopped`` ones are sliding
-        blades whose stop event fired (their velocity has just passed zero)."""
-        self.commit_velocity(t)
-        _, aux = self.evaluate(t, self.y)
+        blades whose stop event fired (their velocity has just passed zero). ``aux``:
+        the plant's outputs at (t, y) when the velocity has just been committed (so
+        neither is done again)."""
+        if aux is None:
+            self.commit_velocity(t)
+            _, aux = self.evaluate(t, self.y)
         free = [i for i in range(2) if self.st[i] == sp.STICK or
                 (self.st[i] == sp.SLIP and (abs(aux[2 + i]) <= STOP_TOL or i in stopped))]
         if not free:
             return []
         options = {i: ([] if i in rising else [(sp.STICK, 1.0)]) +
                    [(sp.SLIP, 1.0), (sp.SLIP, -1.0)] for i in free}
-        best, best_key = None, None
-        for choice in itertools.product(*(options[i] for i in free)):
-            st, sgn = self.st.copy(), self.sgn.copy()
+        choices = list(itertools.product(*(options[i] for i in free)))
+        sts = np.repeat(self.st[None], len(choices), axis=0)
+        sgns = np.repeat(self.sgn[None], len(choices), axis=0)
+        for c, choice in enumerate(choices):
             for i, (state, s) in zip(free, choice, strict=True):
-                st[i], sgn[i] = state, s
-            _, a2 = self.evaluate(t, self.y, st, sgn)
+                sts[c, i], sgns[c, i] = state, s
+        rows = self.observe_states(t, sts, sgns).tolist()  # one compiled call for all
+        lim = [self.limit(0), self.limit(1)]
+        cur_st, cur_sgn = self.st.tolist(), self.sgn.tolist()
+        best, best_key = None, None
+        for st, sgn, a2 in zip(sts.tolist(), sgns.tolist(), rows, strict=True):
             viol = 0.0
+            n_stick = n_change = 0
             for i in free:
                 if st[i] == sp.STICK:
-                    if not math.isinf(self.limit(i)):
-                        viol = max(viol, (abs(a2[i]) - self.limit(i)) /
-                                   max(1.0, self.limit(i)))
+                    n_stick += 1
+                    if not math.isinf(lim[i]):
+                        viol = max(viol, (abs(a2[i]) - lim[i]) / max(1.0, lim[i]))
                 else:
                     viol = max(viol, -sgn[i] * a2[11 + i])
+                n_change += (st[i] != cur_st[i]) or (st[i] == sp.SLIP and sgn[i] != cur_sgn[i])
             if st[0] == sp.STICK and st[1] == sp.STICK and not self.holds_through(t):
                 viol = math.inf  # both stuck would need an impulse at a singular instant
-            n_stick = sum(st[i] == sp.STICK for i in free)
-            n_change = sum((st[i] != self.st[i]) or (st[i] == sp.SLIP and sgn[i] !=
-                                                     self.sgn[i]) for i in free)
             key = (viol > 1e-9, viol if viol > 1e-9 else 0.0, -n_stick, n_change)
             if best_key is None or key < best_key:
                 best, best_key = (st, sgn), key
         st, sgn = best
         changes = []
         for i in free:
-            if st[i] != self.st[i]:
+            if st[i] != cur_st[i]:
                 changes.append((i, "stick" if st[i] == sp.STICK else "slip"))
         self.st[:], self.sgn[:] = st, sgn
         return changes
@@ -431,73 +438,99 @@ class _SlipRun:
         self.impulsive_work += float(obs[6]) - e_left + (self.touchdown_loss - lost)
 
     # -- integration -----------------------------------------------------------------------
-    def _events(self):
-        """Event functions for the current blade states (terminal, with direction)."""
-        fns = []
+    def _events(self) -> tuple[dop853.Events, list[tuple[int, str]]]:
+        """The event functions for the current blade states (all terminal), as functionals
+        of the plant's auxiliary outputs, and what each one is: (blade, "slip") where a
+        sticking blade's force |lambda_i| - mu N_i rises through zero, (blade, "stop")
+        where a sliding blade's s_i v_lat_i + STOP_OFFSET falls through zero (the offset:
+        round-off at a fresh slip is no stop)."""
+        key = (*self.st.tolist(), *self.sgn.tolist())
+        if key not in self._event_cache:
+            self._event_cache[key] = self._make_events()
+        return self._event_cache[key]
+
+    def _make_events(self) -> tuple[dop853.Events, list[tuple[int, str]]]:
+        index, scale, offset, use_abs, direction, kinds = [], [], [], [], [], []
         for i in range(2):
             if self.st[i] == sp.STICK and not math.isinf(self.limit(i)):
-                lim = self.limit(i)
-
-                def g(t, y, i=i, lim=lim):
-                    return abs(self.evaluate(t, y)[1][i]) - lim
-                setattr(g, "terminal", True)  # noqa: B010  (read by SciPy's solve_ivp)
-                g.direction = 1.0
-                fns.append((i, "slip", g))
+                index.append(i)  # lambda_i
+                scale.append(1.0)
+                offset.append(-self.limit(i))
+                use_abs.append(True)
+                direction.append(1.0)
+                kinds.append((i, "slip"))
             elif self.st[i] == sp.SLIP:
-                s = self.sgn[i]
+                index.append(2 + i)  # v_lat_i
+                scale.append(float(self.sgn[i]))
+                offset.append(STOP_OFFSET)
+                use_abs.append(False)
+                direction.append(-1.0)
+                kinds.append((i, "stop"))
+        return dop853.make_events(index, scale, offset, use_abs, direction, sp.N_AUX), kinds
 
-                def g(t, y, i=i, s=s):  # offset: round-off at a fresh slip is no stop
-                    return s * self.evaluate(t, y)[1][2 + i] + STOP_OFFSET
-                setattr(g, "terminal", True)  # noqa: B010  (read by SciPy's solve_ivp)
-                g.direction = -1.0
-                fns.append((i, "stop", g))
-        return fns
+    def problem(self, t0: float, t1: float) -> rhs.Problem:
+        """The compiled integrator's problem: the plant in the current blade states from
+        t0 to t1 [s], within the current piece."""
+        key = (self.piece, self.contact_mode(), id(self.sing))
+        if self._static[0] != key:  # what stays within a piece and a contact mode
+            rows, first, periods = self.table
+            self._static = (key, (rhs.SLIP, key[1], rows, first, periods, self.P,
+                                  self.sing, np.ones(len(self.sing) + 1),
+                                  float(self.opt.window)),
+                            np.array(self.piece, dtype=float))
+        _, head, piece = self._static
+        return rhs.Problem(*head, float(t0), float(t1), self.F, self.st.astype(np.int64),
+                           self.sgn.astype(np.float64), piece)
+
+    def sample(self, t: float, y: np.ndarray) -> np.ndarray:
+        """The observation row (``rhs.SLIP_N_OBS``) at (t, y) in the current piece."""
+        obs = np.empty(rhs.SLIP_N_OBS)
+        rhs.evaluate(self.problem(t, t), t, np.ascontiguousarray(y, dtype=float),
+                     np.empty(sp.N_STATE), obs)
+        return obs
 
     def integrate_piece(self, ta: float, tb: float, t_out: np.ndarray, sink) -> None:
         """Advance from ta to tb, with stick and slip events on the way; the samples at
-        ``t_out`` go to ``sink(t, y, aux)``."""
+        ``t_out`` go to ``sink(t, Y, OBS)`` in blocks (times, states and observation rows,
+        ``rhs.SLIP_N_OBS`` wide, made in one run of the blade states; the sink may keep
+        them: nothing else writes to them)."""
         self.piece = (ta, tb)
         self.set_singular(ta, tb)
+        ctl = dop853.StepControl(self.opt.rtol, self.opt.atol, self.opt.max_step, 0.0)
+        t_out = np.ascontiguousarray(t_out, dtype=float)
         t = ta
         k = 0  # next sample
         n_at_once, t_last = 0, -math.inf
         while True:
-            fns = self._events()
-
-            def fun(tt, y):
-                return self.evaluate(tt, y)[0]
-            sol = solve_ivp(fun, (t, tb), self.y, method="DOP853", rtol=self.opt.rtol,
-                            atol=self.opt.atol, max_step=self.opt.max_step,
-                            dense_output=True, events=[g for _, _, g in fns] or None)
+            events, kinds = self._events()
+            sol = dop853.solve(self.problem(t, tb), self.y, t_out[k:], ctl,
+                               rhs.SLIP_N_OBS, events)
             self.nfev += sol.nfev
-            self.nsteps += len(sol.t) - 1
-            if sol.status < 0:
+            self.nsteps += sol.nsteps
+            if sol.status not in (dop853.STATUS_OK, dop853.STATUS_EVENT):
                 raise SlipSimulationError(f"{self.gait.name}: integration stopped at "
-                                          f"t = {sol.t[-1]:.6g} s: {sol.message}")
-            t_stop = float(sol.t[-1])
-            done = sol.status == 0
-            while k < len(t_out) and (t_out[k] < t_stop or (done and t_out[k] <= tb)):
-                yk = sol.sol(t_out[k])
-                sink(t_out[k], yk, self.evaluate(t_out[k], yk)[1])
-                k += 1
-            self.y = sol.y[:, -1].copy()
-            if done:
+                                          f"t = {sol.t:.6g} s: {sol.message}")
+            if sol.n_out:
+                sink(t_out[k:k + sol.n_out], sol.y_out[:sol.n_out], sol.obs_out[:sol.n_out])
+            k += sol.n_out
+            self.y = sol.y.copy()
+            if sol.status == dop853.STATUS_OK:
                 return
-            t = t_stop
+            t = sol.t
             self.commit_velocity(t)
             n_at_once = n_at_once + 1 if t - t_last < 1e-12 else 0
             t_last = t
             if n_at_once > MAX_EVENTS_AT_ONCE:
                 raise SlipSimulationError(f"{self.gait.name}: stick and slip events pile "
                                           f"up at t = {t:.9g} s")
-            qd_b, obs_b, _ = self.snapshot(t)
-            rising = [i for j, (i, kind, g) in enumerate(fns) if kind == "slip" and
-                      (len(sol.t_events[j]) or g(t, self.y) >= -1e-9 * self.limit(i))]
+            qd_b, obs_b, aux = self.snapshot(t)
             # a blade at its limit at the same instant as the one that fired slides too
             # (a mirror-symmetric run slips on both sides at once)
-            stopped = [i for j, (i, kind, _) in enumerate(fns) if kind == "stop" and
-                       len(sol.t_events[j])]
-            self.log_changes(t, self.settle(t, rising, stopped), qd_b, obs_b)
+            rising = [i for j, (i, kind) in enumerate(kinds) if kind == "slip" and
+                      (sol.fired[j] or abs(aux[i]) - self.limit(i) >= -1e-9 * self.limit(i))]
+            stopped = [i for j, (i, kind) in enumerate(kinds) if kind == "stop" and
+                       sol.fired[j]]
+            self.log_changes(t, self.settle(t, rising, stopped, aux), qd_b, obs_b)
 
 
 def _energy(P, y, qd, r) -> float:
@@ -531,8 +564,8 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
         :class:`~rollerblader.simulation.simulate.Start` (its velocity and law; time and
         pose at zero), or None (from rest).
     options : SolverOptions
-        Tolerances (SciPy's DOP853 takes ``rtol``, ``atol``, ``max_step``) and the
-        singular window [s].
+        Tolerances (the DOP853 takes ``rtol``, ``atol``, ``max_step``) and the singular
+        window [s].
     progress : bool or None
         Whether to show a progress bar.
     sinks : list of SampleSink
@@ -578,9 +611,8 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
             t_w = run.clock.between(w0, w1, last)
             rowsbuf: list[tuple] = []
 
-            def sink(t, y, aux, rowsbuf=rowsbuf):
-                qd, obs = run.observe(t, y, aux)
-                rowsbuf.append((t, y.copy(), qd, obs, aux.copy(), run.st.copy(),
+            def sink(t, Y, OBS, rowsbuf=rowsbuf):
+                rowsbuf.append((t, Y, OBS, run.st.copy(),
                                 run.contacts))
             for ia in range(len(cuts) - 1):
                 ta, tb = cuts[ia], cuts[ia + 1]
@@ -601,10 +633,11 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
                 now = due(t_end)
                 if now:
                     run.cut(t_end, t_end, now)
-                    if rowsbuf and abs(rowsbuf[-1][0] - t_end) < 1e-12:
-                        _, aux = run.evaluate(t_end, run.y)
-                        rowsbuf.pop()
-                        sink(t_end, run.y, aux)
+                    if rowsbuf and abs(rowsbuf[-1][0][-1] - t_end) < 1e-12:
+                        t_b, Y_b, O_b, st_b, c_b = rowsbuf.pop()
+                        if len(t_b) > 1:
+                            rowsbuf.append((t_b[:-1], Y_b[:-1], O_b[:-1], st_b, c_b))
+                        sink(np.array([t_end]), run.y[None], run.sample(t_end, run.y)[None])
                 if run.whole_cycles:
                     _, aux = run.evaluate(t_end, run.y)
                     run.cycle_t.append(t_end)
@@ -651,7 +684,7 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
                   "residual_max": keeper.residual_max},
         options={"solver": {"rtol": options.rtol, "atol": options.atol,
                             "max_step": options.max_step, "window": options.window,
-                            "integrator": "scipy DOP853 with events"},
+                            "integrator": "compiled DOP853 with events"},
                  "rate": rate, "wall_time": wall},
         slip=ex[:, 0:2] > 0.5, lateral_force=ex[:, 2:4], lateral_velocity=ex[:, 4:6],
         energy_balance=balance, friction=dict(zip(sp.F_NAMES, map(float, run.F),
@@ -659,21 +692,26 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
 
 
 def _chunk(run: _SlipRun, rowsbuf) -> tuple[SampleChunk, np.ndarray]:
-    n = len(rowsbuf)
-    t = np.array([r[0] for r in rowsbuf])
-    Q, QD = np.zeros((n, 7)), np.zeros((n, 7))
-    OBS = np.zeros((n, N_OBS))
-    CON = np.zeros((n, 2), dtype=bool)
-    extra = np.zeros((n, 6))
+    if rowsbuf:
+        t = np.concatenate([r[0] for r in rowsbuf])
+        Y = np.concatenate([r[1] for r in rowsbuf])
+        O = np.concatenate([r[2] for r in rowsbuf])
+        reps = [len(r[0]) for r in rowsbuf]
+        ST = np.repeat(np.array([r[3] for r in rowsbuf]).reshape(-1, 2), reps, axis=0)
+        CON = np.repeat(np.array([r[4] for r in rowsbuf], dtype=bool).reshape(-1, 2),
+                        reps, axis=0)
+    else:
+        t, Y, O = np.zeros(0), np.zeros((0, sp.N_STATE)), np.zeros((0, rhs.SLIP_N_OBS))
+        ST, CON = np.zeros((0, 2), dtype=np.int64), np.zeros((0, 2), dtype=bool)
+    n = len(t)
+    Q = np.zeros((n, 7))
+    Q[:, :3] = Y[:, :3]
     if n:
-        shape = run.path(t)
-    for j, (_, y, qd, obs, aux, st, contacts) in enumerate(rowsbuf):
-        Q[j, :3] = y[:3]
-        Q[j, 3:] = shape.r[j]
-        QD[j] = qd
-        OBS[j] = obs
-        CON[j] = contacts
-        extra[j, 0:2] = (st == sp.SLIP) | (st == sp.SMOOTH)
-        extra[j, 2:4] = aux[0:2]
-        extra[j, 4:6] = aux[2:4]
+        Q[:, 3:] = run.path(t).r
+    QD = np.ascontiguousarray(O[:, rhs.SLIP_QDOT:rhs.SLIP_QDOT + 7])
+    OBS = O[:, rhs.SLIP_OBS:]
+    extra = np.zeros((n, 6))
+    extra[:, 0:2] = (ST == sp.SLIP) | (ST == sp.SMOOTH)
+    extra[:, 2:4] = O[:, 0:2]
+    extra[:, 4:6] = O[:, 2:4]
     return SampleChunk(t, Q, QD, OBS[:, 3:6], OBS[:, 6], OBS[:, 7], CON), extra
