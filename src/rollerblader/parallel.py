@@ -181,8 +181,15 @@ def _warm_forkserver() -> Iterator[None]:
     except ImportError:  # pragma: no cover - another distributed: its default method
         yield
         return
+    import distributed.utils as dask_utils
+
+    # Dask's first get_mp_context() sets its own preload list, importing numpy, pandas
+    # and lz4 into this process to see which exist (about 0.5 s, and this process needs
+    # none of them); ours replaces that list, so tell Dask it is set
+    if hasattr(dask_utils, "_forkserver_preload_set"):
+        dask_utils._forkserver_preload_set = True
     with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
-        get_mp_context()  # Dask sets its own preload list once; ours replaces it
+        get_mp_context()
         start_forkserver()
         yield
 
@@ -201,6 +208,27 @@ def start_forkserver() -> None:
     multiprocessing.set_forkserver_preload(list(FORKSERVER_PRELOAD))
     with _workers_ignore_ctrl_c(), _forkserver_environment():
         forkserver.ensure_running()
+
+
+def stop_forkserver() -> None:
+    """Stop the forkserver that :func:`start_forkserver` started, at once (SIGKILL): a
+    command calls this when its last cluster has closed. Left alone, the forkserver sees
+    its parent exit and then takes about a second and a half to tear down the modules it
+    loaded, and whoever reads the command's output through a pipe (a script, ``| tee``,
+    ``subprocess.run``) waits for that too. A later :func:`start_forkserver` starts a
+    new one. Does nothing when no forkserver runs (or off Linux)."""
+    if not sys.platform.startswith("linux"):
+        return
+    from multiprocessing import forkserver
+
+    server = getattr(forkserver, "_forkserver", None)
+    pid = getattr(server, "_forkserver_pid", None)
+    if pid is None:
+        return
+    with suppress(OSError):
+        os.kill(pid, signal.SIGKILL)
+    with suppress(Exception):  # closes its fds, reaps it, forgets it
+        server._stop()
 
 
 @contextmanager

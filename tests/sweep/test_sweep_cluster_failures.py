@@ -162,3 +162,25 @@ def test_a_cluster_that_cannot_start_at_all_is_one_line_and_resume_finishes(tmp_
     again = cli("sweep", spec, "--out", out, "--resume", timeout=DEADLINE_S)
     assert again.returncode == 0, again.stderr
     assert len(pd.read_parquet(out)) == 2
+
+
+def test_the_command_leaves_no_forkserver_behind_when_it_exits(tmp_path):
+    """The forkserver is stopped before the command exits (left alone it would tear down
+    for a second or more after, holding the command's output pipes open)."""
+    spec = write_spec(tmp_path, 'gait = "asymmetric"\ncycles = 1\n[grid]\n'
+                      '"robot.M" = [2.0, 3.0]\n')
+    proc = subprocess.Popen([sys.executable, "-m", "rollerblader.cli.main", "sweep",
+                             str(spec), "--out", str(tmp_path / "out"), "--workers", "2",
+                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env={**os.environ, "MPLBACKEND": "Agg"}, start_new_session=True)
+    try:
+        proc.wait(timeout=DEADLINE_S)
+        ps = subprocess.run(["ps", "-o", "pid=,stat=,args=", "-g", str(proc.pid)],
+                            capture_output=True, text=True).stdout.splitlines()
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        _, err = proc.communicate()
+    assert proc.returncode == 0, err
+    left = [line for line in ps if line.strip() and "Z" not in line.split()[1]]
+    assert not left, left

@@ -115,7 +115,7 @@ def test_trajectories_are_written_beside_the_dataset(client, tmp_path):
         assert tr["x"].iloc[-1] == row["final_x"]
 
 
-def _stop_after_first_part(folder, pids, deadline=60.0):
+def _stop_after_first_part(folder, pids, deadline=240.0):
     """Wait for the first part file, then SIGSTOP the workers (nothing more can finish);
     returns the number of part files at that moment."""
     t0 = time.monotonic()

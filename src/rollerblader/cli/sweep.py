@@ -110,15 +110,26 @@ def cmd_sweep(args) -> int:
         The parsed options.
     """
     _check_extra()
-    from ..parallel import ClusterError, EngineOptions
-    from ..sweep.run import run_sweep
+    from ..parallel import start_forkserver, stop_forkserver
     from ..sweep.spec import load_spec
-    from ..sweep.store import SweepStore
 
     if args.workers is not None and args.scheduler is not None:
         raise ParameterError("--workers", args.workers, "no --workers with --scheduler (that "
                              "cluster has its own workers)")
-    spec = load_spec(args.spec)
+    if args.scheduler is None:
+        start_forkserver()  # the workers' kernels load while the spec is read
+    try:
+        return _sweep(args, load_spec(args.spec))
+    finally:
+        stop_forkserver()  # at once: its own exit would hold a pipe reader ~1.5 s longer
+
+
+def _sweep(args, spec) -> int:
+    """The body of :func:`cmd_sweep` once the spec is read."""
+    from ..parallel import ClusterError, EngineOptions
+    from ..sweep.run import run_sweep
+    from ..sweep.store import SweepStore
+
     options = EngineOptions(scheduler=args.scheduler, workers=args.workers,
                             chunk_size=args.chunk_size,
                             progress=False if args.quiet else sys.stderr.isatty())

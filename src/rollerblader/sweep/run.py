@@ -259,11 +259,13 @@ def run_sweep(spec, out, *, options=None, resume: bool = False,
     from functools import partial
 
     from .._validation import RollerbladerError
-    from ..parallel import ClusterError, EngineOptions, map_chunks
+    from ..parallel import ClusterError, EngineOptions, map_chunks, start_forkserver
     from .store import SweepStore
 
     t0 = time.perf_counter()
     options = options or EngineOptions()
+    if options.scheduler is None and options.client is None:
+        start_forkserver()  # it loads the kernels while this process plans the sweep
     ctx = context_of(spec, trajectories)
     runs = spec.runs()
     keys = [run_key(ctx, v) for v in runs]
