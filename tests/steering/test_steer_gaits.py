@@ -128,8 +128,8 @@ def test_steer_sideways_mirrored_moves_left():
 
 
 def test_layers_that_cannot_steer_refuse_a_steering_gait_or_keep_its_steering():
-    """The servo model would drop the steering paths: it refuses them, naming the field;
-    sequences and scaling the strokes keep them."""
+    """Sequences, the servo model and scaling the strokes keep the steering paths (the
+    servo model has no parameters for the steering servos: they follow exactly)."""
     from rollerblader.gaits import gait_sequence
     from rollerblader.gaits.scaling import scale_strokes
     from rollerblader.hardware.servo_model import ServoDynamics, follow
@@ -137,8 +137,9 @@ def test_layers_that_cannot_steer_refuse_a_steering_gait_or_keep_its_steering():
     g = get_gait("steer-sideways")
     seq = gait_sequence([(g, 1)])
     assert seq.steers and seq.steering_segments() == g.steering_segments()
-    with pytest.raises(ParameterError, match=r"gait\.steering.*steering servos"):
-        follow(g, ServoDynamics(tau=0.02))
+    lagged = follow(g, ServoDynamics(tau=0.02))
+    assert lagged.gait.steering == g.steering  # the steering servos follow exactly
+    assert lagged.gait.left != g.left  # while the legs lag
     assert follow(g, ServoDynamics()).gait.steering == g.steering
     scaled = scale_strokes(g, (0.9, 1.0), np.zeros(4))
     assert scaled.steering == g.steering

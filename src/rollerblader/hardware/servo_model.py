@@ -50,7 +50,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -630,7 +630,9 @@ def follow(gait: Gait, servos: ServoDynamics, leg: LegGeometry | None = None,
     Parameters
     ----------
     gait : Gait
-        The commanded gait. Each shape variable's period must divide the gait period.
+        The commanded gait. Each shape variable's period must divide the gait period. Its
+        steering (if any) is kept as it is: the model has no parameters for the
+        steering servos, which it takes to follow exactly.
     servos : ServoDynamics
         The servo model; the ideal one returns ``gait`` itself.
     leg : LegGeometry, optional
@@ -664,14 +666,11 @@ def follow(gait: Gait, servos: ServoDynamics, leg: LegGeometry | None = None,
 
     if not isinstance(servos, ServoDynamics):
         raise ParameterError("servos", servos, "a ServoDynamics")
-    if gait.steering is not None and not servos.is_ideal:
-        raise ParameterError("gait.steering", f"gait {gait.name!r} steers its blades",
-                             "a gait with fixed blades: the servo model covers the six leg "
-                             "servos, not the steering servos (docs/steering.md)")
     if servos.is_ideal:
         return ServoResponse(gait, gait, servos, exact=True)
     if servos.gain_only:
-        followed = _gain_only(gait, servos)
+        # the steering servos have no parameters here: they follow the steering exactly
+        followed = replace(_gain_only(gait, servos), steering=gait.steering)
         return ServoResponse(followed, gait, servos, exact=True,
                              singular_mismatch=singular_mismatch(followed))
     tol = finite("tol", tol, low=0.0, low_open=True)
@@ -766,7 +765,8 @@ def follow(gait: Gait, servos: ServoDynamics, leg: LegGeometry | None = None,
         legs.append(FollowedLeg(pieces[2 * i], pieces[2 * i + 1],
                                 (periods[2 * i], periods[2 * i + 1]), bool(dn), tuple(sw)))
     followed = Gait(gait.name + "+servos", legs[0], legs[1], gait.period,
-                    f"{gait.name} as the servos follow it", family=gait.family)
+                    f"{gait.name} as the servos follow it", family=gait.family,
+                    steering=gait.steering)  # the steering servos: followed exactly
     return ServoResponse(followed, gait, servos, exact=not fit, knots=knots,
                          error=tuple(err), cycles=cycles, ground_error=ground,
                          singular_mismatch=singular_mismatch(followed), t=t, command=cmd,

@@ -617,7 +617,7 @@ def simulate_mujoco(robot: Robot, gait: Gait, *, cycles: float = 1.0, rate: floa
     _check_robot(robot)
     if not isinstance(gait, Gait):
         raise ParameterError("gait", gait, "a rollerblader.Gait")
-    if getattr(gait, "steering", None) is not None:
+    if gait.steers:
         raise ParameterError("gait.steering", "a steering path", "none with the MuJoCo "
                              "engine (its wheels' axles are fixed along the legs)")
     cycles = finite("cycles", cycles, low=0.0, low_open=True, high=1e5)
