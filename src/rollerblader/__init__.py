@@ -2,23 +2,28 @@
 
 Chitta, Heger and Kumar, "Design and Gait Control of a Rollerblading Robot", ICRA 2004.
 
-The simulator's names (:func:`simulate`, :func:`simulate_many`, :class:`SimResult`,
-:class:`SolverOptions`, :class:`BatchResult`) are imported from
-:mod:`rollerblader.simulation` on first use, so that ``import rollerblader`` stays fast
-(the simulator loads SciPy and the compiled Numba kernels).
+The public names other than the errors are imported from their modules on first use
+(:func:`simulate`, :func:`simulate_many`, :class:`SimResult`, :class:`SolverOptions`,
+:class:`BatchResult` from :mod:`rollerblader.simulation`; :class:`Gait`,
+:func:`get_gait`, :func:`load_gait` from :mod:`rollerblader.gaits`; :class:`Robot`,
+:class:`Trajectory`), so that ``import rollerblader``, and with it ``rollerblader
+--version`` and ``--help``, stays fast (the simulator loads SciPy and the compiled Numba
+kernels; the gaits NumPy and Matplotlib).
 """
 
 from importlib import import_module
 
 from ._validation import ParameterError, RollerbladerError
-from .gaits import Gait, get_gait, load_gait
-from .model import Robot
-from .trajectory import Trajectory
 
 __version__ = "0.1.0"
 
 # name -> module that defines it, imported when the name is first looked up
 _LAZY = {
+    "Gait": "rollerblader.gaits",
+    "get_gait": "rollerblader.gaits",
+    "load_gait": "rollerblader.gaits",
+    "Robot": "rollerblader.model",
+    "Trajectory": "rollerblader.trajectory",
     "BatchResult": "rollerblader.simulation",
     "SimResult": "rollerblader.simulation",
     "SolverOptions": "rollerblader.simulation",
@@ -32,7 +37,7 @@ __all__ = ["BatchResult", "Gait", "ParameterError", "Robot", "RollerbladerError"
 
 
 def __getattr__(name: str):
-    """Import a simulator name on first use (PEP 562)."""
+    """Import a public name on first use (PEP 562)."""
     try:
         module = _LAZY[name]
     except KeyError:

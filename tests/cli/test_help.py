@@ -64,10 +64,29 @@ def test_every_option_has_help_showing_its_default(path, parser):
 
 
 def test_version(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["--version"])
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"rollerblader {__version__}"
+    with pytest.raises(SystemExit) as exc:  # the parser's own --version says the same
+        main(["--version", "--version"])
     assert exc.value.code == 0
     assert capsys.readouterr().out.strip() == f"rollerblader {__version__}"
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["--help"]])
+def test_version_and_help_load_no_numerical_library(argv):
+    """They start fast because they import neither NumPy, SciPy, Matplotlib nor Numba
+    (the start-up time itself is benchmarks/bench_startup.py's)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom rollerblader.cli.main import main\n"
+            f"try:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
+            "heavy = sorted(m for m in ('numpy', 'scipy', 'matplotlib', 'numba', 'sympy') "
+            "if m in sys.modules)\nprint('HEAVY', heavy, file=sys.stderr)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "HEAVY []" in proc.stderr, proc.stderr
 
 
 @pytest.mark.parametrize("argv, sub, suggestion", [

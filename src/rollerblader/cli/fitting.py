@@ -20,9 +20,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     sub : argparse._SubParsersAction
         The ``rollerblader`` command's subparsers.
     """
-    from ..fitting.parameters import PARAMETERS
-
-    known = ", ".join(f"{n} [{e.unit}]" for n, e in PARAMETERS.items())
     p = sub.add_parser(
         "fit", help="fit servo lag, leg gains, masses ... to a tracked experiment",
         description="Fit the chosen parameters of the plant (the robot, and the servos "
@@ -36,9 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "`track`, or any t,x,y,theta file)")
     p.add_argument("--gait", required=True, metavar="GAIT", help="the commanded gait: a "
                    "built-in name or a gait .toml file")
-    p.add_argument("--params", default="lag,leg_gain", metavar="NAMES",
-                   help=f"comma-separated parameters to fit, from: {known} "
-                        "(default lag,leg_gain)")
+    params = p.add_argument("--params", default="lag,leg_gain", metavar="NAMES",
+                            help="comma-separated parameters to fit (default lag,leg_gain)")
     p.add_argument("--robot", metavar="FILE", help="the robot as known (TOML) (default: "
                    "the reference robot)")
     p.add_argument("--servo-model", metavar="FILE", help="the servo model as known: the "
@@ -67,8 +63,28 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", metavar="FILE", help="write every number as JSON (.json) "
                    "(default: none)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar "
-                   "(default: a bar on a terminal)")
+                   "(default: a bar on a terminal, plain lines in a log)")
     p.set_defaults(func=cmd_fit)
+    _name_the_parameters_when_used(p, params)
+
+
+def _name_the_parameters_when_used(parser: argparse.ArgumentParser,
+                                   params: argparse.Action) -> None:
+    """The --params help lists every parameter with its unit, from the fitting package,
+    which is slow to import (SciPy, the tracking comparison, Matplotlib): it is read when
+    ``fit`` itself is parsed (``fit -h`` included), not for every other command, so that
+    ``rollerblader --help`` and ``--version`` start fast."""
+    parse = parser.parse_known_args
+
+    def parse_known_args(args=None, namespace=None):
+        from ..fitting.parameters import PARAMETERS
+
+        known = ", ".join(f"{n} [{e.unit}]" for n, e in PARAMETERS.items())
+        params.help = f"comma-separated parameters to fit, from: {known} (default " \
+                      "lag,leg_gain)"
+        return parse(args, namespace)
+
+    parser.parse_known_args = parse_known_args
 
 
 def cmd_fit(args: argparse.Namespace) -> int:

@@ -6,11 +6,8 @@ import argparse
 import json
 import sys
 
-import numpy as np
-
 from .._io import Outputs
 from .._validation import ParameterError, user_names
-from ..geometry.connection import DEFAULT_RANGE, slice_ranges  # noqa: F401  (light)
 
 PLOT_EXT = (".png", ".svg", ".pdf")
 JSON_EXT = (".json",)
@@ -85,7 +82,10 @@ def cmd_connection(args) -> int:
     args : argparse.Namespace
         The parsed options.
     """
+    import numpy as np
+
     from ..geometry import ShapeSlice, connection_fields
+    from ..geometry.connection import slice_ranges
     from ..model.robot import Robot
 
     with Outputs() as outs:
@@ -140,3 +140,14 @@ def cmd_connection(args) -> int:
     text = "\n".join(lines) + ("\n" + report if report else "")
     print(text, file=sys.stderr if outs.uses_stdout else sys.stdout)
     return 0
+
+
+def __getattr__(name: str):
+    """The connection's default range, as the command reads it (``DEFAULT_RANGE``), from
+    the geometry package on first use: it loads NumPy, which ``rollerblader --help``
+    does not need."""
+    if name == "DEFAULT_RANGE":
+        from ..geometry.connection import DEFAULT_RANGE
+
+        return DEFAULT_RANGE
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

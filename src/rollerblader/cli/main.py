@@ -235,6 +235,11 @@ def main(argv: list[str] | None = None) -> int:
         2 bad input, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
     """
     argv = sys.argv[1:] if argv is None else list(argv)
+    if argv == ["--version"]:  # at once: the version needs no command module
+        from .. import __version__
+
+        print(f"{PROG} {__version__}")
+        return 0
     _terminate_as_interrupt()
     try:
         parser = build_parser()

@@ -17,8 +17,6 @@ import math
 import sys
 import time
 
-import numpy as np
-
 from .._io import Outputs
 from .._validation import ParameterError, RollerbladerError, finite
 
@@ -415,6 +413,8 @@ def cmd_pose(args: argparse.Namespace) -> int:
     args : argparse.Namespace
         The parsed options.
     """
+    import numpy as np
+
     from ..hardware.legs import LEGS
     from ..hardware.minissc import DryRunLink, SerialLink, frame
     from ..hardware.playback import pose_servo, ramp
