@@ -22,6 +22,7 @@ SIMULATE_FLAGS = {
     "cycles": "--cycles",
     "rate": "--rate",
     "formulation": "--formulation",
+    "plant": "--plant",
     "initial_velocity": "--initial-velocity",
     "initial_velocity.xi_x": "--initial-velocity",
     "initial_velocity.xi_y": "--initial-velocity",
@@ -54,6 +55,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--formulation", choices=("reduced", "full"), default=None,
                    help="reduced (momenta on S_q, the paper's way) or full "
                    "(Lagrange-d'Alembert with multipliers) (default reduced)")
+    p.add_argument("--plant", choices=("fixed", "steering", "slip"), default=None,
+                   help="which model runs: fixed (ideal fixed blades), steering (steerable "
+                   "blades) or slip (blades that slip; finite mu or losses) (default: "
+                   "steering for a steering gait or Ib > 0, slip for a robot with finite "
+                   "mu or losses, else fixed; docs/engine.md)")
     p.add_argument("--engine", choices=("rollerblader", "mujoco"), default="rollerblader",
                    help="rollerblader (ours) or mujoco: the same robot in MuJoCo, wheels "
                    "with the robot's mu (1 for ideal blades), compared with our slip plant "
@@ -147,11 +153,14 @@ class _SteeringCsvSink:
                                                   np.reshape(s.rdot[..., 4:], (-1, 2))]))
 
 
-def _csv_sink(fh, robot, gait, plain):
+def _csv_sink(fh, robot, gait, plain, plant=None):
     """The sink that streams the run's CSV: ``plain`` (the simulator's CsvSink), or the
-    steering one when the run is the steerable-blade model's (a steering gait, or blades
-    with a rotational inertia Ib > 0), whose CSV has four more columns."""
-    if gait.steers or robot.Ib > 0.0:
+    steering one when the run is the steerable-blade model's (``plant`` "steering", or by
+    default a steering gait or blades with a rotational inertia Ib > 0), whose CSV has
+    four more columns."""
+    from ..simulation.plants import choose_plant
+
+    if (plant or choose_plant(robot, gait)) == "steering":
         return _SteeringCsvSink(fh, gait)
     return plain(fh)
 
@@ -172,7 +181,6 @@ def cmd_simulate(args) -> int:
     if args.dt is not None:
         raise ParameterError("--dt", args.dt, "no --dt without --engine mujoco (our "
                              "integrator is adaptive: --rtol sets its accuracy)")
-    args.formulation = args.formulation or "reduced"
     # Every output is checked (and its temporary file reserved) before anything runs;
     # all are renamed into place when the block ends, none are left if it raises.
     # A streamed CSV is one more member: write it to outs.path("--out") as it is made.
@@ -204,11 +212,12 @@ def cmd_simulate(args) -> int:
         with contextlib.ExitStack() as stack:
             # the CSV is written as the run goes, so a run of any length needs memory for
             # the samples the plots use only (at most KEEP_SAMPLES of them)
+            plant = getattr(args, "plant", None)
             sinks = [_csv_sink(stack.enter_context(open(out, "w", newline="")), robot,
-                               gait, CsvSink)] if out else []
+                               gait, CsvSink, plant)] if out else []
             with user_names(SIMULATE_FLAGS):
                 res = simulate(robot, gait, cycles=args.cycles, formulation=args.formulation,
-                               rate=args.rate, initial_velocity=xi0,
+                               rate=args.rate, initial_velocity=xi0, plant=plant,
                                progress=False if args.quiet else None, output=sinks,
                                max_samples=KEEP_SAMPLES, **tol)
         if jsn:
@@ -240,6 +249,7 @@ def _simulate_mujoco(args) -> int:
     for flag, value, why in (
             ("--formulation", args.formulation, "MuJoCo has its own equations; our two "
              "formulations are for --engine rollerblader"),
+            ("--plant", args.plant, "MuJoCo is its own plant; --plant chooses among ours"),
             ("--rtol", args.rtol, "MuJoCo takes fixed steps: set them with --dt")):
         if value is not None:
             raise ParameterError(flag, value, f"no {flag} with --engine mujoco ({why})")

@@ -89,8 +89,7 @@ class Robot:
     @property
     def ideal(self) -> bool:
         """Whether the blades never slide and nothing dissipates (the exact model)."""
-        return all(getattr(self, name) == default for name, default in _FRICTION.items()
-                   if name != "blade_load")
+        return all(getattr(self, name) == _FRICTION[name] for name in LOSS_PARAMETERS)
 
     @property
     def weight(self) -> float:
@@ -187,5 +186,8 @@ GRAVITY = 9.81  # [m/s^2]
 # The friction and loss parameters and their defaults (the ideal, lossless robot).
 _FRICTION = {"mu": math.inf, "blade_load": 0.25, "viscous_lateral": 0.0, "rolling": 0.0,
              "caster_viscous": 0.0, "caster_coulomb": 0.0}
+# The parameters whose defaults make the exact model (the blade load only matters with
+# them): any other value runs the slip plant.
+LOSS_PARAMETERS = tuple(name for name in _FRICTION if name != "blade_load")
 # Parameters written to a robot file only where they differ from these defaults.
 _OPTIONAL = {**_FRICTION, "Ib": 0.0}

@@ -213,6 +213,26 @@ def _base_robot(name: Any, folder: Path) -> dict:
     return Robot.from_toml(p).to_dict()
 
 
+def _slip_formulation(formulation: str, given: bool, robot: dict, axes) -> str:
+    """The formulation of a sweep whose runs may slip (a base robot with finite friction
+    or losses, or an axis over those parameters): the slip plant extends the full
+    formulation only, so it is "full" there, and "reduced" asked for is an error."""
+    from ..model.robot import LOSS_PARAMETERS, Robot
+
+    base = Robot(**robot)
+    varied = [a.path for a in axes if a.path.startswith("robot.")
+              and a.path.split(".", 1)[1] in LOSS_PARAMETERS]
+    if base.ideal and not varied:
+        return formulation
+    if given and formulation == "reduced":
+        why = f"the axis {varied[0]!r}" if varied else "the base robot's friction or losses"
+        raise ParameterError("formulation", formulation,
+                             f"'full' (or none): {why} runs the slip plant, which extends "
+                             "the full formulation only (a sliding blade has no constraint "
+                             "to reduce by)")
+    return "full"
+
+
 def parse_spec(data: dict, folder: str | Path = ".", text: str = "") -> SweepSpec:
     """Check a parsed spec table and build every run's gait and robot once.
 
@@ -278,6 +298,7 @@ def parse_spec(data: dict, folder: str | Path = ".", text: str = "") -> SweepSpe
         else:
             lo, hi = _sample_range(path, entry, kind)
             axes.append(Axis(path, low=lo, high=hi, unit=unit))
+    formulation = _slip_formulation(formulation, "formulation" in data, robot, axes)
     spec = SweepSpec(data["gait"], params.normalise_gait_dict(gait_full), robot, cycles,
                      formulation, rate, tolerances, kind, tuple(axes), n, seed, text)
     if spec.n_runs > MAX_RUNS:
