@@ -19,6 +19,8 @@ _whitelist = [
     _.auto_restart,         # sweep/engine.py: read by dask's Nanny (no restart of a worker)
     _.roi,                  # tracking/render.py: a view of the canvas, updated in place
     _.bytes_written,        # hardware/minissc.py: the link's byte count, read by callers/tests
+    _.on_start,             # _numba_cache.py: numba.core.event.Listener hook (compile timer)
+    _.on_end,               # _numba_cache.py: numba.core.event.Listener hook (compile timer)
 
     # --- public API: documented in docs/ and exercised by tests/ or examples/
     _.momentum_coefficients,  # dynamics/connection.py: ReducedDynamics, docs/tutorial.md §9
