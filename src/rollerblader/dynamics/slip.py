@@ -35,12 +35,34 @@ import numpy as np
 from numba import njit
 
 from ..model._slip_generated import rolling_rows as _rolling_rows_py
-from ..model.kernels import shape_eval, world_bias, world_mass
+from ..model._slip_generated import steer_rolling_rows as _steer_rolling_rows_py
+from ..model.kernels import N_SHAPE_STEER, model_world_bias, model_world_mass, shape_eval
 from .full import _chol_solve3, _cholesky3, _gauss_step, _pinv_sym
 
 _jit = njit(cache=True, nogil=True)
 
 rolling_rows = _jit(_rolling_rows_py)
+steer_rolling_rows = _jit(_steer_rolling_rows_py)
+
+
+@_jit
+def model_rolling_rows(q, P, R):
+    """The blades' rolling rows rho_i(q) (2, n) of the model the configuration's length n
+    names (7: fixed blades, 9: steerable; v_Bi . J a_i = rho_i(q) qdot).
+
+    Parameters
+    ----------
+    q : numpy.ndarray, shape (7,) or (9,)
+        Configuration.
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters.
+    R : numpy.ndarray, shape (2, n)
+        Filled with the rows.
+    """
+    if q.shape[0] == 3 + N_SHAPE_STEER:
+        steer_rolling_rows(q, P, R)
+    else:
+        rolling_rows(q, P, R)
 
 # Blade states.
 UP, FREE, STICK, SLIP, SMOOTH = 0, 1, 2, 3, 4
@@ -94,8 +116,9 @@ def plant_at(t, y, rows, first, periods, P, F, st, sgn, dy, aux):
         x, y, theta [m, rad], their rates [m/s, rad/s] and the quadratures [J].
     rows, first, periods : numpy.ndarray
         The shape path's segment table.
-    P : numpy.ndarray, shape (5,)
-        Robot parameters ``[M, Ic, Ip, m, b]``.
+    P : numpy.ndarray, shape (5,) or (6,)
+        Robot parameters ``[M, Ic, Ip, m, b]`` (with ``Ib`` after them for the steerable
+        model, whose kernels a six-variable shape path selects).
     F : numpy.ndarray, shape (8,)
         Friction parameters (see ``F_NAMES``).
     st : numpy.ndarray of int, shape (2,)
@@ -110,20 +133,22 @@ def plant_at(t, y, rows, first, periods, P, F, st, sgn, dy, aux):
         onto the sticking constraints [m/s, rad/s] and the lateral accelerations [m/s^2]
         (see ``AUX_NAMES``).
     """
-    S = np.empty((3, 4))
+    ns = periods.shape[0]  # 4 shape variables, or 6 with the blades' steering
+    nq = 3 + ns
+    S = np.empty((3, ns))
     shape_eval(rows, first, periods, t, S)
-    q = np.empty(7)
-    qd = np.empty(7)
+    q = np.empty(nq)
+    qd = np.empty(nq)
     for i in range(3):
         q[i] = y[i]
         qd[i] = y[3 + i]
-    for i in range(4):
+    for i in range(ns):
         q[3 + i] = S[0, i]
         qd[3 + i] = S[1, i]
     rdd = S[2]
-    M = np.empty((7, 7))
-    Om = np.empty((2, 7))
-    world_mass(q, P, M, Om)
+    M = np.empty((nq, nq))
+    Om = np.empty((2, nq))
+    model_world_mass(q, P, M, Om)
     L = np.empty((3, 3))
     _cholesky3(M, L)
     rws = np.empty(2, dtype=np.int64)
@@ -157,26 +182,26 @@ def plant_at(t, y, rows, first, periods, P, F, st, sgn, dy, aux):
     for _ in range(2):
         for i in range(k):
             acc = 0.0
-            for c in range(7):
+            for c in range(nq):
                 acc += Om[rws[i], c] * qd[c]
             viol[i] = acc
         _gauss_step(X, Sp, k, viol, corr)
         for c in range(3):
             qd[c] -= corr[c]
-    h = np.empty(7)
+    h = np.empty(nq)
     Omd = np.empty(2)
-    world_bias(q, qd, P, h, Omd)
-    R = np.empty((2, 7))
-    rolling_rows(q, P, R)
+    model_world_bias(q, qd, P, h, Omd)
+    R = np.empty((2, nq))
+    model_rolling_rows(q, P, R)
     # generalised friction forces Q and the powers they dissipate
-    Q = np.zeros(7)
+    Q = np.zeros(nq)
     mu = F[0]
     p_slip = p_roll = p_cast = 0.0
     lam = np.zeros(2)
     for i in range(2):
         vl = 0.0
         vr = 0.0
-        for c in range(7):
+        for c in range(nq):
             vl += Om[i, c] * qd[c]
             vr += R[i, c] * qd[c]
         aux[2 + i] = vl
@@ -194,13 +219,13 @@ def plant_at(t, y, rows, first, periods, P, F, st, sgn, dy, aux):
             elif mu * N > 0.0:
                 f = -mu * N * math.tanh(F[3] * vl / (mu * N))
         if f != 0.0:
-            for c in range(7):
+            for c in range(nq):
                 Q[c] += f * Om[i, c]
             p_slip -= f * vl
             lam[i] = f
         if F[4] > 0.0 and N > 0.0:
             fr = -F[4] * N * _sat(vr)
-            for c in range(7):
+            for c in range(nq):
                 Q[c] += fr * R[i, c]
             p_roll -= fr * vr
     if F[5] > 0.0 or F[6] > 0.0:
@@ -213,7 +238,7 @@ def plant_at(t, y, rows, first, periods, P, F, st, sgn, dy, aux):
     f0 = np.empty(3)
     for i in range(3):
         acc = -h[i] + Q[i]
-        for l in range(4):
+        for l in range(ns):
             acc -= M[i, 3 + l] * rdd[l]
         f0[i] = acc
     a = np.empty(3)
@@ -221,7 +246,7 @@ def plant_at(t, y, rows, first, periods, P, F, st, sgn, dy, aux):
     res = np.empty(2)
     for i in range(k):
         acc = -Omd[rws[i]]
-        for l in range(4):
+        for l in range(ns):
             acc -= Om[rws[i], 3 + l] * rdd[l]
         for c in range(3):
             acc -= Om[rws[i], c] * a[c]
@@ -241,20 +266,20 @@ def plant_at(t, y, rows, first, periods, P, F, st, sgn, dy, aux):
         gdd[c] = acc
     # the shape forces that hold the prescribed shape, and their power
     p_act = 0.0
-    for l in range(4):
+    for l in range(ns):
         row = 3 + l
         acc = h[row] - Q[row]
         for c in range(3):
             acc += M[row, c] * gdd[c]
-        for j in range(4):
+        for j in range(ns):
             acc += M[row, 3 + j] * rdd[j]
         for i in range(k):
             acc -= Om[rws[i], row] * lk[i]
         p_act += acc * qd[row]
     energy = 0.0
-    for i in range(7):
+    for i in range(nq):
         acc = 0.0
-        for j in range(7):
+        for j in range(nq):
             acc += M[i, j] * qd[j]
         energy += acc * qd[i]
     for c in range(3):
@@ -273,7 +298,7 @@ def plant_at(t, y, rows, first, periods, P, F, st, sgn, dy, aux):
         acc = Omd[i]
         for c in range(3):
             acc += Om[i, c] * gdd[c]
-        for l in range(4):
+        for l in range(ns):
             acc += Om[i, 3 + l] * rdd[l]
         aux[11 + i] = acc
 
