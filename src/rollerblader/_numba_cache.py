@@ -40,6 +40,7 @@ KERNEL_MODULES = (
     "simulation/dop853.py",
     "dynamics/slip.py",
     "model/_slip_generated.py",
+    "simulation/slip_settle.py",
 )
 
 

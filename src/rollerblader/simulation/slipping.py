@@ -28,7 +28,6 @@ of the blades that can hold, with its impulsive limit at a singular configuratio
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -46,6 +45,7 @@ from ..model.robot import Robot
 from . import dop853, rhs, singular
 from .result import ContactChange, EventLog, RunStatus, SimResult
 from .samples import Keeper, SampleChunk
+from .slip_settle import best_states
 
 # Lateral velocity [m/s] below which a slipping blade counts as having stopped sliding.
 STOP_TOL = 1e-9
@@ -226,12 +226,17 @@ class _SlipRun:
         """The observation rows (m, ``rhs.SLIP_N_OBS``) at (t, y) in the current piece
         for the blade states ``sts`` (m, 2) and directions ``sgns`` (m, 2)."""
         out = np.empty((len(sts), rhs.SLIP_N_OBS))
-        key = (self.piece, self.contact_mode(), id(self.sing))
-        if self._eval_problem[0] != key:  # the bounds t0, t1 are not read here
-            self._eval_problem = (key, self.problem(self.piece[0], self.piece[1]))
-        rhs.slip_observe_states(self._eval_problem[1], t, self.y, sts.astype(np.int64),
+        rhs.slip_observe_states(self.eval_problem(), t, self.y, sts.astype(np.int64),
                                 sgns.astype(np.float64), out)
         return out
+
+    def eval_problem(self) -> rhs.Problem:
+        """The current piece's problem for evaluations at one instant (its bounds and
+        blade states are not read there), made once per piece and contact mode."""
+        key = (self.piece, self.contact_mode(), id(self.sing))
+        if self._eval_problem[0] != key:
+            self._eval_problem = (key, self.problem(self.piece[0], self.piece[1]))
+        return self._eval_problem[1]
 
     def snapshot(self, t: float):
         """(qdot (7,), obs (N_OBS,), aux (N_AUX,)) at t in the current blade states (as
@@ -257,39 +262,22 @@ class _SlipRun:
         if aux is None:
             self.commit_velocity(t)
             _, aux = self.evaluate(t, self.y)
-        free = [i for i in range(2) if self.st[i] == sp.STICK or
-                (self.st[i] == sp.SLIP and (abs(aux[2 + i]) <= STOP_TOL or i in stopped))]
+        cur_st = self.st.tolist()
+        free = [i for i in range(2) if cur_st[i] == sp.STICK or
+                (cur_st[i] == sp.SLIP and (abs(aux[2 + i]) <= STOP_TOL or i in stopped))]
         if not free:
             return []
-        options = {i: ([] if i in rising else [(sp.STICK, 1.0)]) +
-                   [(sp.SLIP, 1.0), (sp.SLIP, -1.0)] for i in free}
-        choices = list(itertools.product(*(options[i] for i in free)))
-        sts = np.repeat(self.st[None], len(choices), axis=0)
-        sgns = np.repeat(self.sgn[None], len(choices), axis=0)
-        for c, choice in enumerate(choices):
-            for i, (state, s) in zip(free, choice, strict=True):
-                sts[c, i], sgns[c, i] = state, s
-        rows = self.observe_states(t, sts, sgns).tolist()  # one compiled call for all
-        lim = [self.limit(0), self.limit(1)]
-        cur_st, cur_sgn = self.st.tolist(), self.sgn.tolist()
-        best, best_key = None, None
-        for st, sgn, a2 in zip(sts.tolist(), sgns.tolist(), rows, strict=True):
-            viol = 0.0
-            n_stick = n_change = 0
-            for i in free:
-                if st[i] == sp.STICK:
-                    n_stick += 1
-                    if not math.isinf(lim[i]):
-                        viol = max(viol, (abs(a2[i]) - lim[i]) / max(1.0, lim[i]))
-                else:
-                    viol = max(viol, -sgn[i] * a2[11 + i])
-                n_change += (st[i] != cur_st[i]) or (st[i] == sp.SLIP and sgn[i] != cur_sgn[i])
-            if st[0] == sp.STICK and st[1] == sp.STICK and not self.holds_through(t):
-                viol = math.inf  # both stuck would need an impulse at a singular instant
-            key = (viol > 1e-9, viol if viol > 1e-9 else 0.0, -n_stick, n_change)
-            if best_key is None or key < best_key:
-                best, best_key = (st, sgn), key
-        st, sgn = best
+        allow = [i not in rising for i in free]
+        # (STICK, STICK) among the choices: may both blades hold without an impulse?
+        both = all((i in free and allow[free.index(i)]) or
+                   (i not in free and cur_st[i] == sp.STICK) for i in range(2))
+        out_st, out_sgn = np.empty(2, dtype=np.int64), np.empty(2)
+        best_states(self.eval_problem(), t, self.y, self.st.astype(np.int64),
+                    self.sgn.astype(float), np.array(free, dtype=np.int64),
+                    np.array(allow, dtype=np.bool_),
+                    np.array([self.limit(0), self.limit(1)]),
+                    (not both) or self.holds_through(t), out_st, out_sgn)
+        st, sgn = out_st.tolist(), out_sgn.tolist()
         changes = []
         for i in free:
             if st[i] != cur_st[i]:
