@@ -177,6 +177,8 @@ class _SlipRun:
         self.cycle_q: list[np.ndarray] = []
         self.cycle_gd: list[np.ndarray] = []
         self._eval_problem: tuple[Any, rhs.Problem | None] = (None, None)
+        self._mode: tuple[Any, int] = (None, 0)
+        self._before: tuple[float | None, Any] = (None, None)
         self._static: tuple[Any, tuple, np.ndarray | None] = (None, (), None)
         self._event_cache: dict[tuple, tuple[dop853.Events, list[tuple[int, str]]]] = {}
 
@@ -213,7 +215,16 @@ class _SlipRun:
         return mode_index((bool(st[0] == sp.STICK), bool(st[1] == sp.STICK)))
 
     def contact_mode(self) -> int:
-        return mode_index(self.contacts)
+        if self._mode[0] != self.contacts:
+            self._mode = (self.contacts, mode_index(self.contacts))
+        return self._mode[1]
+
+    def before(self, t: float):
+        """The shape path's left limit at t (``ShapePath.before``), kept for the last t:
+        a cut asks for it several times."""
+        if self._before[0] != t:
+            self._before = (t, self.path.before(t))
+        return self._before[1]
 
     def commit_velocity(self, t: float) -> None:
         """Make the state's group velocity the one projected onto the sticking
@@ -242,7 +253,10 @@ class _SlipRun:
         """(qdot (7,), obs (N_OBS,), aux (N_AUX,)) at t in the current blade states (as
         the samples: momenta along S_q of the contact mode, residual over
         the sticking blades; one compiled call)."""
-        row = self.observe_states(t, self.st[None], self.sgn[None])[0]
+        row = np.empty((1, rhs.SLIP_N_OBS))
+        rhs.slip_observe_states(self.eval_problem(), t, self.y, self.st[None], self.sgn[None],
+                                row)
+        row = row[0]
         return (row[rhs.SLIP_QDOT:rhs.SLIP_QDOT + 7].copy(), row[rhs.SLIP_OBS:].copy(),
                 row[:sp.N_AUX].copy())
 
@@ -364,8 +378,8 @@ class _SlipRun:
             self.commit_velocity(t)
             qd_b, obs_b, _ = self.snapshot(t)
             if ev.kind == "touchdown":
-                qd_b[3:] = self.path.before(t).rdot
-                e_b = _energy(self.P, self.y, qd_b, self.path.before(t).r)
+                qd_b[3:] = self.before(t).rdot
+                e_b = _energy(self.P, self.y, qd_b, self.before(t).r)
             else:
                 e_b = float(obs_b[6])
             old_mode = self.contact_mode()
@@ -416,7 +430,7 @@ class _SlipRun:
         shape rate) is impulsive work of the actuators, and is counted as such."""
         self.piece = (ta, tb)
         self.set_singular(ta, tb)
-        before = self.path.before(ta)
+        before = self.before(ta)
         _, aux = self.evaluate(ta, self.y)
         e_left = _energy(self.P, self.y, np.concatenate([aux[8:11], before.rdot]), before.r)
         lost = self.touchdown_loss
