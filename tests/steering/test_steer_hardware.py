@@ -119,3 +119,113 @@ def test_the_default_frame_rate_leaves_room_for_the_steering_servos(capsys,
     assert want == 30.0
     assert f"link: {want:g} Hz x 24 bytes at 9600 baud" in out, out
     assert "75% of the line" in out
+
+
+# A steered sequence: steer-sideways, then the same with the left blade turned half as far
+# (its delta1 starts and ends at 0 like steer-sideways', so the join is smooth).
+STEER_SEQUENCE = """name = "steer-twice"
+
+[[segment]]
+gait = "steer-sideways"
+cycles = 1
+
+[[segment]]
+cycles = 1
+
+[segment.gait]
+name = "steer-sideways-half-left"
+period = 2.0
+
+[segment.gait.left]
+gamma = 0.0
+d = { offset = 0.345, amplitude = 0.075, period = 1.0 }
+
+[segment.gait.right]
+gamma = 0.0
+d = { offset = 0.345, amplitude = 0.075, period = 1.0 }
+
+[segment.gait.steering.left]
+amplitude = 0.7853981633974483
+
+[segment.gait.steering.right]
+amplitude = 1.5707963267948966
+phase = -1.5707963267948966
+"""
+
+
+@pytest.fixture
+def steer_sequence(tmp_path):
+    p = tmp_path / "steer-twice.toml"
+    p.write_text(STEER_SEQUENCE)
+    return p
+
+
+def _sequence_delta(t):
+    """delta1, delta2 [rad] of STEER_SEQUENCE at sequence times t, from its text."""
+    t = np.asarray(t) % 4.0
+    amp1 = np.where(t < 2.0, 0.5 * math.pi, 0.25 * math.pi)
+    return amp1 * np.sin(math.pi * t), -0.5 * math.pi * np.cos(math.pi * t)
+
+
+def test_servo_check_takes_a_steered_sequence_and_refuses_it_without_its_servo(
+        cli, steer_calibration, steer_sequence, tmp_path):
+    code, out, err = cli("servo", "check", steer_sequence, "--calibration",
+                         steer_calibration)
+    assert code == 0, err
+    assert "steer-twice" in out and "OK: playable" in out
+    # the members steer the left blade: a calibration without left4 cannot play it
+    only_right = tmp_path / "right-only.toml"
+    text = steer_calibration.read_text()
+    only_right.write_text(text[:text.index("[servo.left4]")]
+                          + text[text.index("[servo.right4]"):])
+    for command in ("check", "play"):
+        code, out, err = cli("servo", command, steer_sequence, "--calibration", only_right,
+                             *(["--dry-run"] if command == "play" else []))
+        assert code == 2, (command, out, err)
+        assert "left4" in err and "steers the left blade" in err and err.count("\n") == 1
+    # and a sequence that turns its blades faster than the servos can is refused
+    fast = tmp_path / "fast.toml"
+    second = STEER_SEQUENCE[STEER_SEQUENCE.index("[[segment]]\ncycles = 1"):]
+    fast.write_text(second.replace("period = 2.0", "period = 0.2").replace(
+        "period = 1.0", "period = 0.1"))
+    code, out, err = cli("servo", "check", fast, "--calibration", steer_calibration)
+    assert code == 2 and "left4" in err and "deg/s" in err and err.count("\n") == 1, err
+
+
+def test_a_steered_sequence_plays_its_members_steering_through_the_emulator_socket(
+        capsys, steer_calibration, steer_sequence):
+    from rollerblader.gaits import load_gait
+
+    seq = load_gait(steer_sequence)
+    assert seq.steers and seq.steering is None  # a sequence steers through its members
+    with Emulator() as em:
+        em.listen_tcp("127.0.0.1", 0)
+        host, p = em.address
+        code = main(["servo", "play", str(steer_sequence), "--calibration",
+                     str(steer_calibration), "--port", f"socket://{host}:{p}", "--rate", "30",
+                     "--settle", "0.1", "--safe-speed", "200"])
+        out, err = capsys.readouterr()
+        assert code == 0, err
+        rig = Rig.load(calibration_file=steer_calibration)
+        plan = plan_playback(seq, rig, PlaybackOptions(rate=30.0, settle=0.1,
+                                                       safe_speed=math.radians(200.0)))
+        em.wait_for(8 * len(plan), 10.0)
+        got = received_counts(em.snapshot(), tuple(range(8)))
+    assert plan.channels == tuple(range(8))
+    assert len(got) >= 0.8 * len(plan)
+    sent = {tuple(row) for row in plan.counts}
+    assert all(tuple(row) in sent for row in got)
+    g = plan.phase == "gait"
+    t = plan.gait_time[g]
+    assert t.max() > 3.5  # both members are played
+    want1, want2 = _sequence_delta(t)
+    half = math.radians(0.5 * DEG_PER_COUNT) + 1e-9
+    assert np.max(np.abs(_received_steering(plan.counts[g], 6, 1) - want1)) <= half
+    assert np.max(np.abs(_received_steering(plan.counts[g], 7, -1) - want2)) <= half
+    # the received frames turn the left blade a quarter turn (the first member) and the
+    # right blade both ways; they start and end straight
+    left = _received_steering(got, 6, 1)
+    right = _received_steering(got, 7, -1)
+    assert left.max() > math.radians(80) and left.min() < -math.radians(80)
+    assert right.max() > math.radians(80) and right.min() < -math.radians(80)
+    assert tuple(got[0][6:]) == (127, 127) and tuple(got[-1][6:]) == (127, 127)

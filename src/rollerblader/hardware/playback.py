@@ -35,6 +35,7 @@ import numpy as np
 from .._io import atomic_write
 from .._validation import ParameterError, RollerbladerError, finite
 from ..gaits import Gait
+from ..gaits.path import ShapePath
 from .calibration import Calibration
 from .legs import LEGS, SERVO_NAMES, STEER_SERVO_NAMES, LegGeometry, read_leg_file
 from .lift import LiftProfile, blade_heights
@@ -314,14 +315,27 @@ class SteeringServoError(RollerbladerError):
     faster than its servo can."""
 
 
+def _steering_path(gait: Gait) -> ShapePath:
+    """delta1(t), delta2(t) [rad] of any gait as a two-variable path of period T: a gait's
+    own steering, or a sequence's members' laid end to end (0 where a member has none)."""
+    return ShapePath((gait.period, gait.period), tuple(gait.steering_segments()))
+
+
+def _steered_blades(gait: Gait) -> tuple[bool, bool]:
+    """Whether the gait turns each blade (any piece of its delta not identically 0)."""
+    return tuple(any(s.amplitude != 0.0 or any(c != 0.0 for c in s.poly) for s in segs)
+                 for segs in gait.steering_segments())
+
+
 def steering_columns(gait: Gait, calibration: Calibration, t: np.ndarray) -> np.ndarray:
     """The steering servos' angles (n, k) [rad] at gait times ``t``: delta of the blade
-    of each steering servo the calibration declares (0 for a gait without steering).
+    of each steering servo the calibration declares (0 for a gait without steering), for
+    a gait or a gait sequence (its members' steering end to end).
 
     Parameters
     ----------
     gait : Gait
-        The gait.
+        The gait or gait sequence.
     calibration : Calibration
         Its ``steering`` servos give the columns, in order.
     t : numpy.ndarray, shape (n,)
@@ -333,18 +347,17 @@ def steering_columns(gait: Gait, calibration: Calibration, t: np.ndarray) -> np.
         If the gait steers a blade whose servo (``left4``/``right4``) is not declared.
     """
     t = np.asarray(t, dtype=float)
-    st = gait.steering
-    if st is not None:
-        for blade, (side, path) in enumerate(zip(LEGS, (st.left, st.right), strict=True)):
-            if not path.zero and calibration.steering_servo(blade) is None:
-                raise SteeringServoError(
-                    f"gait {gait.name!r} steers the {side} blade, but calibration "
-                    f"{calibration.source} has no steering servo {STEER_SERVO_NAMES[blade]}: "
-                    f"declare it in a [servo.{STEER_SERVO_NAMES[blade]}] table "
-                    "(docs/steering.md), or play a gait with fixed blades")
+    turned = _steered_blades(gait) if gait.steers else (False, False)
+    for blade, side in enumerate(LEGS):
+        if turned[blade] and calibration.steering_servo(blade) is None:
+            raise SteeringServoError(
+                f"gait {gait.name!r} steers the {side} blade, but calibration "
+                f"{calibration.source} has no steering servo {STEER_SERVO_NAMES[blade]}: "
+                f"declare it in a [servo.{STEER_SERVO_NAMES[blade]}] table "
+                "(docs/steering.md), or play a gait with fixed blades")
     cols = np.zeros((len(t), len(calibration.steering)))
-    if st is not None:
-        delta = st(t, gait.period)[0].reshape(len(t), 2)
+    if gait.steers and cols.shape[1] and len(t):
+        delta = _steering_path(gait)(t).r.reshape(len(t), 2)
         for k, s in enumerate(calibration.steering):
             cols[:, k] = delta[:, STEER_SERVO_NAMES.index(s.name)]
     return cols
@@ -352,13 +365,13 @@ def steering_columns(gait: Gait, calibration: Calibration, t: np.ndarray) -> np.
 
 def _check_steering_speed(gait: Gait, rig: Rig, voltage: float,
                           speed_fraction: float) -> None:
-    st, cal = gait.steering, rig.calibration
-    if st is None or not cal.steering:
+    cal = rig.calibration
+    if not gait.steers or not cal.steering:
         return
     limit = speed_fraction * rig.model.rated_speed(voltage)
+    rates = gait.peak_steering_rates  # a sequence's: its members' largest
     for s in cal.steering:
-        path = (st.left, st.right)[STEER_SERVO_NAMES.index(s.name)]
-        need = path.peak_rate(gait.period)
+        need = rates[STEER_SERVO_NAMES.index(s.name)]
         if need > limit:
             raise SteeringServoError(
                 f"servo {s.name} (channel {s.channel}) would turn its blade at "
