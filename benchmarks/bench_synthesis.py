@@ -15,11 +15,23 @@ left, 0.3 rad per cycle), periodic, Type II order 1 (12 parameters):
 Printed per target: wall time, simulations, relative error of the displacement. Targets:
 <= 10 s per gait and within 1 % of the target; the ratios are time / 10 s and error / 1 %
 (below 1 meets the target) and the baseline's time and error over ours.
+
+    python benchmarks/bench_synthesis.py --grid
+
+The reachable grid (issue 19, item 2): targets made from what scaled built-in gaits
+really achieve, so that each is reachable by construction: type2 (``symmetric`` with
+both legs turned 0.1 rad, ``asymmetric``) and type1 (GAIT 1 and 2 with their strokes
+scaled) at amplitudes x 0.4 .. 1, steady (the gait's settled motion per cycle, when it
+settles within 80 cycles, turning at most pi per cycle) and ``--from-rest 3`` and
+``10``; gaits outside the limits are left out. For
+each: the reach-only search (no cost stage), its wall time, simulations and error;
+every one must be within 1 %, and the time / 10 s ratio is printed (load-dependent).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 
@@ -73,11 +85,99 @@ def ours(target: Target, choose: bool) -> dict:
             "error": res.relative_error}
 
 
+def _grid_gaits() -> list[tuple[str, object]]:
+    from dataclasses import replace
+
+    from rollerblader.gaits import Gait, Sinusoid, SinusoidalLeg, get_gait
+
+    def type2(name, scale, turn):
+        g = get_gait(name)
+
+        def leg(lg):
+            return SinusoidalLeg(Sinusoid(lg.gamma.offset + turn, scale * lg.gamma.amplitude,
+                                          lg.gamma.period, lg.gamma.phase),
+                                 Sinusoid(lg.d.offset, scale * lg.d.amplitude, lg.d.period,
+                                          lg.d.phase))
+        return Gait(f"{name}-x{scale:g}", leg(g.left), leg(g.right), g.period, family="type2")
+
+    def type1(name, scale):
+        g = get_gait(name)
+
+        def leg(lg):
+            return replace(lg, d_end=lg.d_start + scale * (lg.d_end - lg.d_start))
+        return Gait(f"{name}-x{scale:g}", leg(g.left), leg(g.right), g.period, family="type1")
+
+    out = []
+    for scale in (0.4, 0.6, 0.8, 1.0):
+        out += [("type2", type2("symmetric", scale, 0.1)), ("type2", type2("asymmetric",
+                                                                           scale, 0.0)),
+                ("type1", type1("gait1", scale)), ("type1", type1("gait2", scale))]
+    return out
+
+
+def grid() -> int:
+    from rollerblader.simulation import simulate
+    from rollerblader.synthesis.limits import measure
+    from rollerblader.synthesis.target import compose
+
+    robot, limits = Robot(), Limits()
+    synthesize(Target(0.1, 0.0, 0.0), "type2", choose=False)  # compile and warm up
+    print(f"{'family':<7}{'gait':<16}{'mode':<13}{'target':<30}{'wall [s]':>9}{'sims':>7}"
+          f"{'error':>11}{'time/10s':>9}")
+    missed = total = 0
+    for fam, gait in _grid_gaits():
+        if measure(gait, limits, fam == "type2").margins.min() < 0:
+            print(f"{fam:<7}{gait.name:<16}left out: outside the limits")
+            continue
+        run = simulate(robot, gait, cycles=80)
+        targets = []
+        per = run.periodicity()
+        d = per["displacement_per_cycle"] if per["settled"] else None
+        if d is not None and abs(d["theta"]) <= math.pi:
+            targets.append(("steady", Target(d["x"], d["y"], d["theta"])))
+        else:
+            print(f"{fam:<7}{gait.name:<16}{'steady':<13}left out: "
+                  + ("does not settle in 80 cycles" if d is None else
+                     f"turns {d['theta']:+.2f} rad per cycle (targets: |dtheta| <= pi)"))
+        for n in (3, 10):
+            pose = run.cycle_q[n] - run.cycle_q[0]
+            th = pose[2] / n
+            z = complex(pose[0], pose[1]) / sum(np.exp(1j * k * th) for k in range(n))
+            g = np.array([z.real, z.imag, th])
+            acc = np.zeros(3)
+            for _ in range(n):
+                acc = compose(acc, g)
+            assert np.allclose(acc, pose, atol=1e-9)
+            if abs(g[2]) > math.pi:
+                print(f"{fam:<7}{gait.name:<16}{f'from rest {n}':<13}left out: turns "
+                      f"{g[2]:+.2f} rad per cycle (targets: |dtheta| <= pi)")
+                continue
+            targets.append((f"from rest {n}", Target(*g, from_rest=n)))
+        for mode, t in targets:
+            total += 1
+            t0 = time.perf_counter()
+            try:
+                res = synthesize(t, fam, choose=False)
+                err, sims = res.relative_error, res.simulations
+            except Exception as exc:  # noqa: BLE001 - an unreached target is reported
+                err, sims = math.inf, getattr(getattr(exc, "closest", None), "simulations", 0)
+            wall = time.perf_counter() - t0
+            missed += err > ERROR_TARGET
+            tv = ", ".join(f"{v:+.3f}" for v in t.vector)
+            print(f"{fam:<7}{gait.name:<16}{mode:<13}{tv:<30}{wall:>9.1f}{sims:>7d}"
+                  f"{100 * err:>10.2g}%{wall / TIME_TARGET:>9.2f}", flush=True)
+    print(f"{total - missed} of {total} reachable targets reached within 1 %")
+    return 0 if missed == 0 else 1
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="cap the baseline at 800 "
                     "evaluations / 30 s")
+    ap.add_argument("--grid", action="store_true", help="the reachable grid instead")
     args = ap.parse_args()
+    if args.grid:
+        return grid()
     max_evals, max_wall = (800, 30.0) if args.quick else (4000, 120.0)
     synthesize(Target(0.1, 0.0, 0.0), "type2", choose=False)  # compile and warm up
     targets = {"straight": Target(0.3, 0.0, 0.0), "curved": Target(0.2, 0.05, 0.3)}

@@ -75,22 +75,26 @@ def type1_straight():
     return synthesize(Target(0.3, 0.0, 0.0), "type1", choose=False)
 
 
-def test_the_cycle_maps_multiplier_is_how_a_start_error_grows(type1_straight):
-    # independent of the finite differences inside cycle_map: a start 1e-4 off the orbit,
-    # simulated for three cycles at the default tolerance; the distance from the orbit's
-    # start velocity must scale by the multiplier per cycle
+def test_the_cycle_maps_jacobian_is_how_a_start_error_grows(type1_straight):
+    # independent of the finite differences inside cycle_map: a start 1e-4 off the orbit
+    # (along every free direction at once), simulated for three cycles at another
+    # tolerance; the error after k cycles must be the Jacobian's k-th power applied to it
     res = type1_straight
     m = res.stability
-    assert m is not None and m.basis.shape == (3, 1)  # both blades down at t = 0
-    lam = float(np.real(m.multipliers[0]))
+    assert m is not None and m.jacobian.shape == (m.basis.shape[1],) * 2
     xi0, basis = admissible(ROBOT, res.gait, res.initial_velocity)
-    eps = 1e-4
-    run = simulate(ROBOT, res.gait, cycles=3, initial_velocity=xi0 + eps * basis[:, 0],
+    dz0 = 1e-4 * np.ones(basis.shape[1]) / np.sqrt(basis.shape[1])
+    run = simulate(ROBOT, res.gait, cycles=3, initial_velocity=xi0 + basis @ dz0,
                    rtol=1e-11, atol=1e-13)
-    z = (run.cycle_xi - xi0) @ basis[:, 0]
-    assert z[0] == pytest.approx(eps, rel=1e-9)
+    dz = (run.cycle_xi - xi0) @ basis
+    assert np.allclose(dz[0], dz0, rtol=1e-9, atol=1e-14)
+    # the state stays on the blades' free directions (nothing off the basis)
+    assert np.allclose(run.cycle_xi - xi0, dz @ basis.T, atol=1e-9)
     for k in (1, 2, 3):
-        assert z[k] == pytest.approx(eps * lam**k, rel=2e-3)
+        expect = np.linalg.matrix_power(m.jacobian, k) @ dz0
+        assert np.linalg.norm(dz[k] - expect) <= 3e-3 * np.linalg.norm(expect) + 1e-10
+    # and the spectral radius is what the multipliers say
+    assert m.spectral_radius == pytest.approx(np.abs(np.linalg.eigvals(m.jacobian)).max())
 
 
 def test_a_synthesised_orbit_attracts_and_is_reached_from_rest(type1_straight, cli,
@@ -98,8 +102,9 @@ def test_a_synthesised_orbit_attracts_and_is_reached_from_rest(type1_straight, c
     res = type1_straight
     assert res.attracting and res.stability.stability_margin > 0
     d = res.to_dict()
-    assert len(d["multipliers"]) == 1 and d["stability_margin"] == pytest.approx(
-        1 - np.hypot(*d["multipliers"][0]))
+    assert len(d["multipliers"]) == res.stability.basis.shape[1]
+    assert d["stability_margin"] == pytest.approx(
+        1 - max(np.hypot(*m) for m in d["multipliers"]))
     # the gait file, read back and simulated from rest through the real CLI
     path = tmp_path / "t1.toml"
     path.write_text("".join(f"# {r}\n" for r in res.report(timing=False).splitlines()))

@@ -312,7 +312,8 @@ class GaitFamily:
             try:
                 res = synthesize(Target(dx, dy, dtheta, self.from_rest), self.family,
                                  robot=self.robot, cost=self.cost, start=start,
-                                 choose=False, tolerance=tolerance, join=self.join)
+                                 choose=False, tolerance=tolerance, join=self.join,
+                                 check=False)
                 return self.family.gait(res.x, name, "refined " + desc)
             except UnreachableTarget as exc:
                 last = exc

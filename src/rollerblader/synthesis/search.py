@@ -43,7 +43,7 @@ from .families import Family
 from .families import family as make_family
 from .limits import Limits, measure
 from .objective import COSTS, Evaluation, Join, Objective
-from .seed import Seed, geometric_seeds
+from .seed import Seed, geometric_seeds, global_starts
 from .target import Target, size
 
 DEFAULT_TOLERANCE = 1e-3   # relative error of the reached displacement accepted
@@ -53,6 +53,10 @@ _RHO_FD_STEP = 1e-4        # relative step of the spectral radius' gradient (its
                            # difference quotient of simulations)
 STABLE_RADIUS = 0.7        # an orbit's multipliers must be this far inside the unit circle
                            # (0.7^25 < 1e-3: settled to 0.1 % within 25 cycles)
+PROBE_NFEV = 12            # evaluations of a first, brief reach from each start
+REACH_NFEV = 60            # evaluations of a full reach
+POLISHED = 2               # closest brief reaches polished by a full one
+MAX_STARTS = 8             # ranked starting points the search may reach from
 MAX_COST_STEPS = 8          # projected steps of the cost stage
 DEFAULT_BUDGET = 1500       # simulations a search may run before it stops trying more
 MIN_BUDGET = 50             # fewest a budget may allow (a few Jacobians)
@@ -293,7 +297,7 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
                client: Any = None, progress: Callable[[str], None] | None = None,
                start: np.ndarray | None = None, choose: bool = True,
                join: Join | None = None, initial_velocity: np.ndarray | None = None,
-               budget: int = DEFAULT_BUDGET) -> SynthesisResult:
+               budget: int = DEFAULT_BUDGET, check: bool = True) -> SynthesisResult:
     """Find a gait of ``family`` that moves ``robot`` by ``target`` per cycle.
 
     Parameters
@@ -344,6 +348,10 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
         point is tried, and no further step of the cost stage taken, once the search has
         run that many. A count, not a time, so that the same call gives the same gait on
         any machine and under any load.
+    check : bool, optional
+        Compute the result's cycle map and, for a periodic target, simulate
+        SETTLE_CHECK_CYCLES cycles from rest (default). False leaves ``stability``,
+        ``settle_cycles`` and ``last_cycle`` None (a controller's quick refinement).
 
     Returns
     -------
@@ -377,21 +385,26 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
         stages.append(line)
         say(line)
 
-    seeds = _starting_points(obj, robot, fam, target, seed, start)
-    note(f"{len(seeds)} starting point(s); best: {_short(seeds[0].source)}")
-    # reach the target from the seeds, best first; an orbit must also attract
+    seeds, ranked = _starting_points(obj, robot, fam, target, seed, start)
+    note(f"{ranked} starting point(s) ranked by one batch of simulations" if ranked > 1
+         else "1 starting point")
+    note(f"trying the best {len(seeds)}; best: {_short(seeds[0].source)}" if ranked > 1
+         else f"from {_short(seeds[0].source)}")
+    # reach the target from the seeds, best first, each briefly (an orbit must also
+    # attract); then, if none got there, polish the closest ones
     best: tuple[tuple[int, float], np.ndarray, Seed] | None = None
-    for k, s in enumerate(seeds):
-        if k and obj.simulations >= budget:
-            note(f"no more starting points tried: the search has run {obj.simulations} "
-                 f"simulations, its budget is {budget}")
-            break
-        x = _reach(obj, s.x)
+    probes: list[tuple[float, np.ndarray, Seed]] = []
+
+    def attempt(x: np.ndarray, s: Seed, full: bool) -> bool:
+        nonlocal best
+        x = _reach(obj, x, max_nfev=REACH_NFEV if full else PROBE_NFEV)
         why = _shortfall(obj, x, tolerance)
         err = _relative_error(obj, x)
         rank: tuple[int, float] = (0 if not why else 1, err)
         if why:
-            note(f"from {_short(s.source)}: not reached ({why})")
+            probes.append((float(np.linalg.norm(_penalised(obj, [x])[0])), x, s))
+            if full:
+                note(f"from {_short(s.source)}, polished: not reached ({why})")
         elif obj.orbit:
             rho = obj.stability(x).spectral_radius
             rank = (0, rho)
@@ -401,15 +414,29 @@ def synthesize(target: Target, family: Family | str = "type2", *, robot: Robot |
             note(f"from {_short(s.source)}: reached (error {100 * err:.2g} % of the target)")
         if best is None or rank < best[0]:
             best = (rank, x, s)
-        if not why and (not obj.orbit or rank[1] <= STABLE_RADIUS):
+        return not why and (not obj.orbit or rank[1] <= STABLE_RADIUS)
+
+    for k, s in enumerate(seeds):
+        if k and obj.simulations >= budget:
+            note(f"no more starting points tried: the search has run {obj.simulations} "
+                 f"simulations, its budget is {budget}")
             break
+        if attempt(s.x, s, full=start is not None):
+            break
+    if best[0][0] != 0 and start is None:
+        probes.sort(key=lambda p: p[0])
+        note(f"not reached in {PROBE_NFEV} evaluations from any of {len(probes)} starting "
+             f"point(s): polishing the {min(POLISHED, len(probes))} closest")
+        for _, x, s in probes[:POLISHED]:
+            if attempt(x, s, full=True) or obj.simulations >= budget:
+                break
     rank, x, s = best
     reached = rank[0] == 0
     if reached and obj.orbit and rank[1] > STABLE_RADIUS:
         x = _descend(obj, x, tolerance, note, budget, stage="stability")
     if reached and choose:
         x = _descend(obj, x, tolerance, note, budget, stage="cost")
-    result = _result(obj, x, s.source, wall0, stages)
+    result = _result(obj, x, s.source, wall0, stages, check)
     why = _shortfall(obj, x, tolerance)
     if why:
         a = result.achieved
@@ -449,28 +476,36 @@ def _short(source: str) -> str:
 
 
 def _starting_points(obj: Objective, robot: Robot, fam: Family, target: Target, seed: int,
-                     start: np.ndarray | None) -> list[Seed]:
+                     start: np.ndarray | None) -> tuple[list[Seed], int]:
     if start is not None:
         x = np.asarray(start, dtype=float)
         if x.shape != (fam.size,):
             raise ParameterError("start", f"{x.size} values", f"{fam.size} (the {fam.name} "
                                  "family's parameters)")
-        return [Seed(obj.start_vector(x), "the given start")]
+        return [Seed(obj.start_vector(x), "the given start")], 1
+    seeds = [Seed(x, f"the family's start {i}") for i, x in enumerate(fam.starts())]
     if fam.always_down and target.from_rest is None:
-        seeds = geometric_seeds(robot, fam, target)  # (no orbit part: from rest)
-    else:
-        seeds = [Seed(x, f"the family's start {i}") for i, x in enumerate(fam.starts())]
-        rng = np.random.default_rng(seed)
-        lo, hi = fam.bounds
-        base = seeds[0].x
-        seeds += [Seed(fam.clip(base + 0.1 * (hi - lo) * rng.standard_normal(fam.size)),
-                       f"a perturbed start {k} (seed {seed})") for k in range(2)]
-        seeds = [Seed(obj.start_vector(s.x), s.source) for s in seeds]
-        # rank by the residual of one batch of simulations
-        evs = obj.evaluate([s.x for s in seeds])
-        order = np.argsort([np.linalg.norm(e.residual) for e in evs], kind="stable")
-        seeds = [seeds[i] for i in order]
-    return seeds
+        seeds = geometric_seeds(robot, fam, target) + seeds
+    rng = np.random.default_rng(seed)
+    lo, hi = fam.bounds
+    base = seeds[0].x
+    seeds += [Seed(fam.clip(base + 0.1 * (hi - lo) * rng.standard_normal(fam.size)),
+                   f"a perturbed start {k} (seed {seed})") for k in range(2)]
+    seeds += global_starts(fam, seed)
+    seeds = [Seed(obj.start_vector(s.x), s.source) for s in seeds if _buildable(fam, s.x)]
+    # rank by the residual and the broken margins of one batch of simulations
+    vals = _penalised(obj, [s.x for s in seeds])
+    order = np.argsort([np.linalg.norm(v) for v in vals], kind="stable")
+    return [seeds[i] for i in order[:MAX_STARTS]], len(seeds)
+
+
+def _buildable(fam: Family, x: np.ndarray) -> bool:
+    """Whether ``x`` (clipped to the bounds) is a gait: within the legs' reach and angles."""
+    try:
+        fam.gait(fam.clip(x))
+    except ParameterError:
+        return False
+    return True
 
 
 def _penalised(obj: Objective, xs: list[np.ndarray]) -> list[np.ndarray]:
@@ -659,7 +694,7 @@ def _descend(obj: Objective, x: np.ndarray, tolerance: float, note, budget: int,
 
 
 def _result(obj: Objective, x: np.ndarray, source: str, wall0: float,
-            stages: list[str]) -> SynthesisResult:
+            stages: list[str], check: bool = True) -> SynthesisResult:
     fam, target = obj.family, obj.target
     ev: Evaluation = obj.evaluate([x])[0]
     m = measure(obj.gait(x), obj.limits, fam.always_down)
@@ -670,11 +705,8 @@ def _result(obj: Objective, x: np.ndarray, source: str, wall0: float,
     gait = obj.gait(x, "synthesized", desc)
     achieved = ev.achieved
     err = achieved - target.vector
-    try:
-        st = obj.stability(x) if ev.ok else None
-    except ParameterError:
-        st = None
-    settle, last = (_settling(obj, x) if target.from_rest is None and ev.ok
+    st = obj.stability(x) if ev.ok and (check or obj.orbit) else None
+    settle, last = (_settling(obj, x) if target.from_rest is None and ev.ok and check
                     else (None, None))
     periodicity = (float(np.linalg.norm(ev.residual[obj.periodic_rows])) if target.from_rest is None
                    else math.nan)

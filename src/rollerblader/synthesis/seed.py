@@ -15,14 +15,15 @@ an exact simulation.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from itertools import product
 
 import numpy as np
 
 from ..gaits import FourierSeries
 from ..geometry import ShapeSlice, SinusoidalLoop, estimate_loop
 from ..model.robot import Robot
-from .families import Type2Family
+from .families import Family, Type1Family, Type2Family
 from .target import LENGTH_SCALE, Target
 
 _D0 = 0.345
@@ -120,3 +121,74 @@ def geometric_seeds(robot: Robot, family: Type2Family, target: Target,
         seeds.append(Seed(x, f"{label} (estimate {np.round(est, 4).tolist()}, alignment "
                              f"{-align:.2f}), amplitude x{scale:.2f}", est * scale**2))
     return seeds
+
+
+SCALES = (0.5, 1.0)            # amplitude factors of the built-in type2 gaits as starts
+STROKES = (0.5, 1.0, 1.5)      # stroke factors of the built-in type1 gaits as starts
+PHASES = (0.0, 0.25, 0.5, 0.75)  # time shifts of the built-in gaits as starts [periods]
+TURNED = 0.1                   # rad: both legs' angle offsets of the turned variants
+_VARIANT = {False: "", None: ", legs turned 0.1 rad"}
+RANDOM_STARTS = 6              # uniform random starts in the family's bounds
+
+
+def global_starts(family: Family, seed: int) -> list[Seed]:
+    """Starting points spread over the family: the built-in gaits of the family scaled
+    (type2: amplitudes x SCALES, shifted by PHASES of a period, as they are and with both
+    legs turned by TURNED, and mirrored; type1: strokes x STROKES, legs swept back or
+    forward, the right leg a quarter, half or three quarters of a period later), and
+    RANDOM_STARTS uniform random points within the bounds (from ``seed``). They are meant
+    to be simulated as one batch and ranked.
+
+    Parameters
+    ----------
+    family : Family
+        The family (its period is the starts').
+    seed : int
+        Seed of the random starts.
+    """
+    from ..gaits import get_gait
+
+    out: list[Seed] = []
+    if isinstance(family, Type2Family):
+        for name, variants in (("symmetric", (False, None)), ("antisymmetric", (False, None)),
+                               ("asymmetric", (False,))):
+            base = get_gait(name)
+            for back, mirrored in product(variants, (False, True)):
+                if mirrored and name == "symmetric" and back is False:
+                    continue  # its own mirror image
+                g = base.mirrored() if mirrored else base
+                for scale, shift in product(SCALES, PHASES):
+                    series = [_sinusoid_series(s, scale, shift) for leg in (g.left, g.right)
+                              for s in (leg.gamma, leg.d)]
+                    if back is None:  # both legs turned a little: clear of gamma1 = gamma2 = 0
+                        series[0] = replace(series[0], offset=series[0].offset + TURNED)
+                        series[2] = replace(series[2], offset=series[2].offset + TURNED)
+                    out.append(Seed(family.clip(family.vector(series)),
+                                    f"{name}{' mirrored' if mirrored else ''} x{scale:g}, "
+                                    f"shifted {shift:g} T{_VARIANT[back]}"))
+    elif isinstance(family, Type1Family):
+        for k, x in enumerate(family.starts()):
+            for scale in STROKES:
+                for sign in (1.0, -1.0):
+                    for offset in (0.25, 0.5, 0.75):
+                        y = np.array(x, dtype=float)
+                        for i in (0, 5):
+                            y[i + 2] = y[i + 1] + scale * (y[i + 2] - y[i + 1])
+                            y[i] *= sign
+                        y[10] = offset
+                        out.append(Seed(family.clip(y), f"GAIT {2 - k} strokes x{scale:g}"
+                                        f"{', legs swept forward' if sign < 0 else ''}, "
+                                        f"right leg {offset:g} T later"))
+    rng = np.random.default_rng(seed)
+    lo, hi = family.bounds
+    out += [Seed(lo + (hi - lo) * rng.random(family.size), f"random start {k} (seed {seed})")
+            for k in range(RANDOM_STARTS)]
+    return out
+
+
+def _sinusoid_series(s, scale: float, shift: float) -> FourierSeries:
+    """A sinusoid ``offset + a sin(2 pi t / T + phase)`` with ``a`` times ``scale``,
+    delayed by ``shift`` periods, as a Fourier series of order 1."""
+    a = s.amplitude * scale
+    ph = s.phase - 2.0 * math.pi * shift
+    return FourierSeries(s.offset, (a * math.sin(ph),), (a * math.cos(ph),))
