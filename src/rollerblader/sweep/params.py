@@ -1,10 +1,18 @@
 """Parameter paths: how a sweep addresses the numbers of a gait file and a robot file.
 
 A gait parameter's path is its key path in the gait file (``period``,
-``left.gamma.amplitude``, ``right.d.phase``, a stroke leg's ``left.d_start``, ...), a
-robot parameter's path is ``robot.`` and its key (``robot.M``). Only numbers held in
-tables are addressable (not the strings ``name``/``type``, the flag ``down`` or the
-entries of a stroke leg's ``phases`` list).
+``left.gamma.amplitude``, ``right.d.phase``, a stroke leg's ``left.d_start``, the blades'
+steering ``steering.left.amplitude``, ...), optionally written with ``gait.`` before it
+(``gait.steering.left.amplitude``); a robot parameter's path is ``robot.`` and its key
+(``robot.M``, ``robot.mu``: every field of :class:`~rollerblader.model.Robot`, the
+friction and loss parameters included). Only numbers held in tables are addressable (not
+the strings ``name``/``type``, the flag ``down`` or the entries of a stroke leg's
+``phases`` list). The steering paths (``offset``, ``amplitude``, ``phase``, ``harmonic`` of
+``steering.left`` and ``steering.right``) exist for every gait with legs, steering or not:
+a run that sets one gives its gait a steering table (the other values 0, harmonic 1),
+which runs it on the steering plant. A run that steers its blades (or has blade inertia
+``robot.Ib`` > 0) with finite friction or losses is refused by :func:`build`: the slip
+plant's blades are fixed.
 
 The base gait is kept in its file form (:meth:`~rollerblader.gaits.Gait.to_dict`) with
 every sinusoid ``period`` equal to the gait's own left out, so that the file reader gives
@@ -21,8 +29,12 @@ from typing import Any
 from .._validation import ParameterError, RollerbladerError
 
 ROBOT_PREFIX = "robot."
+GAIT_PREFIX = "gait."
 _SINUSOID_KEYS = ("offset", "amplitude", "period", "phase")
-ROBOT_UNITS = {"M": "kg", "Ic": "kg m^2", "Ip": "kg m^2", "m": "kg", "b": "m"}
+ROBOT_UNITS = {"M": "kg", "Ic": "kg m^2", "Ip": "kg m^2", "m": "kg", "b": "m", "mu": "1",
+               "blade_load": "1", "viscous_lateral": "N s/m", "rolling": "1",
+               "caster_viscous": "N s/m", "caster_coulomb": "1", "Ib": "kg m^2"}
+STEERING_UNITS = {"offset": "rad", "amplitude": "rad", "phase": "rad", "harmonic": "1"}
 
 
 def _is_number(v: Any) -> bool:
@@ -83,7 +95,16 @@ def gait_paths(full: dict) -> dict[str, str]:
             elif _is_number(value):
                 out[f"{side}.{key}"] = ("1 (fraction of the period)" if key == "offset"
                                         else base)
+    if isinstance(full.get("left"), dict) and isinstance(full.get("right"), dict):
+        for side in ("left", "right"):   # a gait with legs (not a sequence) may steer
+            for k, unit in STEERING_UNITS.items():
+                out[f"steering.{side}.{k}"] = unit
     return out
+
+
+def _gait_key(path: str) -> str:
+    """A gait path without its optional ``gait.`` prefix."""
+    return path[len(GAIT_PREFIX):] if path.startswith(GAIT_PREFIX) else path
 
 
 def robot_paths(robot: dict) -> dict[str, str]:
@@ -94,7 +115,12 @@ def robot_paths(robot: dict) -> dict[str, str]:
     robot : dict
         The robot table.
     """
-    return {ROBOT_PREFIX + k: ROBOT_UNITS.get(k, "") for k in robot}
+    from dataclasses import fields
+
+    from ..model.robot import Robot
+
+    keys = list(robot) + [f.name for f in fields(Robot) if f.name not in robot]
+    return {ROBOT_PREFIX + k: ROBOT_UNITS.get(k, "") for k in keys}
 
 
 def unit_of(path: str, gait_full: dict, robot: dict) -> str:
@@ -109,7 +135,9 @@ def unit_of(path: str, gait_full: dict, robot: dict) -> str:
     robot : dict
         The robot table.
     """
-    return {**gait_paths(gait_full), **robot_paths(robot)}.get(path, "")
+    if path.startswith(ROBOT_PREFIX):
+        return robot_paths(robot).get(path, "")
+    return gait_paths(gait_full).get(_gait_key(path), "")
 
 
 def check_path(path: str, gait_full: dict, robot: dict, where: str) -> None:
@@ -132,7 +160,7 @@ def check_path(path: str, gait_full: dict, robot: dict, where: str) -> None:
         Naming ``where.path`` and listing the known paths.
     """
     known = {**gait_paths(gait_full), **robot_paths(robot)}
-    if path not in known:
+    if _gait_key(path) not in known:
         listing = ", ".join(sorted(known))
         raise ParameterError(f"{where}.{path}", "an unknown parameter path",
                              f"one of: {listing}")
@@ -154,11 +182,14 @@ def apply(gait: dict, robot: dict, values: dict[str, float]) -> tuple[dict, dict
         if path.startswith(ROBOT_PREFIX):
             r[path[len(ROBOT_PREFIX):]] = float(v)
             continue
-        parts = path.split(".")
+        parts = _gait_key(path).split(".")
         table = g
         for p in parts[:-1]:
-            table = table[p]
-        table[parts[-1]] = float(v)
+            table = table.setdefault(p, {})   # a steering table the base gait lacks
+        value = float(v)
+        # a whole harmonic stays a whole number (the validator names any other value)
+        table[parts[-1]] = int(value) if parts[-1] == "harmonic" and value.is_integer() \
+            else value
     return g, r
 
 
@@ -182,9 +213,28 @@ def build(gait: dict, robot: dict):
     from ..model.robot import Robot
 
     try:
-        return gait_from_dict(gait, "gait"), Robot.from_dict(robot)
+        g, r = gait_from_dict(gait, "gait"), Robot.from_dict(robot)
     except TypeError as exc:  # wrong value types reaching a dataclass
         raise RollerbladerError(f"gait: {exc}") from None
+    _refuse_steered_slip(g, r)
+    return g, r
+
+
+def _refuse_steered_slip(gait, robot) -> None:
+    """Refuse a run on the steering plant (a steering gait, or blade inertia ``Ib`` > 0)
+    whose robot has finite friction or losses: that would need the slip plant, whose
+    blades are fixed (simulate refuses it too; here it is refused before any run)."""
+    from ..model.robot import LOSS_PARAMETERS, Robot
+
+    if not (gait.steers or robot.Ib > 0.0) or robot.ideal:
+        return
+    ideal = Robot()   # the defaults are the ideal blade
+    name = next(n for n in LOSS_PARAMETERS if getattr(robot, n) != getattr(ideal, n))
+    why = (f"gait {gait.name!r}, which steers its blades" if gait.steers
+           else f"blade inertia robot.Ib = {robot.Ib:g} kg m^2")
+    raise ParameterError(f"robot.{name}", getattr(robot, name),
+                         f"{getattr(ideal, name):g} (the ideal blade) with {why}: finite "
+                         "friction or losses run the slip plant, whose blades are fixed")
 
 
 def format_values(values: dict[str, float]) -> str:
