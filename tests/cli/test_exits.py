@@ -223,6 +223,7 @@ EMULATOR = ["servo", "emulate", "--listen", "127.0.0.1:0", "--csv", "rx.csv", "-
             "rx.png"]
 
 
+@pytest.mark.realtime
 @pytest.mark.parametrize("how", ["duration", "SIGINT", "SIGTERM"])
 @pytest.mark.parametrize("base, ready", [(WORLD, "stops after"), (EMULATOR, "listening on")],
                          ids=["world", "emulator"])
@@ -265,6 +266,7 @@ def test_an_emulator_refused_at_the_start_leaves_the_files_as_they_were(cli, tmp
     assert all((tmp_path / f).read_bytes() == PREVIOUS for f in files(tmp_path))
 
 
+@pytest.mark.realtime
 def test_a_play_record_is_whole_after_a_normal_end_and_after_sigterm(tmp_path):
     from rollerblader.hardware.emulator import Emulator
 

@@ -113,6 +113,7 @@ def test_dry_run_prints_every_frame_and_opens_no_port(capsys, rig):
     assert "nothing is sent" in out and "would go to socket://127.0.0.1:1" in out
 
 
+@pytest.mark.realtime
 def test_play_streams_the_planned_frames_to_the_emulator(capsys, emulator, rig):
     code, out, err = run(["servo", "play", "asymmetric", "--port", port(emulator)] + QUICK,
                          capsys)
@@ -134,6 +135,7 @@ def test_play_streams_the_planned_frames_to_the_emulator(capsys, emulator, rig):
     assert (got[-1] == planned[-1]).all()
 
 
+@pytest.mark.realtime
 def test_play_reports_a_dropped_connection_in_one_line_and_exits_1(capsys):
     with Emulator(close_after_bytes=18 * 25) as em:
         em.listen_tcp("127.0.0.1", 0)
@@ -145,6 +147,7 @@ def test_play_reports_a_dropped_connection_in_one_line_and_exits_1(capsys):
     assert "stream stopped" in err
 
 
+@pytest.mark.realtime
 def test_ctrl_c_in_a_real_process_ramps_to_the_safe_pose_and_exits_130(emulator, rig):
     proc = subprocess.Popen(
         [sys.executable, "-m", "rollerblader.cli.main", "servo", "play", "symmetric",
@@ -187,6 +190,7 @@ def test_pose_refuses_to_send_without_knowing_where_the_robot_is(capsys, emulato
     assert code == 2 and "pose: got 'flying', expected one of" in err
 
 
+@pytest.mark.realtime
 def test_pose_from_another_pose_ramps_there_on_the_emulator(capsys, emulator, rig):
     code, out, err = run(["servo", "pose", "lifted", "--from", "safe", "--hold", "0.2",
                           "--port", port(emulator), "--safe-speed", "200"], capsys)
@@ -198,6 +202,7 @@ def test_pose_from_another_pose_ramps_there_on_the_emulator(capsys, emulator, ri
     assert (got[0] == safe).all() and (got[-1] == lifted).all()
 
 
+@pytest.mark.realtime
 def test_emulate_command_records_a_play_as_csv(tmp_path, rig):
     csv = tmp_path / "rx.csv"
     png = tmp_path / "rx.png"

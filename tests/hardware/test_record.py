@@ -53,6 +53,7 @@ def play_in_a_process(em, record, cycles: int = 3) -> subprocess.Popen:
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+@pytest.mark.realtime
 def test_a_whole_run_records_exactly_the_frames_the_controller_received(
         capsys, emulator, tmp_path, rig):
     rec = tmp_path / "sent.csv"
@@ -81,6 +82,7 @@ def test_a_whole_run_records_exactly_the_frames_the_controller_received(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sent.csv"]
 
 
+@pytest.mark.realtime
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_ctrl_c_mid_stream_records_the_frames_sent_and_the_abort_ramp(emulator, tmp_path,
                                                                        rig, sig):
@@ -109,6 +111,7 @@ def test_ctrl_c_mid_stream_records_the_frames_sent_and_the_abort_ramp(emulator, 
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sent.csv"]
 
 
+@pytest.mark.realtime
 def test_a_killed_run_leaves_a_valid_record_of_what_was_sent_so_far(emulator, tmp_path):
     rec = tmp_path / "sent.csv"
     proc = play_in_a_process(emulator, rec)
@@ -139,6 +142,7 @@ def test_an_unreachable_port_leaves_no_record(capsys, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.realtime
 def test_a_dropped_link_records_the_frames_sent_before_it_dropped(capsys, tmp_path):
     rec = tmp_path / "sent.csv"
     with Emulator(close_after_bytes=18 * 25) as em:

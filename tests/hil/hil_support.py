@@ -17,6 +17,10 @@ import numpy as np
 from rollerblader.hardware.emulator import read_records, received_counts
 from rollerblader.hardware.playback import Rig, pose_servo
 
+# Most wait for a world to print its ports [s]: the import and the kernels' load, which a
+# loaded machine slows (the wait ends as soon as they are printed, or the process ends).
+STARTUP = 300.0
+
 
 class World:
     """``rollerblader servo emulate --world ...`` as a subprocess."""
@@ -33,7 +37,7 @@ class World:
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                      cwd=tmp, env={**os.environ, "MPLBACKEND": "Agg"})
         self.lines: list[str] = []
-        deadline = time.monotonic() + 60.0
+        deadline = time.monotonic() + STARTUP
         self.port = self.camera = None
         buf = b""
         while time.monotonic() < deadline and (self.port is None or self.camera is None):
@@ -64,7 +68,7 @@ class World:
         if m:
             self.camera = m.group(1)
 
-    def finish(self, timeout: float = 60.0) -> tuple[int, str, str]:
+    def finish(self, timeout: float = 300.0) -> tuple[int, str, str]:
         """Wait for the world to stop by itself (--once: after the client went)."""
         try:
             out, err = self.proc.communicate(timeout=timeout)

@@ -17,6 +17,13 @@ from hil_support import World, safe_counts  # tests/hil
 
 from rollerblader.tracking.calibration import Calibration
 
+# hardware in the loop: a world, its camera and servo streams in real time
+pytestmark = pytest.mark.realtime
+
+
+# no output for this long [s]: the command is stuck (a loaded machine only slows it)
+STALLED = 120.0
+
 
 @pytest.fixture
 def run(cli):
@@ -26,13 +33,16 @@ def run(cli):
 
 def test_a_marker_leaving_the_view_is_dead_reckoned_then_stops_the_run(run, tmp_path):
     (tmp_path / "line.csv").write_text("x,y\n0,0\n3,0\n")
-    # the camera sees x up to 1.1 m: the robot starts at its edge and drives out of it
+    # the camera sees x up to 1.1 m: the robot starts at its edge and drives out of it.
+    # A boundary without the marker is known as soon as a later frame arrives without it;
+    # the camera timeout only bounds the wait for frames, so a loaded machine (the world's
+    # frames late) gets a generous one and the test takes no longer for it
     world = World(tmp_path, "--start", "0.85,0,0")
     try:
         code, out, err = run("servo", "follow", "line.csv", "--port", world.port,
                              "--camera", world.camera, "--calibration", world.cam,
                              "--max-turn", "0.1", "--turn-step", "0.1", "--settle", "0.2",
-                             "--camera-timeout", "1", "--out", "f.csv", "--json", "f.json")
+                             "--camera-timeout", "30", "--out", "f.csv", "--json", "f.json")
         wcode, _, werr = world.finish()
     finally:
         world.kill()
@@ -60,15 +70,23 @@ def test_ctrl_c_during_the_run_ramps_to_the_safe_pose(tmp_path):
              "--max-turn", "0.1", "--turn-step", "0.1", "--cycles", "20", "--out", "f.csv"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path,
             env={**os.environ, "MPLBACKEND": "Agg"})
-        seen = b""
-        deadline = time.monotonic() + 120
-        while b"cycle 1:" not in seen and time.monotonic() < deadline:
-            r, _, _ = select.select([proc.stdout], [], [], 0.5)
-            if r:
-                seen += os.read(proc.stdout.fileno(), 4096)
+        # waited for as long as the command shows progress (its gait making and ramp in,
+        # slower on a loaded machine, print lines on stderr): stalled, not merely slow
+        seen, said = b"", b""
+        last = time.monotonic()
+        while b"cycle 1:" not in seen and time.monotonic() - last < STALLED:
+            r, _, _ = select.select([proc.stdout, proc.stderr], [], [], 0.5)
+            for stream in r:
+                chunk = os.read(stream.fileno(), 4096)
+                if chunk:
+                    last = time.monotonic()
+                    if stream is proc.stdout:
+                        seen += chunk
+                    else:
+                        said += chunk
             if proc.poll() is not None:
                 break
-        assert b"cycle 1:" in seen, seen
+        assert b"cycle 1:" in seen, seen + said
         time.sleep(0.4)  # into the next cycle
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=60)

@@ -18,6 +18,9 @@ from rollerblader.gaits import save_gait
 from rollerblader.hardware.playback import Rig, pose_servo, ramp
 from rollerblader.hardware.poses import Pose
 
+# hardware in the loop: a world, its camera and servo streams in real time
+pytestmark = pytest.mark.realtime
+
 CYCLES = 5
 WEAK = "0.85,1"  # the left leg 15 % weak, as in issue 11's tests
 
@@ -89,8 +92,11 @@ def test_weak_leg_world_is_followed_closed_loop_and_open_loop_drifts(run, tmp_pa
     rig = Rig()
     frames = world.frames()
     n_in, n_cyc, n_out = _planned_frames(rig, CYCLES)
-    skipped = s["prototype"]["frames_skipped"]  # a loaded machine: the streamer fell behind
-    assert len(frames) == n_in + n_cyc + n_out - skipped == s["prototype"]["frames_sent"]
+    # what arrived is what the streamer says it sent; with what it skipped (a loaded
+    # machine: frames whose time had passed), that is the plan
+    sent, skipped = s["prototype"]["frames_sent"], s["prototype"]["frames_skipped"]
+    assert len(frames) == sent
+    assert sent + skipped == n_in + n_cyc + n_out
     assert (frames[0] == safe_counts()).all() and (frames[-1] == safe_counts()).all()
     join = _join_counts(rig)
     if not skipped:

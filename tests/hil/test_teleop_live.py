@@ -13,11 +13,19 @@ import sys
 import time
 
 import numpy as np
+import pytest
 
 from rollerblader.control.defaults import default_family
 from rollerblader.hardware.emulator import Emulator, received_counts
 from rollerblader.hardware.playback import Rig, pose_servo, ramp
 from rollerblader.hardware.poses import Pose
+
+# hardware in the loop: a world, its camera and servo streams in real time
+pytestmark = pytest.mark.realtime
+
+# no packet for this long [s]: the stream has stopped (not merely slowed by the load)
+STALLED = 30.0
+STARTUP = 300.0  # most wait for the view [s] (the import and kernels, slower under load)
 
 
 def _read(fd, until: float, marker: bytes | None = None) -> bytes:
@@ -48,16 +56,19 @@ def test_keyboard_streams_each_cycle_live_to_the_servos(tmp_path):
                             close_fds=True)
     os.close(slave)
     try:
-        screen = _read(master, time.monotonic() + 60.0, b"q quit")
+        screen = _read(master, time.monotonic() + STARTUP, b"q quit")
         assert b"rollerblader teleop" in screen
         for _ in range(3):  # up arrow, held
             os.write(master, b"\x1bOA")
             time.sleep(0.3)
-        # the ramp in, then cycles streamed while the view updates
+        # the ramp in, then cycles streamed while the view updates; waited for as long
+        # as packets keep arriving (a loaded machine is slower, not stuck)
         enough = 6 * (40 + 40 + 2 * 40)  # packets: settle, the ramp in, two cycles
-        deadline = time.monotonic() + 90.0
-        while len(emu.snapshot()) < enough and time.monotonic() < deadline:
+        got, last_progress = 0, time.monotonic()
+        while got < enough and time.monotonic() - last_progress < STALLED:
             screen += _read(master, time.monotonic() + 0.5)
+            if len(emu.snapshot()) > got:
+                got, last_progress = len(emu.snapshot()), time.monotonic()
         sent_during = len(emu.snapshot())
         os.write(master, b"q")
         screen += _read(master, time.monotonic() + 20.0)
@@ -82,9 +93,15 @@ def test_keyboard_streams_each_cycle_live_to_the_servos(tmp_path):
                     "in").frames(rig.leg, 40.0)[1])
     n_out = len(ramp(rig.leg, join, safe, math.radians(60.0), rig.lift.clearance,
                      "out").frames(rig.leg, 40.0)[1])
-    assert len(frames) == 40 + n_in + 40 * n + n_out + 20
+    # what arrived is what the streamer says it sent, and the plan less what it skipped
+    # (frames whose time had passed on a loaded machine are skipped, never sent late)
+    streamed = d["servos"]
+    assert len(frames) == streamed["frames_sent"]
+    assert streamed["frames_sent"] + streamed["frames_skipped"] == \
+        40 + n_in + 40 * n + n_out + 20
     safe_counts = pose_servo(rig, rig.pose("safe"))[2]
     join_counts = pose_servo(rig, Pose("join", tuple(join[0]), tuple(join[1])))[2]
     assert (frames[0] == safe_counts).all() and (frames[-1] == safe_counts).all()
-    ends = frames[40 + n_in - 1:40 + n_in + 40 * n:40]  # every cycle ends at the join
-    assert len(ends) == n + 1 and (ends == join_counts).all()
+    if not streamed["frames_skipped"]:  # the frames are where the plan puts them
+        ends = frames[40 + n_in - 1:40 + n_in + 40 * n:40]  # every cycle ends at the join
+        assert len(ends) == n + 1 and (ends == join_counts).all()

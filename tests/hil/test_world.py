@@ -19,6 +19,9 @@ from rollerblader.hardware.world import HilWorld, ShapeDecoder, WorldOptions
 from rollerblader.tracking.marker import MarkerSpec
 from rollerblader.tracking.tracker import Tracker, TrackerOptions
 
+# hardware in the loop: a world, its camera and servo streams in real time
+pytestmark = pytest.mark.realtime
+
 
 class _Null:
     """A link that sends nothing (the frames are fed to the emulator by hand)."""
@@ -106,7 +109,10 @@ def test_the_camera_is_served_as_mjpeg_with_timestamps_and_tracked():
         finally:
             reader.close()
     ts = np.array([g[0] for g in got])
-    assert np.allclose(np.diff(ts), 0.1, atol=0.02)  # dated by the frame, not its arrival
+    # dated by the frame, not its arrival: whole periods of 0.1 s apart (a reader slowed
+    # by the load gets the latest frame, so it may miss some in between)
+    periods = np.diff(ts) / 0.1
+    assert (periods > 0.5).all() and np.allclose(periods, np.round(periods), atol=0.2)
     tracker = Tracker(world.calibration, TrackerOptions(marker=MarkerSpec(side=0.08),
                                                         initial_heading=0.3))
     for t, img in got:

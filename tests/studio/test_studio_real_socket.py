@@ -13,6 +13,9 @@ from websockets.sync.client import connect
 
 from rollerblader import get_gait
 
+# the studio's sockets and event loop, in real time
+pytestmark = pytest.mark.realtime
+
 SYM = get_gait("symmetric").to_dict()
 
 

@@ -20,6 +20,9 @@ from starlette.websockets import WebSocketDisconnect  # noqa: E402
 from rollerblader.studio import Command, Drive, create_app, drive_gait  # noqa: E402
 from rollerblader.studio.engine import parse_gait  # noqa: E402
 
+# the studio's sockets and event loop, in real time
+pytestmark = pytest.mark.realtime
+
 LOCAL = "http://127.0.0.1:8000"
 WS_URL = "ws://127.0.0.1:8000/ws"
 
