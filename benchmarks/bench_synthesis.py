@@ -85,7 +85,7 @@ def ours(target: Target, choose: bool) -> dict:
             "error": res.relative_error}
 
 
-def _grid_gaits() -> list[tuple[str, object]]:
+def _grid_gaits(scales: tuple[float, ...]) -> list[tuple[str, object]]:
     from dataclasses import replace
 
     from rollerblader.gaits import Gait, Sinusoid, SinusoidalLeg, get_gait
@@ -108,14 +108,23 @@ def _grid_gaits() -> list[tuple[str, object]]:
         return Gait(f"{name}-x{scale:g}", leg(g.left), leg(g.right), g.period, family="type1")
 
     out = []
-    for scale in (0.4, 0.6, 0.8, 1.0):
+    for scale in scales:
         out += [("type2", type2("symmetric", scale, 0.1)), ("type2", type2("asymmetric",
                                                                            scale, 0.0)),
                 ("type1", type1("gait1", scale)), ("type1", type1("gait2", scale))]
     return out
 
 
-def grid() -> int:
+def _add(targets: list, fam: str, name: str, mode: str, vec, n: int | None) -> None:
+    from rollerblader._validation import ParameterError
+
+    try:
+        targets.append((mode, Target(*vec, from_rest=n)))
+    except ParameterError as exc:
+        print(f"{fam:<7}{name:<16}{mode:<13}left out: outside the targets' ranges ({exc})")
+
+
+def grid(scales: tuple[float, ...]) -> int:
     from rollerblader.simulation import simulate
     from rollerblader.synthesis.limits import measure
     from rollerblader.synthesis.target import compose
@@ -125,7 +134,7 @@ def grid() -> int:
     print(f"{'family':<7}{'gait':<16}{'mode':<13}{'target':<30}{'wall [s]':>9}{'sims':>7}"
           f"{'error':>11}{'time/10s':>9}")
     missed = total = 0
-    for fam, gait in _grid_gaits():
+    for fam, gait in _grid_gaits(scales):
         if measure(gait, limits, fam == "type2").margins.min() < 0:
             print(f"{fam:<7}{gait.name:<16}left out: outside the limits")
             continue
@@ -133,12 +142,11 @@ def grid() -> int:
         targets = []
         per = run.periodicity()
         d = per["displacement_per_cycle"] if per["settled"] else None
-        if d is not None and abs(d["theta"]) <= math.pi:
-            targets.append(("steady", Target(d["x"], d["y"], d["theta"])))
+        if d is None:
+            print(f"{fam:<7}{gait.name:<16}{'steady':<13}left out: does not settle in 80 "
+                  "cycles")
         else:
-            print(f"{fam:<7}{gait.name:<16}{'steady':<13}left out: "
-                  + ("does not settle in 80 cycles" if d is None else
-                     f"turns {d['theta']:+.2f} rad per cycle (targets: |dtheta| <= pi)"))
+            _add(targets, fam, gait.name, "steady", (d["x"], d["y"], d["theta"]), None)
         for n in (3, 10):
             pose = run.cycle_q[n] - run.cycle_q[0]
             th = pose[2] / n
@@ -148,11 +156,7 @@ def grid() -> int:
             for _ in range(n):
                 acc = compose(acc, g)
             assert np.allclose(acc, pose, atol=1e-9)
-            if abs(g[2]) > math.pi:
-                print(f"{fam:<7}{gait.name:<16}{f'from rest {n}':<13}left out: turns "
-                      f"{g[2]:+.2f} rad per cycle (targets: |dtheta| <= pi)")
-                continue
-            targets.append((f"from rest {n}", Target(*g, from_rest=n)))
+            _add(targets, fam, gait.name, f"from rest {n}", g, n)
         for mode, t in targets:
             total += 1
             t0 = time.perf_counter()
@@ -175,9 +179,11 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="cap the baseline at 800 "
                     "evaluations / 30 s")
     ap.add_argument("--grid", action="store_true", help="the reachable grid instead")
+    ap.add_argument("--scales", default="0.4,0.6,0.8,1.0", help="the grid's amplitude and "
+                    "stroke factors (comma-separated)")
     args = ap.parse_args()
     if args.grid:
-        return grid()
+        return grid(tuple(float(v) for v in args.scales.split(",")))
     max_evals, max_wall = (800, 30.0) if args.quick else (4000, 120.0)
     synthesize(Target(0.1, 0.0, 0.0), "type2", choose=False)  # compile and warm up
     targets = {"straight": Target(0.3, 0.0, 0.0), "curved": Target(0.2, 0.05, 0.3)}
