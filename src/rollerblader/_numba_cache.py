@@ -9,13 +9,14 @@ deletes the cached files of those modules before any kernel is loaded.
 
 It also says, on standard error, when the kernels are about to be compiled (no cache yet,
 or a dropped one): the first run is otherwise silent for half a minute or more (minutes on
-a loaded machine). It does not promise a duration: once the compilations have stopped for
-:data:`QUIET` seconds (or at exit, if sooner), it says how long they took.
+a loaded machine). It does not promise a duration: for the ``rollerblader`` command (which
+sets :data:`REPORT`), once the compilations have stopped for :data:`QUIET` seconds, or
+when the command has finished if that comes first, it says how long they took. A program
+or test session using the package says nothing more than the notice.
 """
 
 from __future__ import annotations
 
-import atexit
 import hashlib
 import os
 import sys
@@ -25,6 +26,8 @@ from pathlib import Path
 
 COMPILING = "compiling the numerical kernels (first run only; cached after that)..."
 QUIET = 1.0  # s without a compilation: the kernels are compiled, say how long it took
+REPORT = False  # say how long the compilation took (set by the command line's main)
+_timers: list[_CompileTimer] = []  # the one started with the notice
 # Modules every simulation compiles first: no cached index of theirs means a compilation.
 _FIRST_COMPILED = ("model/_generated.py", "model/kernels.py")
 
@@ -91,6 +94,13 @@ def ensure_consistent(root: Path = _PKG, announce: bool = True) -> None:
         _CompileTimer().install()
 
 
+def report_compile_time() -> None:
+    """Say how long the kernels took to compile, if they were compiled in this process
+    and that has not been said yet (the command line calls it when a command is done)."""
+    for timer in _timers:
+        timer.report()
+
+
 def compiled_message(waited: float, compiling: float) -> str:
     """The line said once the kernels are compiled.
 
@@ -107,8 +117,9 @@ def compiled_message(waited: float, compiling: float) -> str:
 
 class _CompileTimer:
     """Times Numba's compilations after the notice (its ``numba:compile`` events, the
-    outermost of nested ones) and says how long they took once none has started for
-    :data:`QUIET` seconds, or at exit if that comes first; then stops listening."""
+    outermost of nested ones) and, if :data:`REPORT`, says how long they took once none
+    has started for :data:`QUIET` seconds, or when :func:`report_compile_time` is called
+    first; then stops listening."""
 
     def __init__(self) -> None:
         self.t0 = time.perf_counter()
@@ -122,7 +133,7 @@ class _CompileTimer:
         self._listener = None
 
     def install(self) -> None:
-        """Listen to Numba's compile events, and report at exit at the latest."""
+        """Listen to Numba's compile events."""
         from numba.core import event
 
         timer = self
@@ -136,7 +147,7 @@ class _CompileTimer:
 
         self._listener = _Listener()
         event.register("numba:compile", self._listener)
-        atexit.register(self.report)
+        _timers.append(self)
 
     def start(self) -> None:
         """A compilation starts (cancels a pending report)."""
@@ -164,7 +175,7 @@ class _CompileTimer:
     def report(self) -> None:
         """Say how long the compilations took (once; nothing if none ran)."""
         with self._lock:
-            if self._done or self.last_end is None or self.depth:
+            if not REPORT or self._done or self.last_end is None or self.depth:
                 return
             self._done = True
             if self._timer is not None:

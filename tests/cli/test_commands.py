@@ -47,7 +47,8 @@ def test_the_compile_time_is_measured_and_said_once_the_compilations_stop(capsys
     from numba.core import event
 
     monkeypatch.setattr(_numba_cache, "QUIET", 0.2)
-    monkeypatch.setattr(_numba_cache.atexit, "register", lambda f: None)
+    monkeypatch.setattr(_numba_cache, "REPORT", True)  # as the command line sets it
+    monkeypatch.setattr(_numba_cache, "_timers", [])
     timer = _numba_cache._CompileTimer()
     timer.install()
     try:
@@ -66,8 +67,20 @@ def test_the_compile_time_is_measured_and_said_once_the_compilations_stop(capsys
     assert len(err) == 1 and err[0].startswith("compiled the numerical kernels in "), err
     assert 0.0 < timer.compiling <= timer.last_end - timer.t0
     assert timer._listener not in event._registered["numba:compile"]  # it stopped listening
-    timer.report()  # said once only
+    _numba_cache.report_compile_time()  # said once only
     assert capsys.readouterr().err == ""
+
+
+def test_a_program_or_test_session_gets_the_notice_only(capsys, monkeypatch):
+    """Without the command line's REPORT, a compilation is not reported (a line arriving
+    later from a timer would land in whatever the program prints then)."""
+    monkeypatch.setattr(_numba_cache, "REPORT", False)
+    timer = _numba_cache._CompileTimer()
+    timer.start()
+    timer.end()
+    timer._timer.cancel()
+    timer.report()
+    assert not timer._done and capsys.readouterr().err == ""
 
 
 def test_equations_are_derived_once_then_read_from_the_cache(tmp_path, monkeypatch, capsys):

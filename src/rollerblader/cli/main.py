@@ -234,6 +234,10 @@ def main(argv: list[str] | None = None) -> int:
         The exit status: 0 done, 1 a failure the command reports (e.g. a lost link),
         2 bad input, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
     """
+    if argv is None:  # the command line itself (not a test or a program calling main)
+        from .. import _numba_cache
+
+        _numba_cache.REPORT = True  # a first run says how long its compilation took
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv == ["--version"]:  # at once: the version needs no command module
         from .. import __version__
@@ -247,7 +251,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         return _interrupted(argv[0] if argv else "")
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        if code == 0:  # after the command's own output, never after an error's line
+            from .._numba_cache import report_compile_time
+
+            report_compile_time()
+        return code
     except RollerbladerError as exc:
         command = _command_parser(parser, argv)  # e.g. "rollerblader servo play"
         if isinstance(exc, ParameterError):
