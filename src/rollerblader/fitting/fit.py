@@ -340,6 +340,23 @@ def _as_gait(gait: Gait | str | Path) -> Gait:
     raise ParameterError("gait", type(gait).__name__, "a Gait, a gait name or a gait file")
 
 
+#: The parameters that need the slip plant (finite friction, rolling resistance).
+SLIP_PARAMETERS = ("mu", "rolling")
+
+
+def _refuse_slip_steering(entries: Sequence[Any], gait: Gait) -> None:
+    """Refuse fitting ``mu`` or ``rolling`` to a gait that steers its blades: any finite
+    value of either runs the slip plant, whose blades are fixed across their legs, so no
+    trial plant could be simulated (the steering parameters ``lag``, ``leg_gain`` and the
+    masses run on the steering plant and are fitted as for any gait)."""
+    slip = [e.name for e in entries if e.name in SLIP_PARAMETERS]
+    if slip and gait.steers:
+        raise ParameterError(
+            "params", slip[0], f"parameters other than {' and '.join(SLIP_PARAMETERS)} "
+            f"for gait {gait.name!r}, which steers its blades: a finite {slip[0]} runs "
+            "the slip plant, whose blades are fixed (it cannot steer them)")
+
+
 FOLLOW_TOL = 1e-7       # servo response represented to this [rad, m] in the fit's runs
 FOLLOW_KNOTS = 1024     # at most this many spline knots per cycle (follow's max_knots)
 COARSE_TOL = 1e-6       # ... and, in the optimiser's runs, re-splined to this [rad, m]
@@ -646,7 +663,8 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
     Raises
     ------
     ParameterError
-        An unknown parameter (the message lists the known ones) or bad option.
+        An unknown parameter (the message lists the known ones) or bad option; ``mu``
+        or ``rolling`` with a gait that steers its blades (:func:`_refuse_slip_steering`).
     RollerbladerError
         A trial plant cannot be simulated, or the experiment and the simulation do not
         overlap.
@@ -665,6 +683,7 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
     if not isinstance(servos, ServoDynamics):
         raise ParameterError("servos", type(servos).__name__, "a ServoDynamics")
     entries = get_parameters(params)
+    _refuse_slip_steering(entries, gait)
     if align not in ("best", "start"):
         raise ParameterError("align", align, "'best' or 'start'")
     rate = finite("rate", rate, low=10.0, high=10000.0)

@@ -824,10 +824,13 @@ def singular_mismatch(gait: Gait, samples: int = 8192) -> float:
     v = f(t)
     worst = 0.0
     for i in np.nonzero((v[1:-1] <= v[:-2]) & (v[1:-1] <= v[2:]) & (v[1:-1] < 1e-6))[0] + 1:
-        res = minimize_scalar(lambda x: float(f(x)), bounds=(t[i - 1], t[i + 1]),
-                              method="bounded", options={"xatol": 1e-14})
-        ts = float(res.x) if res.fun < v[i] else float(t[i])
-        if min(res.fun, v[i]) >= SINGULAR_F or gait.contacts(ts) != (True, True):
+        ts, fs = float(t[i]), float(v[i])
+        if not v[i - 1] == v[i] == v[i + 1]:   # flat (gamma held at 0): nothing to refine
+            res = minimize_scalar(lambda x: float(f(x)), bounds=(t[i - 1], t[i + 1]),
+                                  method="bounded", options={"xatol": 1e-14})
+            if res.fun < fs:
+                ts, fs = float(res.x), float(res.fun)
+        if fs >= SINGULAR_F or gait.contacts(ts) != (True, True):
             continue
         rd = gait.shape(ts).rdot
         worst = max(worst, abs(float(rd[1] + rd[3])))
