@@ -74,3 +74,21 @@ def test_fitting_a_slip_parameter_to_a_steering_gait_is_refused_naming_it(cli, t
     # the same parameters on a gait with fixed blades are not refused for that reason
     with pytest.raises(ParameterError, match="max_iterations"):
         fit(exp, get_gait("asymmetric"), params=[name], max_iterations=0)
+
+
+def test_fitting_the_servos_to_a_steered_sequence_is_refused_naming_the_parameter(tmp_path):
+    """The servo model follows a single steering gait only (a followed gait carries one
+    steering sinusoid per blade), so lag and leg_gain are refused for a sequence whose
+    members steer; the masses (ideal servos: the sequence itself) are not."""
+    from rollerblader.fitting import fit
+    from rollerblader.gaits import gait_sequence
+
+    exp = _experiment(tmp_path / "exp.csv", Robot(), ServoDynamics(), seed=1)
+    g = get_gait(GAIT)
+    seq = gait_sequence([(g, 1), (g, 1)], name="steer-twice")
+    for name in ("lag", "leg_gain"):
+        with pytest.raises(ParameterError, match=rf"params: got '{name}'.*sequence "
+                                                 r"'steer-twice', whose members steer"):
+            fit(exp, seq, params=["M", name])
+    with pytest.raises(ParameterError, match="max_iterations"):
+        fit(exp, seq, params=["M"], max_iterations=0)

@@ -229,3 +229,16 @@ def test_a_steered_sequence_plays_its_members_steering_through_the_emulator_sock
     assert left.max() > math.radians(80) and left.min() < -math.radians(80)
     assert right.max() > math.radians(80) and right.min() < -math.radians(80)
     assert tuple(got[0][6:]) == (127, 127) and tuple(got[-1][6:]) == (127, 127)
+
+
+def test_the_servo_model_refuses_a_steered_sequence_unless_the_servos_are_ideal(
+        steer_sequence):
+    from rollerblader.gaits import load_gait
+    from rollerblader.hardware.servo_model import ServoDynamics, follow
+
+    seq = load_gait(steer_sequence)
+    assert follow(seq, ServoDynamics()).gait is seq   # ideal servos: the sequence itself
+    for servos in (ServoDynamics(gain=(0.9, 1.0)), ServoDynamics(tau=0.03)):
+        with pytest.raises(ParameterError, match=r"gait: got 'steer-twice', expected a "
+                                                 "single gait when the servos are not ideal"):
+            follow(seq, servos)

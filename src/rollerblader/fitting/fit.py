@@ -342,19 +342,29 @@ def _as_gait(gait: Gait | str | Path) -> Gait:
 
 #: The parameters that need the slip plant (finite friction, rolling resistance).
 SLIP_PARAMETERS = ("mu", "rolling")
+#: The parameters that need the servo model (which follows a single steering gait only).
+SERVO_PARAMETERS = ("lag", "leg_gain")
 
 
 def _refuse_slip_steering(entries: Sequence[Any], gait: Gait) -> None:
     """Refuse fitting ``mu`` or ``rolling`` to a gait that steers its blades: any finite
     value of either runs the slip plant, whose blades are fixed across their legs, so no
     trial plant could be simulated (the steering parameters ``lag``, ``leg_gain`` and the
-    masses run on the steering plant and are fitted as for any gait)."""
+    masses run on the steering plant and are fitted as for any gait). And ``lag`` or
+    ``leg_gain`` to a gait sequence whose members steer: the servo model follows a single
+    steering gait only (``hardware.servo_model.follow`` refuses the sequence)."""
     slip = [e.name for e in entries if e.name in SLIP_PARAMETERS]
     if slip and gait.steers:
         raise ParameterError(
             "params", slip[0], f"parameters other than {' and '.join(SLIP_PARAMETERS)} "
             f"for gait {gait.name!r}, which steers its blades: a finite {slip[0]} runs "
             "the slip plant, whose blades are fixed (it cannot steer them)")
+    servo = [e.name for e in entries if e.name in SERVO_PARAMETERS]
+    if servo and gait.steers and gait.steering is None:
+        raise ParameterError(
+            "params", servo[0], f"parameters other than {' and '.join(SERVO_PARAMETERS)} "
+            f"for the sequence {gait.name!r}, whose members steer their blades: the servo "
+            "model follows a single steering gait only (fit the masses, or each member)")
 
 
 FOLLOW_TOL = 1e-7       # servo response represented to this [rad, m] in the fit's runs

@@ -658,7 +658,8 @@ def follow(gait: Gait, servos: ServoDynamics, leg: LegGeometry | None = None,
     ReachError
         If the commanded gait takes a leg out of reach.
     ParameterError
-        For a gait whose variables do not repeat with its period, or bad options.
+        For a gait whose variables do not repeat with its period, a gait sequence whose
+        members steer (with servos that are not ideal), or bad options.
     """
     from scipy.interpolate import CubicSpline
 
@@ -668,6 +669,10 @@ def follow(gait: Gait, servos: ServoDynamics, leg: LegGeometry | None = None,
         raise ParameterError("servos", servos, "a ServoDynamics")
     if servos.is_ideal:
         return ServoResponse(gait, gait, servos, exact=True)
+    if gait.steers and gait.steering is None:   # a sequence whose members steer
+        raise ParameterError("gait", gait.name, "a single gait when the servos are not "
+                             "ideal: a followed gait carries one steering sinusoid per "
+                             "blade, not a sequence's members' steering")
     if servos.gain_only:
         # the steering servos have no parameters here: they follow the steering exactly
         followed = replace(_gain_only(gait, servos), steering=gait.steering)
