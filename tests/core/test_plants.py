@@ -5,7 +5,6 @@ reduced one."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import numpy as np
@@ -39,7 +38,7 @@ def test_an_explicit_plant_runs_the_same_physics_where_the_models_coincide():
     (dict(plant="bogus"), "plant"),
     (dict(plant="fixed", gait="steer-sideways"), "plant"),
     (dict(plant="slip", formulation="reduced"), "formulation"),
-    (dict(plant="slip", robot=Robot(mu=0.5), gait="steer-sideways"), "plant"),
+    (dict(plant="steering", robot=Robot(mu=0.5), gait="steer-sideways"), "plant"),
     (dict(start=Start(pose=(1.0, 0.0, 0.0)), robot=Robot(mu=0.5)), "start"),
     (dict(start="rest"), "start"),
 ])
@@ -102,8 +101,7 @@ def test_a_sweep_whose_runs_slip_runs_the_full_formulation(tmp_path):
     assert ideal.formulation == "reduced"
 
 
-def test_steering_with_finite_friction_is_refused_naming_the_friction():
-    g = dataclasses.replace(get_gait("steer-sideways"))
-    with pytest.raises(ParameterError) as exc:
-        simulate(Robot(mu=0.5), g)
-    assert exc.value.field in ("plant", "robot.mu")
+def test_steering_with_finite_friction_runs_the_steered_slip_plant():
+    res = simulate(Robot(mu=0.5), get_gait("steer-sideways"), cycles=0.2)
+    assert res.summary()["plant"] == "slip"
+    assert np.abs(res.steering).max() > 1.0  # the steering is there

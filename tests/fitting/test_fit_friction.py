@@ -151,8 +151,8 @@ def test_mu_is_found_from_a_start_where_no_blade_slides(gentle_run, start):
     gait, exp = gentle_run
     r = fit(exp, gait, params="mu,rolling", start=start)
     k = r.names.index("mu")
-    if start is None:
-        assert 0.6 < r.start[k] < 0.71
+    if start is None:  # (0.9 of about 0.65: the start slides, no impulse across a blade)
+        assert 0.55 < r.start[k] < 0.71
     assert r.determined[k] and abs(r.value("mu") - 0.5) <= 3 * r.uncertainty[k]
     assert abs(r.value("rolling") - 0.01) <= 3 * r.uncertainty[r.names.index("rolling")]
     assert r.lower_bounds == {} and r.mu_needed is None

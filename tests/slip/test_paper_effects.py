@@ -97,7 +97,9 @@ def test_ideal_motion_is_unchanged_by_uniform_mass_scaling():
     assert np.abs(c - a).max() > 1e-2
 
 
-def _settled_dx(robot, cycles=40):
+def _settled_dx(robot, cycles=100):
+    # (from rest the blades slide at the singular start instead of taking the ideal
+    # model's impulse, so the pace builds up over some 50 cycles before it settles)
     d = simulate(robot, get_gait("symmetric"), cycles=cycles, rate=1, max_samples=100)\
         .cycle_displacements()[:, 0]
     assert abs(d[-1] - d[-2]) < 1e-6, "not settled"

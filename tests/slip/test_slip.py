@@ -24,13 +24,24 @@ def _gap(a, b) -> float:
 
 
 # -- mu -> inf is the exact model -------------------------------------------------------------
-@pytest.mark.parametrize("name", ["symmetric", "gait2"])
-def test_large_mu_reproduces_the_exact_trajectory(name):
-    g = get_gait(name)
+def test_large_mu_reproduces_the_exact_trajectory():
+    g = get_gait("gait2")  # starts with its shape at rest: no impulse at the start
     exact = simulate(Robot(), g, cycles=2, formulation="full")
     slip = simulate(Robot(mu=1e6), g, cycles=2)
     assert isinstance(slip, SlipResult)
     assert _gap(exact, slip) <= 1e-8
+
+
+def test_large_mu_with_a_singular_start_converges_as_one_over_root_mu():
+    # symmetric starts from rest at a singular shape: the exact model's impulsive start
+    # needs an unbounded force, so with finite friction the blades slide at first; the gap
+    # to the exact run falls by sqrt(10) per decade of mu
+    g = get_gait("symmetric")
+    exact = simulate(Robot(), g, cycles=2, formulation="full")
+    gaps = [_gap(exact, simulate(Robot(mu=mu), g, cycles=2)) for mu in (1e6, 1e7, 1e8)]
+    assert gaps[2] <= 1e-4
+    for a, b in zip(gaps, gaps[1:], strict=False):
+        assert 2.5 < a / b < 4.0
 
 
 def test_large_mu_with_a_finite_time_touchdown_converges_as_one_over_mu():

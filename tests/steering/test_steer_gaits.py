@@ -95,9 +95,12 @@ def test_robot_file_reads_and_writes_the_blade_inertia(tmp_path):
         Robot(Ib=-1.0)
 
 
-def test_steering_with_a_slipping_robot_is_refused():
-    with pytest.raises(ParameterError, match=r"robot\.mu"):
-        simulate(Robot(mu=0.5), get_gait("steer-sideways"), cycles=0.1)
+def test_steering_with_a_slipping_robot_runs_the_steered_slip_plant():
+    res = simulate(Robot(mu=0.5), get_gait("steer-sideways"), cycles=0.1)
+    assert res.summary()["plant"] == "slip" and res.steering.shape == (len(res.t), 2)
+    # the ideal steering plant is not for slipping blades: asking for it says so
+    with pytest.raises(ParameterError, match=r"plant"):
+        simulate(Robot(mu=0.5), get_gait("steer-sideways"), cycles=0.1, plant="steering")
 
 
 def test_steer_sideways_moves_the_robot_sideways_without_turning():

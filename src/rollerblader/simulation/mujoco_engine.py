@@ -561,13 +561,13 @@ def _descent_time(h: float, m: float, force: float, speed: float) -> float:
 
 
 def _start_velocity(robot: Robot, gait: Gait, initial_velocity) -> np.ndarray:
-    """qdot at t = 0+ of our exact model's start (docs/conventions.md, Contact
-    transitions), for a MuJoCo run to begin where ours do."""
+    """qdot at t = 0+ of our slip plant's start with the friction MuJoCo's wheels have
+    (:func:`engine_mu`), for a MuJoCo run to begin where ours does: no impulse across a
+    blade (docs/slip.md), so a blade that the start leaves moving sideways slides."""
     from .simulate import simulate
 
-    ideal = replace(robot, mu=math.inf, viscous_lateral=0.0, rolling=0.0,
-                    caster_viscous=0.0, caster_coulomb=0.0)
-    res = simulate(ideal, gait, cycles=1e-3, rate=1e5, initial_velocity=initial_velocity)
+    model = replace(robot, mu=engine_mu(robot))  # the friction MuJoCo's wheels have
+    res = simulate(model, gait, cycles=1e-3, rate=1e5, initial_velocity=initial_velocity)
     return np.array(res.events[0].qdot_after)
 
 

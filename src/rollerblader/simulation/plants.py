@@ -207,9 +207,10 @@ def _check_velocity(P, sample, contacts, xi, what: str) -> None:
 
 
 def choose_plant(robot: Robot, gait: Gait) -> str:
-    """The plant :func:`~rollerblader.simulation.simulate` runs by default: ``steering``
-    when the gait steers its blades or they have rotational inertia (``robot.Ib > 0``),
-    ``slip`` when the robot has finite friction or losses, else ``fixed``.
+    """The plant :func:`~rollerblader.simulation.simulate` runs by default: ``slip`` when
+    the robot has finite friction or losses (with steerable blades if the gait steers),
+    ``steering`` when the gait steers its blades or they have rotational inertia
+    (``robot.Ib > 0``), else ``fixed``.
 
     Parameters
     ----------
@@ -218,10 +219,10 @@ def choose_plant(robot: Robot, gait: Gait) -> str:
     gait : Gait
         The gait.
     """
-    if gait.steers or robot.Ib > 0.0:
-        return "steering"
     if not robot.ideal:
         return "slip"
+    if gait.steers or robot.Ib > 0.0:
+        return "steering"
     return "fixed"
 
 

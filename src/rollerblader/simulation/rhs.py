@@ -328,12 +328,14 @@ def slip_at(pb, st, sgn, t, y, dy, obs):
           pa, pe, dy, aux)
     if obs.shape[0] != SLIP_N_OBS:
         return
-    S = np.empty((3, 4))
+    ns = pb.periods.shape[0]  # 4 shape variables, or 6 with the blades' steering
+    S = np.empty((3, ns))
     shape_eval(pb.rows, pb.first, pb.periods, tt, S)
-    q = np.empty(7)
+    q = np.empty(3 + ns)
     q[0], q[1], q[2] = y[0], y[1], y[2]
-    for i in range(4):
+    for i in range(ns):
         q[3 + i] = S[0, i]
+    for i in range(4):  # the observed qdot: the seven fixed-blade coordinates' rates
         obs[SLIP_QDOT + 3 + i] = S[1, i]
     c, s = np.cos(y[2]), np.sin(y[2])
     gd0, gd1, gd2 = obs[8], obs[9], obs[10]  # the projected group velocity

@@ -630,10 +630,10 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0,
                                  "'full' (or none) for the slip plant: a slipping blade "
                                  "has no constraint to reduce by, so the plant extends "
                                  "the full formulation only")
-        if gait.steers or robot.Ib > 0.0:
-            raise ParameterError("plant", plant, "'steering' with ideal blades: the slip "
-                                 "plant has fixed blades without inertia (steered slip "
-                                 "is not built yet)")
+        if gait.steers:
+            from .steering import check_steering_rates
+
+            check_steering_rates(gait)
         if start.t != 0.0 or any(start.pose):
             raise ParameterError("start", start, "a velocity and its law only "
                                  "(Start(velocity=..., law=...)) for the slip plant: it "
@@ -649,8 +649,9 @@ def simulate(robot: Robot, gait: Gait, *, cycles: float = 1.0,
 
         check_steering_rates(gait)
         if not robot.ideal:
-            raise ParameterError("robot.mu", robot.mu, "inf and no losses with steerable "
-                                 "blades or Ib > 0 (steered slip is not built yet)")
+            raise ParameterError("plant", plant, "'slip' for a robot with finite friction "
+                                 "or losses (the steering plant's blades are ideal; the "
+                                 "slip plant steers too)")
     model = make_plant(plant, robot, gait)
     T = gait.period
     t_end = cycles * T

@@ -42,10 +42,11 @@ from ..dynamics.common import MODE_NAMES, fibre_dim, mode_index
 from ..frames import body_from_world
 from ..gaits.gait import Gait
 from ..model.robot import Robot
-from . import dop853, rhs, singular
+from . import dop853, rhs
 from .result import ContactChange, EventLog, RunStatus, SimResult
 from .samples import Keeper, SampleChunk
 from .slip_settle import best_states
+from .steering import SteerResult
 
 # Lateral velocity [m/s] below which a slipping blade counts as having stopped sliding.
 STOP_TOL = 1e-9
@@ -144,20 +145,43 @@ sample_stride, n_samples, extremes, options
             f"{self.event_log.count('slip')} slip events")
 
 
+@dataclass
+class SteerSlipResult(SlipResult, SteerResult):
+    """A run of the slip plant with steerable blades: :class:`SlipResult`'s fields and
+    :class:`~rollerblader.simulation.steering.SteerResult`'s ``steering`` and
+    ``steering_rate`` (and its four CSV columns). The summary's ``plant`` is ``"slip"``
+    and it carries the ``steering`` entry.
+
+    Attributes
+    ----------
+    t, q, qdot, momenta, energy, residual, contacts, event_log, cycle_t, cycle_q, \
+cycle_xi, robot, gait, formulation, cycles, status, message, nfev, nsteps, nrejected, \
+sample_stride, n_samples, extremes, options, steering, steering_rate, slip, \
+lateral_force, lateral_velocity, energy_balance, friction
+        As in :class:`SlipResult` and :class:`~rollerblader.simulation.steering.SteerResult`.
+    """
+
+
 class _SlipRun:
     """The state of one slip-plant run and the steps that advance it."""
 
     def __init__(self, robot: Robot, gait: Gait, options, cycles: float, rate: float,
                  initial_velocity):
+        from .plants import FixedBlades, SteeredBlades
         from .simulate import _SampleClock
 
         self.robot, self.gait, self.opt = robot, gait, options
         self.initial_velocity = initial_velocity
-        self.P = robot.params
+        # the blades' model: steerable (six shape variables) when the gait steers or the
+        # blades have inertia; the exact plant of the same model gives the start
+        self.steer = gait.steers or robot.Ib > 0.0
+        ideal = Robot(**{k: getattr(robot, k) for k in ("M", "Ic", "Ip", "m", "b", "Ib")})
+        self.exact_plant = (SteeredBlades if self.steer else FixedBlades)(ideal, gait)
+        self.P = self.exact_plant.P
         self.F = sp.friction_vector(robot)
         self.mu = robot.mu
         self.smooth = robot.viscous_lateral > 0.0
-        self.path = gait.path
+        self.path = self.exact_plant.path
         self.table = self.path.table()
         self.t_end = cycles * gait.period
         self.cycles = cycles
@@ -181,6 +205,7 @@ class _SlipRun:
         self._before: tuple[float | None, Any] = (None, None)
         self._static: tuple[Any, tuple, np.ndarray | None] = (None, (), None)
         self._event_cache: dict[tuple, tuple[dop853.Events, list[tuple[int, str]]]] = {}
+        self._jumped = -math.inf  # the last cut where the shape rate's jump was applied
 
     # -- evaluation ------------------------------------------------------------------------
     def holds(self, blade: int) -> bool:
@@ -335,18 +360,19 @@ class _SlipRun:
 
     # -- start and scheduled events --------------------------------------------------------
     def start(self, tb: float) -> None:
-        """The state at t = 0+: the exact model's start with the blades that can hold."""
-        from .plants import FixedBlades
+        """The state at t = 0+: the exact model's start with the blades that hold
+        impulsively (ideal blades, mu = inf); with finite friction no impulse acts across
+        a blade (docs/slip.md): the start's impulse acts along the shape directions only,
+        and a blade left with a lateral velocity slides from t = 0."""
         from .simulate import Start, _HybridRun
 
         self.piece = (0.0, tb)
-        holding = tuple(c and self.holds(i) and not self.smooth
+        holding = tuple(c and math.isinf(self.mu) and not self.smooth
                         for i, c in enumerate(self.contacts))
         start = self.initial_velocity
         if not isinstance(start, Start):
             start = Start(velocity=None if start is None else tuple(start))
-        ideal = Robot(**{k: getattr(self.robot, k) for k in ("M", "Ic", "Ip", "m", "b")})
-        exact = _HybridRun(FixedBlades(ideal, self.gait), "full", self.opt, self.cycles,
+        exact = _HybridRun(self.exact_plant, "full", self.opt, self.cycles,
                            self.clock.rate, start)
         exact.contacts, exact.mode = holding, mode_index(holding)
         exact.plan(0.0, min(self.gait.period, self.t_end))
@@ -357,7 +383,20 @@ class _SlipRun:
         self.y[:6] = exact.y[:6]
         self.y[6:] = 0.0
         self.set_singular(0.0, tb)
-        changes = self.settle(0.0)
+        self.slide_where_moving(0.0)
+        rising = []
+        if not self.holds_through(0.0):
+            # a singular start: the blades would need the exact model's impulse to stick
+            # (its velocity is the limit t -> 0+), which finite friction cannot give; they
+            # slide, the way the velocity just after the start moves them
+            free = np.where(self.st == sp.STICK, sp.FREE, self.st).astype(np.int64)
+            _, aux = self.evaluate(2.0 * self.opt.window, self.y, free)
+            for i in (0, 1):
+                if self.st[i] == sp.STICK:
+                    rising.append(i)
+                    self.st[i] = sp.SLIP
+                    self.sgn[i] = math.copysign(1.0, aux[2 + i]) if aux[2 + i] else 1.0
+        changes = [(i, "slip") for i in rising] + self.settle(0.0, rising=rising)
         qd_a, obs_a, _ = self.snapshot(0.0)
         mode = self.contact_mode()
         self.log.append(ContactChange(
@@ -365,6 +404,22 @@ class _SlipRun:
             float(obs_a[6]), e0.qdot_before, tuple(qd_a), (), _momenta(obs_a, mode),
             e0.singular))
         self.log_changes(0.0, changes, qd_a, obs_a)
+
+    def slide_where_moving(self, t: float, blades=(0, 1)) -> None:
+        """Blades that would stick with a lateral velocity (finite friction cannot stop
+        them in no time) slide instead, the way they move."""
+        if math.isinf(self.mu):
+            return
+        free = self.st.copy()
+        for i in blades:
+            if free[i] == sp.STICK:
+                free[i] = sp.FREE
+        _, aux = self.evaluate(t, self.y, free)
+        for i in blades:
+            v = aux[2 + i]
+            if self.st[i] == sp.STICK and abs(v) > STOP_TOL:
+                self.st[i] = sp.SLIP
+                self.sgn[i] = math.copysign(1.0, v)
 
     def set_singular(self, ta: float, tb: float) -> None:
         """The singular instants of the piece [ta, tb] (used while both blades stick)."""
@@ -375,11 +430,14 @@ class _SlipRun:
         """The scheduled contact changes at t (liftoffs first), then settle the states."""
         events = sorted(events, key=lambda e: e.kind != "liftoff")
         for ev in events:
-            self.commit_velocity(t)
+            if self._jumped != t:  # (else the velocity is the one law's, already)
+                self.commit_velocity(t)
             qd_b, obs_b, _ = self.snapshot(t)
             if ev.kind == "touchdown":
-                qd_b[3:] = self.before(t).rdot
-                e_b = _energy(self.P, self.y, qd_b, self.before(t).r)
+                rd_b = self.before(t).rdot
+                e_b = _energy(self.P, self.y, np.concatenate([qd_b[:3], rd_b]),
+                              self.before(t).r)
+                qd_b[3:] = rd_b[:4]
             else:
                 e_b = float(obs_b[6])
             old_mode = self.contact_mode()
@@ -392,17 +450,12 @@ class _SlipRun:
                 self.st[ev.blade] = self.down_state(ev.blade)
                 if self.st[ev.blade] == sp.STICK and not math.isinf(self.mu):
                     # no impulse from a finite force: land sliding at the velocity it has
-                    free = self.st.copy()
-                    free[ev.blade] = sp.FREE
-                    _, aux = self.evaluate(t, self.y, free)
-                    v = aux[2 + ev.blade]
-                    if abs(v) > STOP_TOL:
-                        self.st[ev.blade] = sp.SLIP
-                        self.sgn[ev.blade] = math.copysign(1.0, v)
-                elif self.st[ev.blade] == sp.STICK:
+                    self.slide_where_moving(t, (ev.blade,))
+                elif self.st[ev.blade] == sp.STICK and self._jumped != t:
+                    # (where the shape rate jumps too, cut() applied the one law already)
                     mode = self.stick_mode()
                     q = np.concatenate([self.y[:3], self.path(t).r])
-                    self.y[3:6] = tr.full_impulse(mode, q, self.y[3:6], qd_b[3:],
+                    self.y[3:6] = tr.full_impulse(mode, q, self.y[3:6], rd_b,
                                                   self.path(t).rdot, self.P)
             qd_a, obs_a, _ = self.snapshot(t)
             new_mode = self.contact_mode()
@@ -428,12 +481,29 @@ class _SlipRun:
         """Start the piece [ta, tb]: apply the contact changes due at ta. A jump of the
         kinetic energy there that is not a touchdown's loss (a jump of the prescribed
         shape rate) is impulsive work of the actuators, and is counted as such."""
+        before = self.before(ta)
+        _, aux = self.evaluate(ta, self.y)  # still on the last piece: its left limit at ta
         self.piece = (ta, tb)
         self.set_singular(ta, tb)
-        before = self.before(ta)
-        _, aux = self.evaluate(ta, self.y)
         e_left = _energy(self.P, self.y, np.concatenate([aux[8:11], before.rdot]), before.r)
         lost = self.touchdown_loss
+        after = self.path(ta).rdot
+        scale = max(1.0, float(np.abs(after).max()), float(np.abs(before.rdot).max()))
+        if float(np.abs(after - before.rdot).max()) > 1e-12 * scale:
+            # a jump of the shape rate (docs/conventions.md), applied once for the instant:
+            # impulses along the shape directions and, with ideal blades, along the
+            # constraints of the blades that stick just after it; finite friction
+            # delivers none, so blades left moving sideways slide
+            stick = [self.st[i] == sp.STICK for i in (0, 1)]
+            for e in events:
+                stick[e.blade] = e.kind == "touchdown" and self.down_state(e.blade) == \
+                    sp.STICK and math.isinf(self.mu)
+            mode = mode_index((bool(stick[0]), bool(stick[1]))) \
+                if math.isinf(self.mu) else 3
+            q = np.concatenate([self.y[:3], before.r])
+            self.y[3:6] = tr.full_impulse(mode, q, aux[8:11], before.rdot, after, self.P)
+            self._jumped = ta
+            self.slide_where_moving(ta)
         if events:
             self.apply_events(ta, events)
         _, obs, _ = self.snapshot(ta)
@@ -584,7 +654,7 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
     run = _SlipRun(robot, gait, options, cycles, rate, initial_velocity)
     T = gait.period
     t_end = run.t_end
-    run.sing_all, _ = singular.scan(run.path, 0.0, t_end, run.P, options.window)
+    run.sing_all, _ = run.exact_plant.scan(0.0, t_end, options.window)
     keeper = Keeper(run.clock.total, max_samples)
     sinks = [keeper, *sinks]
     extras: list[np.ndarray] = []
@@ -674,7 +744,15 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
     balance = {"start": e_start, "actuator_work": W, "slip_loss": Ls, "rolling_loss": Lr,
                "caster_loss": Lc, "touchdown_loss": Ltd, "final": e_final,
                "residual": residual, "scale": scale}
-    return SlipResult(
+    steer = {}
+    cls = SlipResult
+    if run.steer:
+        shape = run.path(kept.t)
+        cls = SteerSlipResult
+        steer = dict(steering=shape.r[:, 4:].reshape(-1, 2),
+                     steering_rate=shape.rdot[:, 4:].reshape(-1, 2))
+    return cls(
+        **steer,
         t=kept.t, q=kept.q, qdot=kept.qdot, momenta=kept.momenta, energy=kept.energy,
         residual=kept.residual, contacts=kept.contacts, event_log=run.log,
         cycle_t=np.array(run.cycle_t), cycle_q=cycle_q,
@@ -709,7 +787,7 @@ def _chunk(run: _SlipRun, rowsbuf) -> tuple[SampleChunk, np.ndarray]:
     Q = np.zeros((n, 7))
     Q[:, :3] = Y[:, :3]
     if n:
-        Q[:, 3:] = run.path(t).r
+        Q[:, 3:] = run.path(t).r[:, :4]
     QD = np.ascontiguousarray(O[:, rhs.SLIP_QDOT:rhs.SLIP_QDOT + 7])
     OBS = O[:, rhs.SLIP_OBS:]
     extra = np.zeros((n, 6))
