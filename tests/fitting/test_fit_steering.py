@@ -1,8 +1,8 @@
 """``fit`` on a steered experiment: the steering gait ``steer-sideways`` simulated with known
 servo lag, leg gains and platform mass, sampled as a 10 Hz tracker with white noise, written
-as an experiment CSV and fitted; the truth is what the run was simulated with. The slip
-parameters (``mu``, ``rolling``), which need the slip plant with its fixed blades, are
-refused with a steering gait in one line naming them."""
+as an experiment CSV and fitted; the truth is what the run was simulated with. The servo
+parameters of a steered gait sequence (which the servo model cannot follow) are refused in
+one line naming them."""
 
 from __future__ import annotations
 
@@ -56,24 +56,6 @@ def test_fit_recovers_the_leg_gains_and_the_platform_mass_of_a_steered_run(tmp_p
         assert u is not None and abs(r.value(name) - value) <= max(3 * u, 1e-3), \
             (name, r.value(name), u, value)
     assert r.rms_after[0] < 0.002
-
-
-@pytest.mark.parametrize("name", ["mu", "rolling"])
-def test_fitting_a_slip_parameter_to_a_steering_gait_is_refused_naming_it(cli, tmp_path,
-                                                                         name):
-    exp = _experiment(tmp_path / "exp.csv", Robot(), ServoDynamics(), seed=1)
-    code, out, err = cli("fit", exp, "--gait", GAIT, "--params", f"lag,{name}")
-    assert code == 2
-    assert err.count("\n") == 1 and name in err and "steers its blades" in err, err
-    assert "slip plant" in err and "fixed" in err
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["exp.csv"]  # nothing written
-    from rollerblader.fitting import fit
-
-    with pytest.raises(ParameterError, match=rf"params: got '{name}'"):
-        fit(exp, get_gait(GAIT), params=[name])
-    # the same parameters on a gait with fixed blades are not refused for that reason
-    with pytest.raises(ParameterError, match="max_iterations"):
-        fit(exp, get_gait("asymmetric"), params=[name], max_iterations=0)
 
 
 def test_fitting_the_servos_to_a_steered_sequence_is_refused_naming_the_parameter(tmp_path):

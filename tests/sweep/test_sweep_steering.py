@@ -1,7 +1,7 @@
 """Sweeps address the blades' steering (``steering.left.amplitude``, or with ``gait.``
 before it) and every robot field (``robot.mu``, ...): a sweep over the left blade's
 steering amplitude runs on a real LocalCluster and its rows are single steered simulations;
-a steering run with finite friction, and a steering value out of range, are refused before
+a steering value out of range is refused before
 any work, naming the path and what is allowed."""
 
 import math
@@ -66,12 +66,8 @@ def test_steering_paths_exist_for_a_gait_without_steering_and_build_a_steered_ga
      "at most 1.5708"),
     ({"gait.steering.left.harmonic": [1.5]}, "gait.steering.left.harmonic",
      "a whole number from 1 to 64"),
-    ({"robot.mu": [0.5]}, "robot.mu", "inf (the ideal blade) with gait 'steer-sideways', "
-     "which steers its blades"),
-    ({"robot.rolling": [0.01]}, "robot.rolling", "slip plant, whose blades are fixed"),
 ])
-def test_a_steering_value_out_of_range_or_steering_with_slip_is_refused(grid, field,
-                                                                       allowed):
+def test_a_steering_value_out_of_range_is_refused(grid, field, allowed):
     with pytest.raises(RollerbladerError) as exc:
         parse_spec({"gait": "steer-sideways", "cycles": 1, "grid": grid})
     msg = str(exc.value)

@@ -341,24 +341,14 @@ def _as_gait(gait: Gait | str | Path) -> Gait:
 
 
 #: The parameters that need the slip plant (finite friction, rolling resistance).
-SLIP_PARAMETERS = ("mu", "rolling")
 #: The parameters that need the servo model (which follows a single steering gait only).
 SERVO_PARAMETERS = ("lag", "leg_gain")
 
 
-def _refuse_slip_steering(entries: Sequence[Any], gait: Gait) -> None:
-    """Refuse fitting ``mu`` or ``rolling`` to a gait that steers its blades: any finite
-    value of either runs the slip plant, whose blades are fixed across their legs, so no
-    trial plant could be simulated (the steering parameters ``lag``, ``leg_gain`` and the
-    masses run on the steering plant and are fitted as for any gait). And ``lag`` or
-    ``leg_gain`` to a gait sequence whose members steer: the servo model follows a single
-    steering gait only (``hardware.servo_model.follow`` refuses the sequence)."""
-    slip = [e.name for e in entries if e.name in SLIP_PARAMETERS]
-    if slip and gait.steers:
-        raise ParameterError(
-            "params", slip[0], f"parameters other than {' and '.join(SLIP_PARAMETERS)} "
-            f"for gait {gait.name!r}, which steers its blades: a finite {slip[0]} runs "
-            "the slip plant, whose blades are fixed (it cannot steer them)")
+def _refuse_steered_sequence_servos(entries: Sequence[Any], gait: Gait) -> None:
+    """Refuse fitting ``lag`` or ``leg_gain`` to a gait sequence whose members steer: the
+    servo model follows a single steering gait only (``hardware.servo_model.follow``
+    refuses the sequence). (``mu`` and ``rolling`` run the slip plant, which steers.)"""
     servo = [e.name for e in entries if e.name in SERVO_PARAMETERS]
     if servo and gait.steers and gait.steering is None:
         raise ParameterError(
@@ -674,7 +664,7 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
     ------
     ParameterError
         An unknown parameter (the message lists the known ones) or bad option; ``mu``
-        or ``rolling`` with a gait that steers its blades (:func:`_refuse_slip_steering`).
+        or ``leg_gain`` for a steered gait sequence (:func:`_refuse_steered_sequence_servos`).
     RollerbladerError
         A trial plant cannot be simulated, or the experiment and the simulation do not
         overlap.
@@ -693,7 +683,7 @@ def fit(experiment: Experiment | str | Path, gait: Gait | str | Path,
     if not isinstance(servos, ServoDynamics):
         raise ParameterError("servos", type(servos).__name__, "a ServoDynamics")
     entries = get_parameters(params)
-    _refuse_slip_steering(entries, gait)
+    _refuse_steered_sequence_servos(entries, gait)
     if align not in ("best", "start"):
         raise ParameterError("align", align, "'best' or 'start'")
     rate = finite("rate", rate, low=10.0, high=10000.0)

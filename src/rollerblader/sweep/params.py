@@ -10,9 +10,8 @@ the strings ``name``/``type``, the flag ``down`` or the entries of a stroke leg'
 ``phases`` list). The steering paths (``offset``, ``amplitude``, ``phase``, ``harmonic`` of
 ``steering.left`` and ``steering.right``) exist for every gait with legs, steering or not:
 a run that sets one gives its gait a steering table (the other values 0, harmonic 1),
-which runs it on the steering plant. A run that steers its blades (or has blade inertia
-``robot.Ib`` > 0) with finite friction or losses is refused by :func:`build`: the slip
-plant's blades are fixed.
+which runs it on the steering plant (on the slip plant, steered, when the robot has finite
+friction or losses).
 
 The base gait is kept in its file form (:meth:`~rollerblader.gaits.Gait.to_dict`) with
 every sinusoid ``period`` equal to the gait's own left out, so that the file reader gives
@@ -216,25 +215,8 @@ def build(gait: dict, robot: dict):
         g, r = gait_from_dict(gait, "gait"), Robot.from_dict(robot)
     except TypeError as exc:  # wrong value types reaching a dataclass
         raise RollerbladerError(f"gait: {exc}") from None
-    _refuse_steered_slip(g, r)
     return g, r
 
-
-def _refuse_steered_slip(gait, robot) -> None:
-    """Refuse a run on the steering plant (a steering gait, or blade inertia ``Ib`` > 0)
-    whose robot has finite friction or losses: that would need the slip plant, whose
-    blades are fixed (simulate refuses it too; here it is refused before any run)."""
-    from ..model.robot import LOSS_PARAMETERS, Robot
-
-    if not (gait.steers or robot.Ib > 0.0) or robot.ideal:
-        return
-    ideal = Robot()   # the defaults are the ideal blade
-    name = next(n for n in LOSS_PARAMETERS if getattr(robot, n) != getattr(ideal, n))
-    why = (f"gait {gait.name!r}, which steers its blades" if gait.steers
-           else f"blade inertia robot.Ib = {robot.Ib:g} kg m^2")
-    raise ParameterError(f"robot.{name}", getattr(robot, name),
-                         f"{getattr(ideal, name):g} (the ideal blade) with {why}: finite "
-                         "friction or losses run the slip plant, whose blades are fixed")
 
 
 def format_values(values: dict[str, float]) -> str:
