@@ -258,14 +258,6 @@ class _SlipRun:
         _, aux = self.evaluate(t, self.y)
         self.y[3:6] = aux[8:11]
 
-    def observe_states(self, t: float, sts: np.ndarray, sgns: np.ndarray) -> np.ndarray:
-        """The observation rows (m, ``rhs.SLIP_N_OBS``) at (t, y) in the current piece
-        for the blade states ``sts`` (m, 2) and directions ``sgns`` (m, 2)."""
-        out = np.empty((len(sts), rhs.SLIP_N_OBS))
-        rhs.slip_observe_states(self.eval_problem(), t, self.y, sts.astype(np.int64),
-                                sgns.astype(np.float64), out)
-        return out
-
     def eval_problem(self) -> rhs.Problem:
         """The current piece's problem for evaluations at one instant (its bounds and
         blade states are not read there), made once per piece and contact mode."""
