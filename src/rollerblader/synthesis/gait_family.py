@@ -409,7 +409,8 @@ def _solve(job: tuple) -> Member:
                       math.inf)
     try:
         res = synthesize(t, fam, robot=robot, cost=cost, limits=limits, seed=seed,
-                         tolerance=tolerance, start=start, join=join, budget=budget)
+                         tolerance=tolerance, start=start, join=join, budget=budget,
+                         check=False)
     except UnreachableTarget as exc:
         if start is not None:  # the neighbour's branch failed: try the usual seeds
             return _solve((robot, fam, index, target_vec, from_rest, cost, limits, tolerance,
