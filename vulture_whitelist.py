@@ -49,4 +49,5 @@ _whitelist = [
     _.linear_problem,         # simulation/rhs.py: the integrator's textbook ODE (test_dop853)
     _.from_trajectory,        # tracking/experiment.py: Experiment from a simulated Trajectory
     _.profiles,               # tracking/marker.py: MarkerFit field, fraction of edge profiles
+    _.displacement,           # synthesis/cycle_map.py: CycleMap field, the cycle's motion
 ]

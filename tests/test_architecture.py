@@ -229,11 +229,7 @@ def test_every_known_exception_still_happens():
 
 # Known import circles inside a folder (a circle across folders is an upward import,
 # found above): modules that may still form circles among themselves -> who removes them.
-KNOWN_CIRCLES: dict[frozenset[str], str] = {
-    frozenset({"rollerblader.simulation.simulate", "rollerblader.simulation.slipping",
-               "rollerblader.simulation.steering"}):
-        "lead (one hybrid run over a plant protocol, issue 18 item 1)",
-}
+KNOWN_CIRCLES: dict[frozenset[str], str] = {}
 
 
 def circles(root: Path = SRC) -> list[frozenset[str]]:

@@ -43,6 +43,7 @@ from ..frames import body_from_world
 from ..gaits.gait import Gait
 from ..model.robot import Robot
 from . import dop853, rhs
+from .hybrid import HybridRun, SampleClock, SimulationError, Start, shape_knots
 from .result import ContactChange, EventLog, RunStatus, SimResult
 from .samples import Keeper, SampleChunk
 from .slip_settle import best_states
@@ -168,7 +169,6 @@ class _SlipRun:
     def __init__(self, robot: Robot, gait: Gait, options, cycles: float, rate: float,
                  initial_velocity):
         from .plants import FixedBlades, SteeredBlades
-        from .simulate import _SampleClock
 
         self.robot, self.gait, self.opt = robot, gait, options
         self.initial_velocity = initial_velocity
@@ -186,7 +186,7 @@ class _SlipRun:
         self.t_end = cycles * gait.period
         self.cycles = cycles
         self.whole_cycles = abs(cycles - round(cycles)) < 1e-9
-        self.clock = _SampleClock(self.t_end, rate)
+        self.clock = SampleClock(self.t_end, rate)
         self.log = EventLog()
         self.contacts = tuple(bool(c) for c in gait.contacts(0.0))
         self.st = np.zeros(2, dtype=np.int64)
@@ -356,7 +356,6 @@ class _SlipRun:
         impulsively (ideal blades, mu = inf); with finite friction no impulse acts across
         a blade (docs/slip.md): the start's impulse acts along the shape directions only,
         and a blade left with a lateral velocity slides from t = 0."""
-        from .simulate import Start, _HybridRun
 
         self.piece = (0.0, tb)
         holding = tuple(c and math.isinf(self.mu) and not self.smooth
@@ -364,7 +363,7 @@ class _SlipRun:
         start = self.initial_velocity
         if not isinstance(start, Start):
             start = Start(velocity=None if start is None else tuple(start))
-        exact = _HybridRun(self.exact_plant, "full", self.opt, self.cycles,
+        exact = HybridRun(self.exact_plant, "full", self.opt, self.cycles,
                            self.clock.rate, start)
         exact.contacts, exact.mode = holding, mode_index(holding)
         exact.plan(0.0, min(self.gait.period, self.t_end))
@@ -641,7 +640,6 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
     -------
     SlipResult
     """
-    from .simulate import SimulationError, _knots
 
     run = _SlipRun(robot, gait, options, cycles, rate, initial_velocity)
     T = gait.period
@@ -668,7 +666,7 @@ def simulate_slip(robot: Robot, gait: Gait, *, cycles: float, rate: float,
             w1 = t_end if last else (kw + 1) * T
             events = gait.contact_events(w0, w1)  # those in (w0, w1]
             pending.extend(events)
-            cuts = sorted({w0, w1, *(e.t for e in events), *_knots(run.path, w0, w1)})
+            cuts = sorted({w0, w1, *(e.t for e in events), *shape_knots(run.path, w0, w1)})
             cuts = [c for i, c in enumerate(cuts) if i == 0 or c - cuts[i - 1] > 1e-12]
             if cuts[-1] != w1 and len(cuts) > 1:
                 cuts[-1] = w1
