@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from .._validation import RollerbladerError
 from ..gaits.path import ShapePath
@@ -174,6 +173,8 @@ def scan(path: ShapePath, t0: float, t1: float, P: np.ndarray,
     left = np.concatenate([[np.inf], np.where(adjacent, f[:-1], np.inf)])
     right = np.concatenate([np.where(adjacent, f[1:], np.inf), [np.inf]])
     candidates = np.nonzero((f <= left) & (f <= right) & (f <= 1e-4))[0]
+    if len(candidates):
+        from scipy.optimize import brentq, minimize_scalar  # late: a light import
     h1 = float(at(1)) - float(at(0))
     for j in candidates:
         i = int(idx[j])

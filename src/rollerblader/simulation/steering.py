@@ -26,7 +26,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from .._validation import ParameterError
 from ..dynamics import steered as D
@@ -107,6 +106,21 @@ def _f(path: ShapePath, t: float, P) -> float:
     return float(z @ z)
 
 
+def _f_many(path: ShapePath, ts: np.ndarray, P) -> np.ndarray:
+    """:func:`_f` at every time of ``ts`` (the path evaluated once, the compiled basis
+    kernel per sample)."""
+    from ..model.kernels import steer_fibre_both
+
+    r = np.ascontiguousarray(path(ts).r)
+    z, dz = np.empty(3), np.empty((3, r.shape[1]))
+    w = _weights(P)
+    out = np.empty(len(ts))
+    for i in range(len(ts)):
+        steer_fibre_both(r[i], P, z, dz)
+        out[i] = float(w @ (z * z))
+    return out
+
+
 def _time_scale(path) -> float | None:
     """The time [s] over which the scan takes 512 samples: the shortest of the shape
     variables' periods (per piece) and of their sinusoids' own periods (with steering
@@ -140,12 +154,15 @@ def scan(path: ShapePath, t0: float, t1: float, P, window: float):
     scale = _time_scale(path) or (t1 - t0)
     n = max(16, int(math.ceil(512 * (t1 - t0) / scale)) + 1)
     grid = np.linspace(t0, t1, n)
-    f = np.array([_f(path, t, P) for t in grid])
+    f = _f_many(path, grid, P)
     thr = 4.0 * SINGULAR_SIN**2
     left = np.concatenate([[np.inf], f[:-1]])
     right = np.concatenate([f[1:], [np.inf]])
     found: list[float] = []
-    for i in np.nonzero((f <= left) & (f <= right) & (f <= 1e-4))[0]:
+    candidates = np.nonzero((f <= left) & (f <= right) & (f <= 1e-4))[0]
+    if len(candidates):
+        from scipy.optimize import brentq, minimize_scalar  # late: a light import
+    for i in candidates:
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, n - 1)]
         if f[i] == 0.0:
             ts = float(grid[i])
