@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_steer_physics import _blade_velocity_along_axle as _slide  # the convention's
 
 from rollerblader import Robot, get_gait
 from rollerblader.dynamics import steered as D
@@ -47,28 +48,6 @@ def test_compiled_formulations_equal_the_numpy_steered_model(mode):
         dyf_np, xif_np = D.full_rhs(mode, q, qd, rdd, P)
         np.testing.assert_allclose(dyf, dyf_np, rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(xif, xif_np, rtol=1e-9, atol=1e-9)
-
-
-def _slide(res):
-    """v_Bi . a_i at every sample from the convention alone (B_i = O + R(theta) c_i +
-    d_i w_i, a_i = R(delta_i) w_i, delta > 0 counter-clockwise for either blade)."""
-    b = res.robot.b
-    x, y, th, g1, d1, g2, d2 = res.q.T
-    xd, yd, thd, g1d, d1d, g2d, d2d = res.qdot.T
-    out = []
-    for side, (g, d, gd, dd) in enumerate(((g1, d1, g1d, d1d), (g2, d2, g2d, d2d))):
-        sgn = 1.0 if side == 0 else -1.0
-        w = sgn * np.stack([-np.sin(th + g), np.cos(th + g)], axis=1)
-        Jw = np.stack([-w[:, 1], w[:, 0]], axis=1)
-        c = sgn * b * np.stack([-np.sin(th), np.cos(th)], axis=1)
-        Jc = np.stack([-c[:, 1], c[:, 0]], axis=1)
-        v = (np.stack([xd, yd], axis=1) + thd[:, None] * Jc + dd[:, None] * w
-             + (d * (thd + gd))[:, None] * Jw)
-        e = res.steering[:, side]
-        a = np.stack([np.cos(e) * w[:, 0] - np.sin(e) * w[:, 1],
-                      np.sin(e) * w[:, 0] + np.cos(e) * w[:, 1]], axis=1)
-        out.append(np.sum(v * a, axis=1))
-    return np.stack(out, axis=1)
 
 
 @pytest.mark.parametrize("formulation", ["reduced", "full"])
