@@ -72,3 +72,23 @@ def test_no_command_writes_a_carriage_return_itself():
     for src in CLI.glob("*.py"):
         for k, line in enumerate(src.read_text().splitlines(), 1):
             assert not re.search(r"""print\(f?["']\\r""", line), f"{src.name}:{k}: {line}"
+
+
+def test_synthesize_family_asks_for_progress_in_a_log_too(cli, tmp_path, monkeypatch):
+    """Its members' count: a bar on a terminal, the plain lines above in a log (it once
+    asked for no progress at all when standard error was not a terminal)."""
+    from rollerblader.synthesis import gait_family
+
+    asked = []
+
+    class Stop(Exception):
+        pass
+
+    def synthesize_family(*args, progress=False, **kwargs):
+        asked.append(progress)
+        raise Stop
+
+    monkeypatch.setattr(gait_family, "synthesize_family", synthesize_family)
+    with pytest.raises(Stop):
+        cli("synthesize-family", "--grid", "DX=0:0.2:2,DTHETA=0:0:1", "--out", "fam")
+    assert asked == [None]  # None: progress_bar's terminal bar, or lines off a terminal

@@ -249,7 +249,8 @@ def cmd_synthesize_family(args) -> int:
                                        tolerance=args.tolerance, seed=args.seed,
                                        workers=args.workers, scheduler=args.scheduler,
                                        budget=budget,
-                                       progress=None if sys.stderr.isatty() else False)
+                                       # a bar on a terminal, plain lines in a log
+                                       progress=None)
         result.save(out)
         if plot:
             from ..synthesis.plots import plot_family
