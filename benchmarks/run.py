@@ -8,7 +8,7 @@ from pathlib import Path
 HERE = Path(__file__).parent
 BENCHES = ["bench_engine.py", "bench_simulation.py", "bench_long_runs.py", "bench_tracking.py", "bench_studio.py",
            "bench_sweep.py", "bench_synthesis.py", "bench_slip.py", "bench_fit.py",
-           "bench_control.py", "bench_mujoco.py"]
+           "bench_control.py", "bench_mujoco.py", "bench_startup.py"]
 
 
 def main() -> int:
