@@ -76,6 +76,12 @@ def _steering_robot(tmp: Path) -> list[str]:
             "20", "--out", "o.csv"]
 
 
+def _steering_slip(tmp: Path) -> list[str]:
+    (tmp / "slippy.toml").write_text("[robot]\nmu = 0.5\n")
+    return ["simulate", "steer-sideways", "--robot", "slippy.toml", "--cycles", "0.25",
+            "--rate", "20", "--out", "o.csv"]
+
+
 def _mujoco(tmp: Path) -> list[str]:
     pytest.importorskip("mujoco")
     return ["simulate", "gait2", "--engine", "mujoco", "--cycles", "0.2", "--rate", "20",
@@ -90,7 +96,7 @@ RUNS = {
     "`simulate` of steerable blades (a steering gait such as `steer-sideways`, or a robot "
     "with `Ib` > 0)":
         [lambda tmp: ["simulate", "steer-sideways", "--cycles", "0.25", "--rate", "20",
-                      "--out", "o.csv"], _steering_robot],
+                      "--out", "o.csv"], _steering_robot, _steering_slip],
     "`simulate --engine mujoco`": [_mujoco],
     "`follow --out`, `teleop --out`": [_follow, _teleop],
 }

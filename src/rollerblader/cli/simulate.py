@@ -155,12 +155,14 @@ class _SteeringCsvSink:
 
 def _csv_sink(fh, robot, gait, plain, plant=None):
     """The sink that streams the run's CSV: ``plain`` (the simulator's CsvSink), or the
-    steering one when the run is the steerable-blade model's (``plant`` "steering", or by
-    default a steering gait or blades with a rotational inertia Ib > 0), whose CSV has
-    four more columns."""
+    steering one when the run is the steerable-blade model's (the steering plant, or the
+    slip plant with a steering gait or blades with a rotational inertia Ib > 0), whose CSV
+    has four more columns."""
     from ..simulation.plants import choose_plant
 
-    if (plant or choose_plant(robot, gait)) == "steering":
+    plant = plant or choose_plant(robot, gait)
+    steered = gait.steers or robot.Ib > 0.0
+    if plant == "steering" or (plant == "slip" and steered):  # the slip plant steers too
         return _SteeringCsvSink(fh, gait)
     return plain(fh)
 
