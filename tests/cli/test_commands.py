@@ -47,6 +47,10 @@ def test_the_compile_time_is_measured_and_said_once_the_compilations_stop(capsys
     from numba.core import event
 
     monkeypatch.setattr(_numba_cache, "QUIET", 0.2)
+    # a timer the session's own first compilation started (a cold cache, as in CI) hears
+    # this test's compilation too: it stays quiet here
+    for old in list(_numba_cache._timers):
+        monkeypatch.setattr(old, "_done", True)
     monkeypatch.setattr(_numba_cache, "REPORT", True)  # as the command line sets it
     monkeypatch.setattr(_numba_cache, "_timers", [])
     timer = _numba_cache._CompileTimer()
