@@ -88,7 +88,10 @@ def parts(out: Path) -> list[Path]:
 def assert_recovered_or_one_line(proc, err: str, out: Path, tmp_path: Path) -> None:
     """Either all rows are there (exit 0), or one line says to --resume, which then
     finishes the sweep."""
-    assert "Traceback" not in err and "Nanny failed" not in err, err
+    # no traceback, and Dask's own words only inside the one line that names the cause
+    assert "Traceback" not in err, err
+    assert not [ln for ln in err.splitlines()
+                if "Nanny failed" in ln and not ln.startswith("rollerblader sweep")], err
     if proc.returncode != 0:
         lines = [ln for ln in err.splitlines() if ln.startswith("rollerblader sweep")]
         assert proc.returncode == 1, err
