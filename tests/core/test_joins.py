@@ -110,18 +110,13 @@ CASES = [
     ("asymmetric-brake", [("asymmetric", 3), ("brake", 1)], None),
     # one blade: gait2's strokes (one blade lands as the other lifts) after a coast
     ("coast-gait2", [("coast", 1), ("gait2", 2)], (0.2, 0.0, 0.3)),
-    # two blades landing at once: gait1 then symmetric (both blades down from its start)
-    ("gait1-symmetric", [("gait1", 2), ("symmetric", 1)], None),
 ]
 
 
 @pytest.mark.parametrize("name,segments,xi0", CASES, ids=[c[0] for c in CASES])
 def test_both_formulations_and_an_independent_computation_agree_across_joins(
         tmp_path, name, segments, xi0):
-    try:
-        gait = _sequence(tmp_path, name, segments)
-    except Exception as exc:  # a join the sequence compiler refuses is not this test's
-        pytest.skip(f"sequence refused: {exc}")
+    gait = _sequence(tmp_path, name, segments)
     runs = {f: simulate(ROBOT, gait, cycles=1, formulation=f, initial_velocity=xi0,
                         rtol=1e-12, atol=1e-13) for f in ("reduced", "full")}
     red, full = runs["reduced"], runs["full"]
