@@ -76,6 +76,10 @@ class FixedBlades:
     robot: Robot
     gait: Gait
     name: str = field(default="fixed", init=False)
+    # the module whose scan(path, t0, t1, P, window) and check_piece(...) serve the plant,
+    # and how its axles are named in messages
+    _scanner = singular
+    _axle = ""
 
     def __post_init__(self) -> None:
         self.P = self.robot.params
@@ -91,7 +95,7 @@ class FixedBlades:
         window : float
             Half-width [s] of the interpolation window (where the flip is judged).
         """
-        return singular.scan(self.path, t0, t1, self.P, window)
+        return self._scanner.scan(self.path, t0, t1, self.P, window)
 
     def check_piece(self, ta: float, tb: float, times) -> None:
         """Refuse a two-blade piece [ta, tb] [s] that stays singular or reaches a singular
@@ -104,7 +108,7 @@ class FixedBlades:
         times : numpy.ndarray
             Its singular instants [s].
         """
-        singular.check_piece(self.path, ta, tb, times, self.P, self.gait.name)
+        self._scanner.check_piece(self.path, ta, tb, times, self.P, self.gait.name)
 
     def check_velocity(self, sample, contacts, xi) -> None:
         """Refuse a body velocity the blades down cannot roll with.
@@ -118,7 +122,7 @@ class FixedBlades:
         xi : numpy.ndarray
             Body velocity [m/s, m/s, rad/s].
         """
-        _check_velocity(self.P, sample, contacts, xi, "")
+        _check_velocity(self.P, sample, contacts, xi, self._axle)
 
 
 @dataclass(eq=False)
@@ -135,48 +139,12 @@ class SteeredBlades(FixedBlades):
     """
 
     name: str = field(default="steering", init=False)
+    _scanner = steering  # its scan: where the steered axle lines coincide
+    _axle = " steered"
 
     def __post_init__(self) -> None:
         self.P = steer_params(self.robot)
         self.path = steered_path(self.gait)
-
-    def scan(self, t0: float, t1: float, window: float):
-        """As :meth:`FixedBlades.scan`, where the steered axle lines coincide.
-
-        Parameters
-        ----------
-        t0, t1 : float
-            The interval [s].
-        window : float
-            Half-width [s] of the interpolation window.
-        """
-        return steering.scan(self.path, t0, t1, self.P, window)
-
-    def check_piece(self, ta: float, tb: float, times) -> None:
-        """As :meth:`FixedBlades.check_piece`, for the steered axles.
-
-        Parameters
-        ----------
-        ta, tb : float
-            The piece [s].
-        times : numpy.ndarray
-            Its singular instants [s].
-        """
-        steering.check_piece(self.path, ta, tb, times, self.P, self.gait.name)
-
-    def check_velocity(self, sample, contacts, xi) -> None:
-        """As :meth:`FixedBlades.check_velocity`, against the steered axles.
-
-        Parameters
-        ----------
-        sample : ShapeSample
-            The shape (six variables) and its rate at the start.
-        contacts : (bool, bool)
-            Which blades are down.
-        xi : numpy.ndarray
-            Body velocity [m/s, m/s, rad/s].
-        """
-        _check_velocity(self.P, sample, contacts, xi, " steered")
 
 
 def _check_velocity(P, sample, contacts, xi, what: str) -> None:
